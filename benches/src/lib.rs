@@ -1,0 +1,1 @@
+//! Criterion benchmarks of mamma live in `benches/`; this library is empty.

@@ -1,0 +1,71 @@
+//! Errors of the mesh layer.
+
+/// Everything that can go wrong building, refining or querying a mesh.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    /// A numeric parameter is out of range (non-positive size, zero count, NaN...).
+    #[error("invalid {name} = {value}: {reason}")]
+    InvalidParameter {
+        /// Parameter name as written in a scene file.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What it must be.
+        reason: &'static str,
+    },
+    /// A face set that the mesh does not have.
+    #[error("unknown face set `{name}` (the mesh has: {available})")]
+    UnknownFaceSet {
+        /// Requested name.
+        name: String,
+        /// Comma-separated names that exist.
+        available: String,
+    },
+    /// An element whose Jacobian determinant is not positive at a sampling point.
+    #[error("element {element} is inverted or degenerate at xi = {xi:?}: det J = {det_j:e}")]
+    InvertedElement {
+        /// Element index.
+        element: usize,
+        /// Reference coordinates of the point.
+        xi: [f64; 3],
+        /// The determinant found.
+        det_j: f64,
+    },
+    /// Inconsistent topology in user-supplied or generated data.
+    #[error("invalid mesh topology: {0}")]
+    Topology(String),
+    /// A mesh file could not be read or parsed.
+    #[error("mesh file {path}: {message}")]
+    File {
+        /// Path of the file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// Check that a length-like parameter is finite and strictly positive.
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, MeshError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(MeshError::InvalidParameter {
+            name,
+            value,
+            reason: "must be finite and > 0",
+        })
+    }
+}
+
+/// Check that a count is at least 1.
+pub(crate) fn count(name: &'static str, value: usize) -> Result<usize, MeshError> {
+    if value >= 1 {
+        Ok(value)
+    } else {
+        Err(MeshError::InvalidParameter {
+            name,
+            value: value as f64,
+            reason: "must be at least 1",
+        })
+    }
+}

@@ -1,0 +1,42 @@
+//! # mamma-hermite
+//!
+//! The lowest layer of mamma: interpolation bases, quadrature, hexahedral meshes with tricubic
+//! Hermite (C1) or trilinear Lagrange (C0) elements, exact refinement, and the generators of the
+//! benchmark geometries (boxes and the half-ellipsoid breast phantom).
+//!
+//! What it does not do: mechanics (no stresses, no assembly), contact, or file formats beyond
+//! serde of its own types. Units are whatever the caller uses; mamma uses SI (metres).
+//!
+//! ```
+//! use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec, VolumeQuadrature};
+//! let mesh = PhantomSpec::level(PhantomPart::Quarter, 1).build(ElementKind::Hermite).unwrap();
+//! let q = VolumeQuadrature::gauss(4).unwrap();
+//! let v = mesh.volume(&q);
+//! let exact = PhantomSpec::default().exact_volume();
+//! assert!((v - exact).abs() / exact < 1e-2);
+//! ```
+
+pub mod basis;
+pub mod blocks;
+pub mod build;
+pub mod dual;
+pub mod error;
+pub mod generate;
+pub mod mesh;
+pub mod quadrature;
+pub mod refine;
+pub mod tessellate;
+pub mod topology;
+
+pub use basis::{
+    Basis1d, CubicHermite, ElementBasis, LinearLagrange, MAX_FUNCTIONS, TensorBasis,
+    TricubicHermite, TrilinearLagrange,
+};
+pub use blocks::{Block, BlockMap, mesh_blocks};
+pub use dual::Dual8;
+pub use error::MeshError;
+pub use generate::{BoxSpec, MeshSpec, PhantomPart, PhantomSpec, mapped_block_mesh};
+pub use mesh::{BoundaryFace, DofInfo, ElementKind, InteriorFace, JacobianReport, Mesh};
+pub use quadrature::{FaceQuadrature, GaussLegendre, VolumeQuadrature};
+pub use tessellate::{SurfacePoint, Triangulation};
+pub use topology::LocalFace;

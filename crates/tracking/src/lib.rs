@@ -1,0 +1,1 @@
+//! Placeholder: this layer is not built yet (see the crate README).
