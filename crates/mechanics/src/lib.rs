@@ -1,1 +1,38 @@
-//! Placeholder: this layer is not built yet (see the crate README).
+//! # mamma-mechanics
+//!
+//! Kinematics, virtual-work assembly and the Newton solver for (nearly) incompressible finite
+//! elasticity on tricubic Hermite or trilinear meshes (total Lagrangian, quasi-static).
+//!
+//! * [`Problem`]: mesh, law, incompressibility ([`Incompressibility::Mixed`] u-p or
+//!   [`Incompressibility::Penalty`]), Dirichlet conditions on face sets, gravity, dead tractions,
+//!   [`SolverSettings`];
+//! * [`kernel`]: element energy, residual and tangent (analytic or element-local finite
+//!   differences);
+//! * [`assembly::Assembler`]: parallel, deterministic assembly into a fixed pattern;
+//! * [`Solver`]: Newton-Raphson with consistent predictor, line search, load stepping with
+//!   cut-back and growth, symbolic factorisation reused across iterations;
+//! * [`State`]: the solved unknowns and point queries (x, F, J, Cauchy stress);
+//! * [`Contribution`]: the hook through which the contact layer adds plate forces.
+//!
+//! Units: SI. See `docs/mechanics.md`.
+
+pub mod assembly;
+pub mod contribution;
+pub mod dofs;
+pub mod error;
+pub mod kernel;
+pub mod linsolve;
+pub mod problem;
+pub mod solver;
+pub mod state;
+
+pub use contribution::{Contribution, ContributionContext, ElementSink};
+pub use dofs::DofLayout;
+pub use error::MechanicsError;
+pub use problem::{
+    BoundaryCondition, Gravity, Incompressibility, Problem, SolverSettings, TangentKind, Traction,
+};
+pub use solver::{
+    IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StepReport,
+};
+pub use state::{PointValues, State};

@@ -1,0 +1,408 @@
+//! Global assembly into a sparsity pattern built once.
+//!
+//! The pattern (lower triangle over the free unknowns) and, per element, the position in the
+//! value array of every local pair are computed at construction; each assembly evaluates the
+//! element kernels in parallel (rayon, chunks of elements, per-thread workspaces) and scatters
+//! the chunk's results **sequentially in element order**, so the result is bitwise identical for
+//! any number of threads.
+
+use crate::MechanicsError;
+use crate::contribution::{Contribution, ContributionContext, ElementSink};
+use crate::dofs::{CONSTRAINED, DofLayout};
+use crate::kernel::{KernelMode, KernelTables, Workspace, element_fd_tangent, element_kernel};
+use crate::linsolve::SymmetricMatrix;
+use crate::problem::{Problem, TangentKind};
+use mamma_hermite::FaceQuadrature;
+use nalgebra::{DMatrix, Vector3};
+use rayon::prelude::*;
+
+/// Energy, local residual and local tangent of one element.
+type ElementResult = (f64, Vec<f64>, Option<DMatrix<f64>>);
+
+/// Result of one assembly.
+#[derive(Clone, Debug)]
+pub struct Assembled {
+    /// Residual over all unknowns (constrained rows hold the reactions) \[N, m^3\].
+    pub residual: Vec<f64>,
+    /// Total potential energy (internal + contributions - external work) \[J\].
+    pub energy: f64,
+}
+
+/// Assembler of one problem.
+pub struct Assembler {
+    /// Unknown numbering.
+    pub layout: DofLayout,
+    /// Basis tables.
+    pub tables: KernelTables,
+    /// The tangent over the free unknowns (values valid after a tangent assembly).
+    pub matrix: SymmetricMatrix,
+    positions: Vec<u32>,
+    tri_len: usize,
+    /// Dead external force at load factor 1 over all unknowns (gravity, tractions) \[N\].
+    pub external: Vec<f64>,
+    chunk: usize,
+    threads: usize,
+}
+
+impl std::fmt::Debug for Assembler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Assembler")
+            .field("n_free", &self.layout.n_free)
+            .field("nnz", &self.matrix.nnz())
+            .finish()
+    }
+}
+
+fn tri(i: usize, j: usize) -> usize {
+    // i >= j
+    i * (i + 1) / 2 + j
+}
+
+impl Assembler {
+    /// Build the numbering, the pattern, the scatter maps and the dead loads.
+    pub fn new(problem: &Problem) -> Result<Self, MechanicsError> {
+        let layout = DofLayout::new(problem)?;
+        let tables = KernelTables::new(problem, layout.p_per_element);
+        let mesh = &problem.mesh;
+        let ne = mesh.n_elements();
+        let nl = layout.local_len;
+        let tri_len = nl * (nl + 1) / 2;
+        // pattern
+        let mut cols: Vec<Vec<u32>> = vec![Vec::new(); layout.n_free];
+        let mut loc = Vec::with_capacity(nl);
+        for e in 0..ne {
+            layout.element_unknowns_into(mesh, e, &mut loc);
+            let free: Vec<u32> = loc
+                .iter()
+                .map(|&(g, _)| layout.free_index[g])
+                .filter(|&f| f != CONSTRAINED)
+                .collect();
+            for &a in &free {
+                for &b in &free {
+                    if a >= b {
+                        cols[b as usize].push(a);
+                    }
+                }
+            }
+            if e % 64 == 63 {
+                for c in cols.iter_mut() {
+                    c.sort_unstable();
+                    c.dedup();
+                }
+            }
+        }
+        let cols: Vec<Vec<usize>> = cols
+            .into_iter()
+            .map(|mut c| {
+                c.sort_unstable();
+                c.dedup();
+                c.into_iter().map(|v| v as usize).collect()
+            })
+            .collect();
+        let matrix = SymmetricMatrix::from_columns(&cols);
+        drop(cols);
+        let mut positions = Vec::new();
+        positions
+            .try_reserve_exact(ne * tri_len)
+            .map_err(|_| MechanicsError::OutOfMemory {
+                what: "element scatter map",
+            })?;
+        for e in 0..ne {
+            layout.element_unknowns_into(mesh, e, &mut loc);
+            for i in 0..nl {
+                let fi = layout.free_index[loc[i].0];
+                for j in 0..=i {
+                    let fj = layout.free_index[loc[j].0];
+                    let p = if fi == CONSTRAINED || fj == CONSTRAINED {
+                        u32::MAX
+                    } else {
+                        matrix
+                            .position(fi as usize, fj as usize)
+                            .expect("pattern holds every element pair")
+                            as u32
+                    };
+                    positions.push(p);
+                }
+            }
+        }
+        let external = external_loads(problem, &layout, &tables)?;
+        let threads = problem.settings.threads;
+        Ok(Self {
+            layout,
+            tables,
+            matrix,
+            positions,
+            tri_len,
+            external,
+            chunk: 32,
+            threads,
+        })
+    }
+
+    /// Number of threads requested (0 = ambient pool).
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Assemble the residual (and the tangent into `self.matrix` when `tangent`) at the unknowns
+    /// `z` and load factor `lambda`. `lift`, when given, holds increments of the constrained
+    /// unknowns (zero elsewhere); `K_fc lift` is added to the free residual rows (the linearised
+    /// effect of moving the prescribed dofs), which makes the first Newton iteration of a
+    /// displacement-driven step consistent.
+    pub fn assemble(
+        &mut self,
+        problem: &Problem,
+        z: &[f64],
+        lambda: f64,
+        tangent: bool,
+        lift: Option<&[f64]>,
+        contributions: &[Box<dyn Contribution>],
+    ) -> Result<Assembled, MechanicsError> {
+        let mesh = &problem.mesh;
+        let ne = mesh.n_elements();
+        let nl = self.layout.local_len;
+        let nu_loc = 3 * self.tables.nf;
+        let mode = if tangent && problem.settings.tangent == TangentKind::Analytic {
+            KernelMode::Tangent
+        } else {
+            KernelMode::Residual
+        };
+        let fd = tangent && problem.settings.tangent == TangentKind::FiniteDifference;
+        let mut residual = vec![0.0; self.layout.n_total()];
+        if tangent {
+            self.matrix.values.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let mut energy = 0.0;
+        let layout = &self.layout;
+        let tables = &self.tables;
+        let mut start = 0;
+        let chunk = self.chunk * rayon::current_num_threads().max(1);
+        while start < ne {
+            let end = (start + chunk).min(ne);
+            let results: Vec<Result<ElementResult, MechanicsError>> = (start..end)
+                .into_par_iter()
+                .map_init(
+                    || {
+                        (
+                            Workspace::new(tables),
+                            Vec::with_capacity(nl),
+                            vec![0.0; nl],
+                        )
+                    },
+                    |(ws, loc, q), e| {
+                        layout.element_unknowns_into(mesh, e, loc);
+                        for (l, &(g, w)) in loc.iter().enumerate() {
+                            q[l] = w * z[g];
+                        }
+                        let en = if fd {
+                            element_fd_tangent(problem, tables, e, q, ws)?
+                        } else {
+                            element_kernel(problem, tables, e, q, mode, ws)?
+                        };
+                        let k = if tangent { Some(ws.k.clone()) } else { None };
+                        Ok((en, ws.r.clone(), k))
+                    },
+                )
+                .collect();
+            let mut loc = Vec::with_capacity(nl);
+            for (i, res) in results.into_iter().enumerate() {
+                let e = start + i;
+                let (en, r, k) = res?;
+                energy += en;
+                layout.element_unknowns_into(mesh, e, &mut loc);
+                scatter(
+                    &mut self.matrix.values,
+                    &self.positions[e * self.tri_len..(e + 1) * self.tri_len],
+                    &layout.free_index,
+                    &loc,
+                    &r,
+                    k.as_ref(),
+                    lift,
+                    &mut residual,
+                );
+            }
+            start = end;
+        }
+        // contributions (contact...)
+        if !contributions.is_empty() {
+            let (u, x) = split_displacement(problem, layout, z);
+            let ctx = ContributionContext {
+                problem,
+                layout,
+                displacement: &u,
+                geometry: &x,
+                load_factor: lambda,
+                tangent,
+            };
+            let mut loc = Vec::with_capacity(nl);
+            for c in contributions {
+                let mut sink = ElementSink::default();
+                energy += c.assemble(&ctx, &mut sink)?;
+                for (e, r, k) in sink.entries {
+                    if r.len() != nu_loc || k.as_ref().is_some_and(|k| k.nrows() != nu_loc) {
+                        return Err(MechanicsError::Contribution(format!(
+                            "{}: element contribution of wrong size {}",
+                            c.name(),
+                            r.len()
+                        )));
+                    }
+                    layout.element_unknowns_into(mesh, e, &mut loc);
+                    loc.truncate(nu_loc);
+                    scatter(
+                        &mut self.matrix.values,
+                        &self.positions[e * self.tri_len..(e + 1) * self.tri_len],
+                        &layout.free_index,
+                        &loc,
+                        &r,
+                        k.as_ref(),
+                        lift,
+                        &mut residual,
+                    );
+                }
+            }
+        }
+        // dead loads
+        if lambda != 0.0 {
+            for (k, (r, f)) in residual.iter_mut().zip(&self.external).enumerate() {
+                if *f != 0.0 {
+                    *r -= lambda * f;
+                    energy -= lambda * f * z[k];
+                }
+            }
+        }
+        if !energy.is_finite() || residual.iter().any(|v| !v.is_finite()) {
+            return Err(MechanicsError::Diverged {
+                load_factor: lambda,
+                iterations: 0,
+                reason: "non-finite residual".into(),
+            });
+        }
+        Ok(Assembled { residual, energy })
+    }
+
+    /// Residual restricted to the free unknowns.
+    pub fn free_part(&self, full: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.layout.n_free];
+        for (k, &f) in self.layout.free_index.iter().enumerate() {
+            if f != CONSTRAINED {
+                out[f as usize] = full[k];
+            }
+        }
+        out
+    }
+}
+
+/// Scatter one element's local residual (and tangent, lower triangle in local order) with the
+/// dof weights; `K_fc lift` goes into the free residual rows.
+#[allow(clippy::too_many_arguments)]
+fn scatter(
+    values: &mut [f64],
+    pos: &[u32],
+    free_index: &[u32],
+    loc: &[(usize, f64)],
+    r: &[f64],
+    k: Option<&DMatrix<f64>>,
+    lift: Option<&[f64]>,
+    residual: &mut [f64],
+) {
+    let n = loc.len();
+    for a in 0..n {
+        residual[loc[a].0] += loc[a].1 * r[a];
+    }
+    let Some(k) = k else { return };
+    for a in 0..n {
+        let wa = loc[a].1;
+        let row = tri(a, 0);
+        for b in 0..=a {
+            let p = pos[row + b];
+            if p != u32::MAX {
+                values[p as usize] += wa * loc[b].1 * k[(a, b)];
+            }
+        }
+    }
+    if let Some(lift) = lift {
+        for a in 0..n {
+            if free_index[loc[a].0] == CONSTRAINED {
+                continue;
+            }
+            let mut acc = 0.0;
+            for b in 0..n {
+                if free_index[loc[b].0] == CONSTRAINED {
+                    let d = lift[loc[b].0];
+                    if d != 0.0 {
+                        acc += k[(a, b)] * loc[b].1 * d;
+                    }
+                }
+            }
+            residual[loc[a].0] += loc[a].1 * acc;
+        }
+    }
+}
+
+/// Displacement and current geometry coefficients (per mesh dof) of an unknown vector.
+pub fn split_displacement(
+    problem: &Problem,
+    layout: &DofLayout,
+    z: &[f64],
+) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    let geo = problem.mesh.geometry();
+    let n = layout.n_u / 3;
+    let u: Vec<Vector3<f64>> = (0..n)
+        .map(|g| Vector3::new(z[3 * g], z[3 * g + 1], z[3 * g + 2]))
+        .collect();
+    let x = u.iter().zip(geo).map(|(u, x)| u + x).collect();
+    (u, x)
+}
+
+/// Dead loads at load factor 1: gravity `int rho g N dV` and tractions `int t N dA`.
+fn external_loads(
+    problem: &Problem,
+    layout: &DofLayout,
+    tables: &KernelTables,
+) -> Result<Vec<f64>, MechanicsError> {
+    let mesh = &problem.mesh;
+    let mut f = vec![0.0; layout.n_total()];
+    let nf = tables.nf;
+    let mut loc = Vec::new();
+    if let Some(g) = &problem.gravity {
+        let b = Vector3::from(g.acceleration) * g.density;
+        for e in 0..mesh.n_elements() {
+            layout.element_unknowns_into(mesh, e, &mut loc);
+            for (gp, xi) in problem.quadrature().points.iter().enumerate() {
+                let (_, j0) = mesh.point_and_jacobian(e, *xi);
+                let dv = j0.determinant() * tables.weights[gp];
+                for fn_ in 0..nf {
+                    let nval = tables.n[gp * nf + fn_];
+                    for c in 0..3 {
+                        let (k, w) = loc[3 * fn_ + c];
+                        f[k] += w * b[c] * nval * dv;
+                    }
+                }
+            }
+        }
+    }
+    let basis = mesh.basis();
+    let mut nv = vec![0.0; nf];
+    for t in &problem.tractions {
+        let faces = mesh.face_set(&t.faces)?;
+        for bf in faces {
+            layout.element_unknowns_into(mesh, bf.element, &mut loc);
+            let fq = FaceQuadrature::gauss(bf.face, 4)?;
+            for (st, w) in fq.face_points.iter().zip(&fq.weights) {
+                let (n0, da) = mesh.face_normal(mesh.geometry(), bf.element, bf.face, *st);
+                let tr = match t.pressure {
+                    Some(p) => -p * n0,
+                    None => Vector3::from(t.traction),
+                };
+                basis.values_into(bf.face.xi(*st), &mut nv);
+                for fn_ in 0..nf {
+                    for c in 0..3 {
+                        let (k, wt) = loc[3 * fn_ + c];
+                        f[k] += wt * tr[c] * nv[fn_] * da * w;
+                    }
+                }
+            }
+        }
+    }
+    Ok(f)
+}

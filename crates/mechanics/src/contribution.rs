@@ -1,0 +1,87 @@
+//! Hooks through which other layers (contact) add terms to the residual and tangent without
+//! the mechanics layer depending on them.
+//!
+//! A [`Contribution`] sees the current state and writes *element-local* residuals and tangents
+//! (in the displacement layout of one element, `3 * functions` entries, component fastest) into
+//! an [`ElementSink`]; the assembler applies the element's dof weights and scatters them into the
+//! fixed sparsity pattern, so a contribution coupling only dofs of one element (a rigid plate
+//! acting on a skin face) needs no change of the pattern.
+//!
+//! Sign convention: the residual is `internal - external` force; a contribution adds its part of
+//! `dPi/du` (e.g. a contact penalty force pushing the skin out of a plate enters with the sign of
+//! the gradient of the penalty energy).
+
+use crate::MechanicsError;
+use crate::dofs::DofLayout;
+use crate::problem::Problem;
+use nalgebra::{DMatrix, Vector3};
+
+/// What a contribution sees.
+pub struct ContributionContext<'a> {
+    /// The problem.
+    pub problem: &'a Problem,
+    /// Unknown numbering.
+    pub layout: &'a DofLayout,
+    /// Current displacement coefficients, one per mesh dof \[m\].
+    pub displacement: &'a [Vector3<f64>],
+    /// Current geometry coefficients `X + u`, one per mesh dof \[m\].
+    pub geometry: &'a [Vector3<f64>],
+    /// Load factor of the step being solved (0 to 1).
+    pub load_factor: f64,
+    /// Whether tangents are requested.
+    pub tangent: bool,
+}
+
+/// Collects element-local contributions.
+#[derive(Default, Debug)]
+pub struct ElementSink {
+    /// `(element, residual, tangent)`; the residual has `3 * functions` entries, the tangent (when
+    /// requested) is square of that size.
+    pub entries: Vec<(usize, Vec<f64>, Option<DMatrix<f64>>)>,
+}
+
+impl ElementSink {
+    /// Add a local residual (and tangent) of element `e`.
+    pub fn add(&mut self, e: usize, residual: Vec<f64>, tangent: Option<DMatrix<f64>>) {
+        self.entries.push((e, residual, tangent));
+    }
+}
+
+/// A term added to the virtual work (contact with rigid plates, ...).
+pub trait Contribution: Send + Sync {
+    /// A short name for reports.
+    fn name(&self) -> String;
+
+    /// Add this term's residual (and tangent when `ctx.tangent`) for the state in `ctx`; return
+    /// its energy (or 0 if it has none) \[J\]. Must be a pure function of `ctx` and the
+    /// contribution's state at the last [`Contribution::begin_step`] / [`Contribution::augment`].
+    fn assemble(
+        &self,
+        ctx: &ContributionContext<'_>,
+        sink: &mut ElementSink,
+    ) -> Result<f64, MechanicsError>;
+
+    /// A load step towards `ctx.load_factor` starts from the converged state in `ctx`.
+    fn begin_step(&mut self, _ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
+        Ok(())
+    }
+
+    /// After Newton converged: update internal variables (augmented-Lagrangian multipliers...);
+    /// return `true` if the state must be re-equilibrated with the new values.
+    fn augment(&mut self, _ctx: &ContributionContext<'_>) -> Result<bool, MechanicsError> {
+        Ok(false)
+    }
+
+    /// The step is accepted at the state in `ctx`.
+    fn end_step(&mut self, _ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
+        Ok(())
+    }
+
+    /// The step was rejected (cut back): forget what `begin_step` / `augment` changed.
+    fn reject_step(&mut self) {}
+
+    /// A JSON summary of the converged state (forces, areas...), for reports.
+    fn report(&self, _ctx: &ContributionContext<'_>) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+}

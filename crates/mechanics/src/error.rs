@@ -1,0 +1,115 @@
+//! Errors of the mechanics layer.
+
+use mamma_hermite::MeshError;
+use mamma_material::MaterialError;
+
+/// Everything that can go wrong setting up or solving a mechanics problem.
+///
+/// The load stepper treats [`MechanicsError::is_recoverable`] errors (an inverted element, a
+/// material failure, a diverged or non-finite iteration) as a reason to cut the load step back;
+/// the others end the solve.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum MechanicsError {
+    /// An element is inverted (det F <= 0) at a Gauss point.
+    #[error("element {element} is inverted at Gauss point {gauss_point}: det F = {det_f:e}")]
+    InvertedElement {
+        /// Element index.
+        element: usize,
+        /// Gauss point index within the element.
+        gauss_point: usize,
+        /// The determinant found.
+        det_f: f64,
+    },
+    /// The constitutive law failed at a Gauss point.
+    #[error("material failure in element {element} at Gauss point {gauss_point}: {source}")]
+    Material {
+        /// Element index.
+        element: usize,
+        /// Gauss point index.
+        gauss_point: usize,
+        /// The material error.
+        source: MaterialError,
+    },
+    /// Newton did not converge within the iteration limit or produced non-finite values.
+    #[error(
+        "Newton did not converge at load factor {load_factor:.6} after {iterations} iterations: {reason}"
+    )]
+    Diverged {
+        /// Load factor of the attempted step.
+        load_factor: f64,
+        /// Iterations performed.
+        iterations: usize,
+        /// Why.
+        reason: String,
+    },
+    /// The load step was cut back to the minimum without converging; the last converged state is
+    /// kept.
+    #[error(
+        "load step fell below the minimum {min_step:e} at load factor {attempted:.6}; last converged load factor {last_converged:.6} ({reason})"
+    )]
+    StepTooSmall {
+        /// Minimum step allowed.
+        min_step: f64,
+        /// The load factor that could not be reached.
+        attempted: f64,
+        /// Load factor of the last converged state.
+        last_converged: f64,
+        /// The failure that caused the last cut-back.
+        reason: String,
+    },
+    /// The linear solver failed (singular matrix, non-finite result).
+    #[error("linear solver: {0}")]
+    LinearSolver(String),
+    /// The scene leaves rigid-body motions free.
+    #[error("the problem is under-constrained: free rigid-body motion {free} ({hint})")]
+    UnderConstrained {
+        /// The free directions, e.g. "translation along x".
+        free: String,
+        /// What to add.
+        hint: String,
+    },
+    /// Memory could not be allocated.
+    #[error("out of memory allocating the {what}")]
+    OutOfMemory {
+        /// What was being allocated.
+        what: &'static str,
+    },
+    /// An invalid parameter in the problem definition.
+    #[error("invalid {name} = {value}: {reason}")]
+    InvalidParameter {
+        /// Parameter name (as in the scene file).
+        name: String,
+        /// Its value.
+        value: String,
+        /// What it must be.
+        reason: String,
+    },
+    /// A mesh error (unknown face set, inverted reference element...).
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// A material definition error.
+    #[error(transparent)]
+    MaterialDefinition(#[from] MaterialError),
+    /// A contribution (contact, ...) failed.
+    #[error("{0}")]
+    Contribution(String),
+    /// The solve was interrupted by the caller.
+    #[error("interrupted at load factor {last_converged:.6} (last converged)")]
+    Interrupted {
+        /// Load factor of the last converged state.
+        last_converged: f64,
+    },
+}
+
+impl MechanicsError {
+    /// True for failures a smaller load step may avoid.
+    pub fn is_recoverable(&self) -> bool {
+        matches!(
+            self,
+            MechanicsError::InvertedElement { .. }
+                | MechanicsError::Material { .. }
+                | MechanicsError::Diverged { .. }
+                | MechanicsError::LinearSolver(_)
+        )
+    }
+}

@@ -1,0 +1,373 @@
+//! The definition of a mechanics problem: mesh, material, incompressibility treatment, boundary
+//! conditions, loads and solver settings. Everything here is plain data with serde, so that a
+//! scene file can describe it; [`Problem::new`] validates it against the mesh.
+//!
+//! Units: SI throughout (m, Pa, N, kg/m^3, m/s^2).
+
+use crate::MechanicsError;
+use mamma_hermite::{ElementKind, Mesh, VolumeQuadrature};
+use mamma_material::{Hyperelastic, VolumetricForm, VolumetricPenalty};
+use serde::{Deserialize, Serialize};
+
+/// How incompressibility is imposed.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "mode", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Incompressibility {
+    /// Exactly incompressible, mixed displacement-pressure: the hydrostatic pressure `p` is a
+    /// separate field (trilinear, continuous, on the nodes for Hermite meshes; constant per
+    /// element for trilinear meshes) and `J = 1` holds weakly, `int q (J - 1) dV = 0` for every
+    /// pressure test function `q`. Stress `S = S_iso - p J C^-1` (`p > 0` in compression).
+    #[default]
+    Mixed,
+    /// Nearly incompressible: `W = W_iso + U(J)` with bulk modulus `kappa = kappa_over_mu * mu0`.
+    Penalty {
+        /// Bulk modulus over the initial shear modulus of the law (e.g. 1000).
+        kappa_over_mu: f64,
+        /// The volumetric function (default Simo-Taylor, which stays convex as `J -> 0`).
+        #[serde(default = "default_form")]
+        form: VolumetricForm,
+    },
+}
+
+fn default_form() -> VolumetricForm {
+    VolumetricForm::SimoTaylor
+}
+
+/// A Dirichlet condition on the Hermite (or Lagrange) dofs of a named face set.
+///
+/// The dofs that determine a field's trace on a face are the node values and the in-face
+/// derivatives; the derivatives across the face stay free (see
+/// [`Mesh::face_trace_dofs`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum BoundaryCondition {
+    /// `u = 0` on the faces (values and in-face derivatives of all components fixed).
+    Fixed {
+        /// Face set name.
+        faces: String,
+    },
+    /// A symmetry plane: the normal component of `u` and its in-face derivatives are zero. The
+    /// faces must be planar and normal to a coordinate axis, which is detected (or given).
+    Symmetry {
+        /// Face set name.
+        faces: String,
+        /// The constrained component (0 = x, 1 = y, 2 = z); detected from the face normal when
+        /// omitted.
+        #[serde(default)]
+        component: Option<usize>,
+    },
+    /// A uniform prescribed displacement \[m\] of the given components, ramped linearly with the
+    /// load factor; components given as `None` stay free.
+    Displacement {
+        /// Face set name.
+        faces: String,
+        /// Final displacement per component \[m\].
+        value: [Option<f64>; 3],
+    },
+}
+
+impl BoundaryCondition {
+    /// The face set the condition applies to.
+    pub fn faces(&self) -> &str {
+        match self {
+            BoundaryCondition::Fixed { faces }
+            | BoundaryCondition::Symmetry { faces, .. }
+            | BoundaryCondition::Displacement { faces, .. } => faces,
+        }
+    }
+}
+
+/// Gravity: a dead body force `rho g` per reference volume, ramped with the load factor.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gravity {
+    /// Density \[kg/m^3\].
+    pub density: f64,
+    /// Acceleration vector \[m/s^2\], e.g. `[0, 9.81, 0]` for the prone breast hanging along +y.
+    pub acceleration: [f64; 3],
+}
+
+/// A dead surface traction \[Pa = N/m^2 of reference area\] on a face set, ramped with the load
+/// factor. A pressure `pi` is the traction `-pi N0` with `N0` the reference outward normal; use
+/// [`Traction::pressure`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Traction {
+    /// Face set name.
+    pub faces: String,
+    /// Traction vector \[Pa\]; ignored when `pressure` is given.
+    #[serde(default)]
+    pub traction: [f64; 3],
+    /// Dead pressure \[Pa\] on the reference normal (positive pushes inwards).
+    #[serde(default)]
+    pub pressure: Option<f64>,
+}
+
+impl Traction {
+    /// A dead pressure load.
+    pub fn pressure(faces: &str, pressure: f64) -> Self {
+        Self {
+            faces: faces.into(),
+            traction: [0.0; 3],
+            pressure: Some(pressure),
+        }
+    }
+}
+
+/// How the Newton tangent is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum TangentKind {
+    /// The consistent analytic tangent (material + geometric + pressure coupling).
+    #[default]
+    Analytic,
+    /// Central finite differences of the element residual, element by element (the seed's
+    /// eq. 9, done locally: `2 n` element residuals per element, not global residuals).
+    FiniteDifference,
+}
+
+fn default_tolerance() -> f64 {
+    1e-10
+}
+fn default_max_iterations() -> usize {
+    25
+}
+fn default_true() -> bool {
+    true
+}
+fn default_steps() -> usize {
+    4
+}
+fn default_min_step() -> f64 {
+    1e-4
+}
+fn default_max_step() -> f64 {
+    1.0
+}
+
+/// Newton and load-stepping settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSettings {
+    /// Relative residual tolerance: the displacement residual must fall below
+    /// `tolerance * mu0 * V0^(2/3)` \[N\] and the constraint residual below `tolerance * V0`
+    /// \[m^3\]. Default 1e-10.
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// Newton iterations per load step before a cut-back. Default 25.
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: usize,
+    /// Backtracking line search on the residual norm. Default on.
+    #[serde(default = "default_true")]
+    pub line_search: bool,
+    /// Tangent computation. Default analytic.
+    #[serde(default)]
+    pub tangent: TangentKind,
+    /// Initial number of load steps (the first step is `1 / load_steps`). Default 4.
+    #[serde(default = "default_steps")]
+    pub load_steps: usize,
+    /// Smallest load step before giving up. Default 1e-4.
+    #[serde(default = "default_min_step")]
+    pub min_step: f64,
+    /// Largest load step. Default 1.
+    #[serde(default = "default_max_step")]
+    pub max_step: f64,
+    /// Gauss points per direction; default 4 for Hermite, 2 for trilinear elements.
+    #[serde(default)]
+    pub quadrature: Option<usize>,
+    /// Worker threads for assembly and factorisation; 0 = the ambient rayon pool.
+    #[serde(default)]
+    pub threads: usize,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: default_tolerance(),
+            max_iterations: default_max_iterations(),
+            line_search: true,
+            tangent: TangentKind::Analytic,
+            load_steps: default_steps(),
+            min_step: default_min_step(),
+            max_step: default_max_step(),
+            quadrature: None,
+            threads: 0,
+        }
+    }
+}
+
+impl SolverSettings {
+    fn validate(&self) -> Result<(), MechanicsError> {
+        let bad = |name: &str, value: String, reason: &str| MechanicsError::InvalidParameter {
+            name: name.into(),
+            value,
+            reason: reason.into(),
+        };
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(bad(
+                "tolerance",
+                self.tolerance.to_string(),
+                "must be in (0, 1)",
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err(bad("max_iterations", "0".into(), "must be at least 1"));
+        }
+        if self.load_steps == 0 {
+            return Err(bad("load_steps", "0".into(), "must be at least 1"));
+        }
+        if !(self.min_step.is_finite() && self.min_step > 0.0 && self.min_step <= self.max_step) {
+            return Err(bad(
+                "min_step",
+                self.min_step.to_string(),
+                "must be > 0 and <= max_step",
+            ));
+        }
+        if !(self.max_step.is_finite() && self.max_step > 0.0 && self.max_step <= 1.0) {
+            return Err(bad(
+                "max_step",
+                self.max_step.to_string(),
+                "must be in (0, 1]",
+            ));
+        }
+        if let Some(q) = self.quadrature
+            && (q == 0 || q > 16)
+        {
+            return Err(bad("quadrature", q.to_string(), "must be between 1 and 16"));
+        }
+        Ok(())
+    }
+}
+
+/// A complete mechanics problem.
+#[derive(Debug)]
+pub struct Problem {
+    /// The mesh (reference configuration).
+    pub mesh: Mesh,
+    /// The isochoric constitutive law.
+    pub material: Box<dyn Hyperelastic>,
+    /// Incompressibility treatment.
+    pub incompressibility: Incompressibility,
+    /// Dirichlet conditions.
+    pub boundary_conditions: Vec<BoundaryCondition>,
+    /// Gravity, if any (no gravity term is computed otherwise).
+    pub gravity: Option<Gravity>,
+    /// Dead surface tractions.
+    pub tractions: Vec<Traction>,
+    /// Solver settings.
+    pub settings: SolverSettings,
+    pub(crate) quadrature: VolumeQuadrature,
+    pub(crate) penalty: Option<VolumetricPenalty>,
+}
+
+impl Problem {
+    /// Assemble and validate a problem definition.
+    pub fn new(
+        mesh: Mesh,
+        material: Box<dyn Hyperelastic>,
+        incompressibility: Incompressibility,
+        boundary_conditions: Vec<BoundaryCondition>,
+        gravity: Option<Gravity>,
+        tractions: Vec<Traction>,
+        settings: SolverSettings,
+    ) -> Result<Self, MechanicsError> {
+        settings.validate()?;
+        for bc in &boundary_conditions {
+            mesh.face_set(bc.faces())?;
+            if let BoundaryCondition::Displacement { value, .. } = bc {
+                for v in value.iter().flatten() {
+                    if !v.is_finite() {
+                        return Err(MechanicsError::InvalidParameter {
+                            name: "displacement value".into(),
+                            value: v.to_string(),
+                            reason: "must be finite".into(),
+                        });
+                    }
+                }
+            }
+            if let BoundaryCondition::Symmetry {
+                component: Some(c), ..
+            } = bc
+                && *c > 2
+            {
+                return Err(MechanicsError::InvalidParameter {
+                    name: "symmetry component".into(),
+                    value: c.to_string(),
+                    reason: "must be 0, 1 or 2".into(),
+                });
+            }
+        }
+        for t in &tractions {
+            mesh.face_set(&t.faces)?;
+            let vals: Vec<f64> = t.traction.iter().copied().chain(t.pressure).collect();
+            if vals.iter().any(|v| !v.is_finite()) {
+                return Err(MechanicsError::InvalidParameter {
+                    name: "traction".into(),
+                    value: format!("{vals:?}"),
+                    reason: "must be finite".into(),
+                });
+            }
+        }
+        if let Some(g) = &gravity
+            && (!(g.density.is_finite() && g.density > 0.0)
+                || g.acceleration.iter().any(|a| !a.is_finite()))
+        {
+            return Err(MechanicsError::InvalidParameter {
+                name: "gravity".into(),
+                value: format!("{g:?}"),
+                reason: "density must be > 0 and the acceleration finite".into(),
+            });
+        }
+        let penalty = match incompressibility {
+            Incompressibility::Mixed => None,
+            Incompressibility::Penalty {
+                kappa_over_mu,
+                form,
+            } => {
+                if !(kappa_over_mu.is_finite() && kappa_over_mu > 0.0) {
+                    return Err(MechanicsError::InvalidParameter {
+                        name: "kappa_over_mu".into(),
+                        value: kappa_over_mu.to_string(),
+                        reason: "must be finite and > 0".into(),
+                    });
+                }
+                Some(VolumetricPenalty::new(
+                    form,
+                    kappa_over_mu * material.shear_modulus(),
+                )?)
+            }
+        };
+        let q = settings.quadrature.unwrap_or(match mesh.kind() {
+            ElementKind::Hermite => 4,
+            ElementKind::Lagrange => 2,
+        });
+        let quadrature = VolumeQuadrature::gauss(q)?;
+        mesh.check_orientation(&quadrature)?;
+        Ok(Self {
+            mesh,
+            material,
+            incompressibility,
+            boundary_conditions,
+            gravity,
+            tractions,
+            settings,
+            quadrature,
+            penalty,
+        })
+    }
+
+    /// The volume quadrature used for element integrals.
+    pub fn quadrature(&self) -> &VolumeQuadrature {
+        &self.quadrature
+    }
+
+    /// The volumetric penalty of the nearly incompressible formulation, if selected.
+    pub fn penalty(&self) -> Option<&VolumetricPenalty> {
+        self.penalty.as_ref()
+    }
+
+    /// True for the mixed u-p formulation.
+    pub fn is_mixed(&self) -> bool {
+        matches!(self.incompressibility, Incompressibility::Mixed)
+    }
+}

@@ -1,0 +1,779 @@
+//! Newton-Raphson with load stepping.
+//!
+//! Each load step moves the load factor from `lambda` to `lambda + dlambda` (prescribed
+//! displacements, gravity and tractions scale with it; contributions such as contact plates read
+//! it). The first iteration of a step is the consistent predictor: the prescribed increments
+//! enter the right-hand side through `K_fc du_c` ([`crate::assembly::Assembler::assemble`]'s
+//! `lift`). Later iterations solve `K dz = -R` with a backtracking line search on the scaled
+//! residual norm
+//! `m = (|R_u| / F)^2 + (|R_p| / V)^2`, `F = mu0 V0^(2/3)`, `V = V0`.
+//!
+//! Converged when `|R_u| <= tol F` and `|R_p| <= tol V` (free unknowns). A step is cut back
+//! (halved) on an inverted element, a material failure, a non-finite value, a failed line search,
+//! a singular factorisation or too many iterations; it grows by 1.5 after a step that converged in
+//! at most 4 iterations. Below `min_step` the solve stops with
+//! [`MechanicsError::StepTooSmall`] and the last converged state is returned with the error.
+//!
+//! The symbolic factorisation is computed once and reused for every iteration.
+
+use crate::MechanicsError;
+use crate::assembly::{Assembled, Assembler, split_displacement};
+use crate::contribution::{Contribution, ContributionContext};
+use crate::dofs::{CONSTRAINED, PressureLayout};
+use crate::linsolve::{LdltSolver, norm};
+use crate::problem::Problem;
+use crate::state::State;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// One Newton iteration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IterationReport {
+    /// Load step (1-based, counting accepted steps).
+    pub step: usize,
+    /// Iteration within the step (0 = the residual before the first solve of a re-solve).
+    pub iteration: usize,
+    /// Load factor being solved for.
+    pub load_factor: f64,
+    /// Norm of the displacement residual over free dofs \[N\].
+    pub residual_displacement: f64,
+    /// Norm of the incompressibility residual \[m^3\] (0 for the penalty formulation).
+    pub residual_pressure: f64,
+    /// `|dz . R|` of the update that led here \[J\].
+    pub energy_norm: f64,
+    /// Line-search factor of that update.
+    pub line_search: f64,
+}
+
+/// One accepted load step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepReport {
+    /// Step number (1-based).
+    pub step: usize,
+    /// Load factor reached.
+    pub load_factor: f64,
+    /// Newton iterations (all augmentations together).
+    pub iterations: usize,
+    /// Augmentation passes of the contributions (contact Uzawa updates).
+    pub augmentations: usize,
+}
+
+/// The history of a solve.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SolveReport {
+    /// Accepted steps.
+    pub steps: Vec<StepReport>,
+    /// Every iteration, including those of rejected steps.
+    pub iterations: Vec<IterationReport>,
+    /// Number of cut-backs.
+    pub cutbacks: usize,
+    /// Newton iterations in total (including rejected steps).
+    pub newton_iterations: usize,
+    /// Free unknowns.
+    pub free_unknowns: usize,
+    /// Entries of the `LDL^T` factor.
+    pub factor_entries: usize,
+    /// Wall time \[s\].
+    pub wall_time_s: f64,
+    /// Time in assembly \[s\].
+    pub assembly_time_s: f64,
+    /// Time in numeric factorisation and solves \[s\].
+    pub solve_time_s: f64,
+}
+
+/// What the solver tells an observer (progress bars, logs).
+#[derive(Clone, Debug)]
+pub enum SolverEvent<'a> {
+    /// A step towards `load_factor` starts.
+    StepStarted {
+        /// Step number.
+        step: usize,
+        /// Target load factor.
+        load_factor: f64,
+    },
+    /// An iteration finished.
+    Iteration(&'a IterationReport),
+    /// A step was accepted.
+    StepConverged(&'a StepReport),
+    /// A step was rejected and will be retried smaller.
+    CutBack {
+        /// Load factor that failed.
+        load_factor: f64,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A progress callback.
+pub type Observer<'a> = dyn FnMut(&SolverEvent<'_>) + Send + 'a;
+
+/// A successful solve.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// The converged state at load factor 1.
+    pub state: State,
+    /// History.
+    pub report: SolveReport,
+    /// Residual over all unknowns at the converged state (reactions on constrained rows).
+    pub residual: Vec<f64>,
+}
+
+/// A failed solve: the error and the last converged state.
+#[derive(Clone, Debug)]
+pub struct SolveFailure {
+    /// What went wrong.
+    pub error: MechanicsError,
+    /// The last converged state (load factor < 1).
+    pub last_converged: State,
+    /// History up to the failure.
+    pub report: SolveReport,
+}
+
+/// The elimination order of the free unknowns: AMD on the graph of mesh nodes (two nodes are
+/// adjacent when they share an element), each node expanded to its displacement unknowns and
+/// then its pressure unknown (an element pressure goes after the element's last node). A
+/// pressure is thus never eliminated before the displacements it constrains, so its pivot is a
+/// (non-zero) Schur complement instead of the zero diagonal of the saddle point.
+pub fn node_block_ordering(
+    problem: &Problem,
+    layout: &crate::dofs::DofLayout,
+) -> Result<Vec<usize>, MechanicsError> {
+    let mesh = &problem.mesh;
+    let nn = mesh.n_nodes();
+    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nn];
+    for el in mesh.elements() {
+        for &a in el {
+            for &b in el {
+                if a != b {
+                    adj[a].push(b);
+                }
+            }
+        }
+    }
+    for a in adj.iter_mut() {
+        a.sort_unstable();
+        a.dedup();
+    }
+    let order = crate::linsolve::amd_order(&adj)?;
+    let mut rank = vec![0usize; nn];
+    for (k, &n) in order.iter().enumerate() {
+        rank[n] = k;
+    }
+    let mut keyed: Vec<(usize, u8, usize)> = Vec::with_capacity(layout.n_free);
+    for (k, &f) in layout.free_index.iter().enumerate() {
+        if f == CONSTRAINED {
+            continue;
+        }
+        let key = if k < layout.n_u {
+            (rank[mesh.dofs()[k / 3].node], 0u8, k)
+        } else {
+            let i = k - layout.n_u;
+            let r = match layout.pressure {
+                PressureLayout::Nodal => rank[i],
+                _ => mesh.elements()[i]
+                    .iter()
+                    .map(|&n| rank[n])
+                    .max()
+                    .unwrap_or(0),
+            };
+            (r, 1u8, k)
+        };
+        keyed.push((key.0, key.1, f as usize));
+    }
+    keyed.sort_unstable();
+    Ok(keyed.into_iter().map(|(_, _, f)| f).collect())
+}
+
+/// The Newton solver of a problem.
+pub struct Solver<'p> {
+    problem: &'p Problem,
+    assembler: Assembler,
+    linear: Option<LdltSolver>,
+    contributions: Vec<Box<dyn Contribution>>,
+    force_scale: f64,
+    volume_scale: f64,
+    interrupt: Option<Arc<AtomicBool>>,
+}
+
+impl std::fmt::Debug for Solver<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Solver")
+            .field("assembler", &self.assembler)
+            .finish()
+    }
+}
+
+impl<'p> Solver<'p> {
+    /// Prepare the solver: numbering, pattern, dead loads. `contributions` are extra virtual-work
+    /// terms (e.g. contact plates).
+    pub fn new(
+        problem: &'p Problem,
+        contributions: Vec<Box<dyn Contribution>>,
+    ) -> Result<Self, MechanicsError> {
+        let assembler = Assembler::new(problem)?;
+        let v0 = problem.mesh.volume(problem.quadrature());
+        let force_scale = problem.material.shear_modulus() * v0.powf(2.0 / 3.0);
+        Ok(Self {
+            problem,
+            assembler,
+            linear: None,
+            contributions,
+            force_scale,
+            volume_scale: v0,
+            interrupt: None,
+        })
+    }
+
+    /// Stop at the next iteration when `flag` becomes true (Ctrl-C), returning the last
+    /// converged state with [`MechanicsError::Interrupted`].
+    pub fn set_interrupt(&mut self, flag: Arc<AtomicBool>) {
+        self.interrupt = Some(flag);
+    }
+
+    /// The assembler (numbering, pattern, dead loads).
+    pub fn assembler(&self) -> &Assembler {
+        &self.assembler
+    }
+
+    /// Mutable access to the assembler (benchmarks).
+    pub fn assembler_mut(&mut self) -> &mut Assembler {
+        &mut self.assembler
+    }
+
+    /// The contributions.
+    pub fn contributions(&self) -> &[Box<dyn Contribution>] {
+        &self.contributions
+    }
+
+    /// Force scale `mu0 V0^(2/3)` \[N\] of the convergence test.
+    pub fn force_scale(&self) -> f64 {
+        self.force_scale
+    }
+
+    /// Unknown vector of a state (constrained values included as stored).
+    pub fn unknowns_of(&self, state: &State) -> Vec<f64> {
+        let l = &self.assembler.layout;
+        let mut z = vec![0.0; l.n_total()];
+        for (g, u) in state.displacement.iter().enumerate() {
+            for c in 0..3 {
+                z[3 * g + c] = u[c];
+            }
+        }
+        for (i, p) in state.pressure.iter().enumerate() {
+            z[l.n_u + i] = *p;
+        }
+        z
+    }
+
+    /// State of an unknown vector.
+    pub fn state_of(&self, z: &[f64], load_factor: f64) -> State {
+        let l = &self.assembler.layout;
+        let (u, _) = split_displacement(self.problem, l, z);
+        State {
+            displacement: u,
+            pressure: z[l.n_u..].to_vec(),
+            load_factor,
+        }
+    }
+
+    /// Reaction force \[N\] of each boundary condition (in problem order): the sum of the residual
+    /// over the node-value dofs of its faces, i.e. the force the support exerts on the body,
+    /// with the sign of the internal force (a compressing support pushing on the body in `-x`
+    /// gives a positive `x` reaction... see `docs/mechanics.md`).
+    pub fn reactions(&self, residual: &[f64]) -> Vec<Vector3<f64>> {
+        self.assembler
+            .layout
+            .reaction_dofs
+            .iter()
+            .map(|d| Vector3::from_fn(|c, _| d[c].iter().map(|&k| residual[k]).sum()))
+            .collect()
+    }
+
+    /// Assemble the residual at a state (for reactions and tests).
+    pub fn residual_at(&mut self, state: &State) -> Result<Assembled, MechanicsError> {
+        let z = self.unknowns_of(state);
+        self.assembler.assemble(
+            self.problem,
+            &z,
+            state.load_factor,
+            false,
+            None,
+            &self.contributions,
+        )
+    }
+
+    fn ctx_call<R>(
+        &mut self,
+        z: &[f64],
+        lambda: f64,
+        f: impl FnOnce(&mut Vec<Box<dyn Contribution>>, &ContributionContext<'_>) -> R,
+    ) -> R {
+        let (u, x) = split_displacement(self.problem, &self.assembler.layout, z);
+        let ctx = ContributionContext {
+            problem: self.problem,
+            layout: &self.assembler.layout,
+            displacement: &u,
+            geometry: &x,
+            load_factor: lambda,
+            tangent: false,
+        };
+        f(&mut self.contributions, &ctx)
+    }
+
+    fn norms(&self, r: &[f64]) -> (f64, f64) {
+        let l = &self.assembler.layout;
+        let (mut su, mut sp) = (0.0, 0.0);
+        for (k, &f) in l.free_index.iter().enumerate() {
+            if f != CONSTRAINED {
+                if k < l.n_u {
+                    su += r[k] * r[k];
+                } else {
+                    sp += r[k] * r[k];
+                }
+            }
+        }
+        (su.sqrt(), sp.sqrt())
+    }
+
+    fn merit(&self, r: &[f64]) -> f64 {
+        let (a, b) = self.norms(r);
+        (a / self.force_scale).powi(2) + (b / self.volume_scale).powi(2)
+    }
+
+    fn converged(&self, r: &[f64]) -> bool {
+        let tol = self.problem.settings.tolerance;
+        let (a, b) = self.norms(r);
+        a <= tol * self.force_scale && b <= tol * self.volume_scale
+    }
+
+    fn factor_and_solve(
+        &mut self,
+        rhs: &mut [f64],
+        timing: &mut SolveReport,
+    ) -> Result<(), MechanicsError> {
+        let t = Instant::now();
+        if self.linear.is_none() {
+            let l = &self.assembler.layout;
+            let signs = if l.pressure == PressureLayout::None {
+                None
+            } else {
+                let mut s = vec![1i8; l.n_free];
+                for (k, &f) in l.free_index.iter().enumerate() {
+                    if f != CONSTRAINED && k >= l.n_u {
+                        s[f as usize] = -1;
+                    }
+                }
+                Some(s)
+            };
+            let ordering = node_block_ordering(self.problem, l)?;
+            let solver = LdltSolver::analyse(
+                &self.assembler.matrix,
+                signs,
+                Some(ordering),
+                self.assembler.threads(),
+            )?;
+            timing.factor_entries = solver.factor_len();
+            self.linear = Some(solver);
+        }
+        let lin = self.linear.as_mut().expect("analysed");
+        lin.factorize(&self.assembler.matrix)?;
+        lin.solve(&self.assembler.matrix, rhs, 4)?;
+        timing.solve_time_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Solve from the undeformed state to load factor 1.
+    pub fn solve(&mut self, observer: &mut Observer<'_>) -> Result<Solution, Box<SolveFailure>> {
+        let n_p = self.assembler.layout.n_p;
+        let start = State::zero(self.problem, n_p);
+        let threads = self.problem.settings.threads;
+        if threads > 0 {
+            match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+                Ok(pool) => pool.install(|| self.solve_from(start, observer)),
+                Err(e) => Err(Box::new(SolveFailure {
+                    error: MechanicsError::InvalidParameter {
+                        name: "threads".into(),
+                        value: threads.to_string(),
+                        reason: format!("cannot build the thread pool: {e}"),
+                    },
+                    last_converged: start,
+                    report: SolveReport::default(),
+                })),
+            }
+        } else {
+            self.solve_from(start, observer)
+        }
+    }
+
+    /// Solve from a converged state `start` (its load factor) to load factor 1.
+    pub fn solve_from(
+        &mut self,
+        start: State,
+        observer: &mut Observer<'_>,
+    ) -> Result<Solution, Box<SolveFailure>> {
+        let t0 = Instant::now();
+        let settings = self.problem.settings.clone();
+        let mut report = SolveReport {
+            free_unknowns: self.assembler.layout.n_free,
+            ..Default::default()
+        };
+        let mut z = self.unknowns_of(&start);
+        let mut lam = start.load_factor;
+        let mut dlam = (1.0 / settings.load_steps as f64).min(settings.max_step);
+        let mut step = 0usize;
+        let prescribed: Vec<(usize, f64)> = self
+            .assembler
+            .layout
+            .prescribed
+            .iter()
+            .map(|(&k, &v)| (k, v))
+            .collect();
+        let mut last_residual: Option<Vec<f64>> = None;
+        let fail =
+            |error: MechanicsError, z: &[f64], lam: f64, report: &mut SolveReport, s: &Self| {
+                report.wall_time_s = t0.elapsed().as_secs_f64();
+                Box::new(SolveFailure {
+                    error,
+                    last_converged: s.state_of(z, lam),
+                    report: report.clone(),
+                })
+            };
+        while lam < 1.0 - 1e-12 {
+            let lam_new = (lam + dlam).min(1.0);
+            let z_old = z.clone();
+            let mut lift = vec![0.0; z.len()];
+            let mut any_lift = false;
+            for &(k, v) in &prescribed {
+                let target = lam_new * v;
+                lift[k] = target - z_old[k];
+                any_lift |= lift[k] != 0.0;
+                z[k] = target;
+            }
+            observer(&SolverEvent::StepStarted {
+                step: step + 1,
+                load_factor: lam_new,
+            });
+            let begin = self.ctx_call(&z_old, lam_new, |cs, ctx| {
+                for c in cs.iter_mut() {
+                    c.begin_step(ctx)?;
+                }
+                Ok::<(), MechanicsError>(())
+            });
+            let outcome = begin.and_then(|_| {
+                self.solve_step(
+                    &mut z,
+                    &z_old,
+                    lam_new,
+                    step + 1,
+                    if any_lift { Some(lift) } else { None },
+                    &mut report,
+                    observer,
+                )
+            });
+            match outcome {
+                Ok((its, augs, residual)) => {
+                    let end = self.ctx_call(&z, lam_new, |cs, ctx| {
+                        for c in cs.iter_mut() {
+                            c.end_step(ctx)?;
+                        }
+                        Ok::<(), MechanicsError>(())
+                    });
+                    if let Err(e) = end {
+                        return Err(fail(e, &z_old, lam, &mut report, self));
+                    }
+                    step += 1;
+                    lam = lam_new;
+                    let sr = StepReport {
+                        step,
+                        load_factor: lam,
+                        iterations: its,
+                        augmentations: augs,
+                    };
+                    observer(&SolverEvent::StepConverged(&sr));
+                    report.steps.push(sr);
+                    last_residual = Some(residual);
+                    if its <= 4 {
+                        dlam = (dlam * 1.5).min(settings.max_step);
+                    }
+                }
+                Err(e) => {
+                    z = z_old;
+                    for c in self.contributions.iter_mut() {
+                        c.reject_step();
+                    }
+                    if let MechanicsError::Interrupted { .. } = e {
+                        return Err(fail(
+                            MechanicsError::Interrupted {
+                                last_converged: lam,
+                            },
+                            &z,
+                            lam,
+                            &mut report,
+                            self,
+                        ));
+                    }
+                    if !e.is_recoverable() {
+                        return Err(fail(e, &z, lam, &mut report, self));
+                    }
+                    report.cutbacks += 1;
+                    observer(&SolverEvent::CutBack {
+                        load_factor: lam_new,
+                        reason: e.to_string(),
+                    });
+                    dlam *= 0.5;
+                    if dlam < settings.min_step {
+                        let err = MechanicsError::StepTooSmall {
+                            min_step: settings.min_step,
+                            attempted: lam + dlam * 2.0,
+                            last_converged: lam,
+                            reason: e.to_string(),
+                        };
+                        return Err(fail(err, &z, lam, &mut report, self));
+                    }
+                }
+            }
+        }
+        let residual = match last_residual {
+            Some(r) => r,
+            None => match self.assembler.assemble(
+                self.problem,
+                &z,
+                lam,
+                false,
+                None,
+                &self.contributions,
+            ) {
+                Ok(a) => a.residual,
+                Err(e) => return Err(fail(e, &z, lam, &mut report, self)),
+            },
+        };
+        report.wall_time_s = t0.elapsed().as_secs_f64();
+        Ok(Solution {
+            state: self.state_of(&z, 1.0f64.min(lam.max(start.load_factor))),
+            report,
+            residual,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn solve_step(
+        &mut self,
+        z: &mut Vec<f64>,
+        z_old: &[f64],
+        lambda: f64,
+        step: usize,
+        lift: Option<Vec<f64>>,
+        report: &mut SolveReport,
+        observer: &mut Observer<'_>,
+    ) -> Result<(usize, usize, Vec<f64>), MechanicsError> {
+        let mut total_its = 0usize;
+        let mut augs = 0usize;
+        let mut lift = lift;
+        loop {
+            let (its, residual) =
+                self.newton(z, z_old, lambda, step, lift.take(), report, observer)?;
+            total_its += its;
+            let again = self.ctx_call(z, lambda, |cs, ctx| {
+                let mut again = false;
+                for c in cs.iter_mut() {
+                    again |= c.augment(ctx)?;
+                }
+                Ok::<bool, MechanicsError>(again)
+            })?;
+            if !again {
+                return Ok((total_its, augs, residual));
+            }
+            augs += 1;
+            if augs > 50 {
+                return Err(MechanicsError::Diverged {
+                    load_factor: lambda,
+                    iterations: total_its,
+                    reason: "augmentations did not settle within 50 passes".into(),
+                });
+            }
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn newton(
+        &mut self,
+        z: &mut Vec<f64>,
+        z_old: &[f64],
+        lambda: f64,
+        step: usize,
+        lift: Option<Vec<f64>>,
+        report: &mut SolveReport,
+        observer: &mut Observer<'_>,
+    ) -> Result<(usize, Vec<f64>), MechanicsError> {
+        let problem = self.problem;
+        let settings = &problem.settings;
+        let mut it = 0usize;
+        let mut energy_norm = 0.0;
+        let mut alpha = 1.0;
+        let mut current: Vec<f64>;
+        let record = |s: &Self, it: usize, r: &[f64], en: f64, a: f64, report: &mut SolveReport| {
+            let (ru, rp) = s.norms(r);
+            let rep = IterationReport {
+                step,
+                iteration: it,
+                load_factor: lambda,
+                residual_displacement: ru,
+                residual_pressure: rp,
+                energy_norm: en,
+                line_search: a,
+            };
+            report.iterations.push(rep.clone());
+            rep
+        };
+        if let Some(lift) = lift {
+            // consistent predictor from the converged state with the prescribed increments
+            let mut z_pred = z_old.to_vec();
+            let t = Instant::now();
+            let a = self.assembler.assemble(
+                problem,
+                &z_pred,
+                lambda,
+                true,
+                Some(&lift),
+                &self.contributions,
+            )?;
+            report.assembly_time_s += t.elapsed().as_secs_f64();
+            let mut rhs: Vec<f64> = self.assembler.free_part(&a.residual);
+            rhs.iter_mut().for_each(|v| *v = -*v);
+            let r0 = rhs.clone();
+            self.factor_and_solve(&mut rhs, report)?;
+            energy_norm = rhs.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
+            self.apply_update(&mut z_pred, &rhs, 1.0);
+            for (k, d) in lift.iter().enumerate() {
+                if *d != 0.0 {
+                    z_pred[k] += d;
+                }
+            }
+            let t = Instant::now();
+            let a = self.assembler.assemble(
+                problem,
+                &z_pred,
+                lambda,
+                false,
+                None,
+                &self.contributions,
+            )?;
+            report.assembly_time_s += t.elapsed().as_secs_f64();
+            *z = z_pred;
+            current = a.residual;
+            it = 1;
+            report.newton_iterations += 1;
+        } else {
+            let t = Instant::now();
+            current = self
+                .assembler
+                .assemble(problem, z, lambda, false, None, &self.contributions)?
+                .residual;
+            report.assembly_time_s += t.elapsed().as_secs_f64();
+        }
+        loop {
+            let rep = record(self, it, &current, energy_norm, alpha, report);
+            observer(&SolverEvent::Iteration(&rep));
+            if self.converged(&current) && it > 0 {
+                return Ok((it, current));
+            }
+            if self.converged(&current) && it == 0 {
+                return Ok((0, current));
+            }
+            if let Some(flag) = &self.interrupt
+                && flag.load(Ordering::Relaxed)
+            {
+                return Err(MechanicsError::Interrupted {
+                    last_converged: f64::NAN,
+                });
+            }
+            if it >= settings.max_iterations {
+                let (ru, rp) = self.norms(&current);
+                return Err(MechanicsError::Diverged {
+                    load_factor: lambda,
+                    iterations: it,
+                    reason: format!(
+                        "residual still {ru:.3e} N / {rp:.3e} m^3 after {it} iterations"
+                    ),
+                });
+            }
+            let t = Instant::now();
+            let a = self
+                .assembler
+                .assemble(problem, z, lambda, true, None, &self.contributions)?;
+            report.assembly_time_s += t.elapsed().as_secs_f64();
+            let mut dz: Vec<f64> = self.assembler.free_part(&a.residual);
+            dz.iter_mut().for_each(|v| *v = -*v);
+            let r0 = dz.clone();
+            self.factor_and_solve(&mut dz, report)?;
+            energy_norm = dz.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
+            let m0 = self.merit(&a.residual);
+            alpha = 1.0;
+            let mut accepted: Option<(Vec<f64>, Vec<f64>)> = None;
+            let mut last_err: Option<MechanicsError> = None;
+            let tries = if settings.line_search { 10 } else { 1 };
+            for _ in 0..tries {
+                let mut z_try = z.clone();
+                self.apply_update(&mut z_try, &dz, alpha);
+                let t = Instant::now();
+                let r = self.assembler.assemble(
+                    problem,
+                    &z_try,
+                    lambda,
+                    false,
+                    None,
+                    &self.contributions,
+                );
+                report.assembly_time_s += t.elapsed().as_secs_f64();
+                match r {
+                    Ok(r) => {
+                        let m = self.merit(&r.residual);
+                        if !settings.line_search || m <= (1.0 - 1e-4 * alpha) * m0 || m0 == 0.0 {
+                            accepted = Some((z_try, r.residual));
+                            break;
+                        }
+                        // accept a tiny increase near convergence (round-off floor)
+                        if m <= m0 * (1.0 + 1e-6) && m0 < (1e3 * settings.tolerance).powi(2) {
+                            accepted = Some((z_try, r.residual));
+                            break;
+                        }
+                    }
+                    Err(e) if e.is_recoverable() => last_err = Some(e),
+                    Err(e) => return Err(e),
+                }
+                alpha *= 0.5;
+            }
+            it += 1;
+            report.newton_iterations += 1;
+            match accepted {
+                Some((zt, r)) => {
+                    *z = zt;
+                    current = r;
+                }
+                None => {
+                    return Err(last_err.unwrap_or(MechanicsError::Diverged {
+                        load_factor: lambda,
+                        iterations: it,
+                        reason: "line search found no decrease of the residual".into(),
+                    }));
+                }
+            }
+        }
+    }
+
+    fn apply_update(&self, z: &mut [f64], dz_free: &[f64], alpha: f64) {
+        for (k, &f) in self.assembler.layout.free_index.iter().enumerate() {
+            if f != CONSTRAINED {
+                z[k] += alpha * dz_free[f as usize];
+            }
+        }
+    }
+
+    /// Norm helper for tests: Euclidean norm of a vector.
+    pub fn norm(v: &[f64]) -> f64 {
+        norm(v)
+    }
+}

@@ -1,0 +1,144 @@
+//! A solved state and what downstream layers ask of it: deformed positions, deformation
+//! gradient, stresses at any material point.
+
+use crate::MechanicsError;
+use crate::kernel::constitutive;
+use crate::problem::Problem;
+use mamma_material::{StrainState, cauchy_from_pk2};
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// The unknowns of a (converged) state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Displacement coefficients, one per mesh dof \[m\] (node values and arc-length derivatives).
+    pub displacement: Vec<Vector3<f64>>,
+    /// Pressure unknowns (mixed formulation) \[Pa\]: per node (Hermite) or per element
+    /// (trilinear); empty for the penalty formulation.
+    pub pressure: Vec<f64>,
+    /// Load factor reached (1 = the full load).
+    pub load_factor: f64,
+}
+
+/// Field values at a material point.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointValues {
+    /// Reference position X \[m\].
+    pub reference: Vector3<f64>,
+    /// Deformed position x \[m\].
+    pub deformed: Vector3<f64>,
+    /// Deformation gradient F = dx/dX.
+    pub f: Matrix3<f64>,
+    /// Volume ratio J = det F.
+    pub j: f64,
+    /// Cauchy stress sigma = J^-1 F S F^T \[Pa\].
+    pub cauchy: Matrix3<f64>,
+    /// Hydrostatic pressure \[Pa\]: the pressure field (mixed) or `-J U'(J)` (penalty); positive in
+    /// compression.
+    pub pressure: f64,
+}
+
+impl State {
+    /// The undeformed state of a problem.
+    pub fn zero(problem: &Problem, n_pressure: usize) -> Self {
+        Self {
+            displacement: vec![Vector3::zeros(); problem.mesh.n_dofs()],
+            pressure: vec![0.0; n_pressure],
+            load_factor: 0.0,
+        }
+    }
+
+    /// Current geometry coefficients `X + u`, one per mesh dof \[m\].
+    pub fn geometry(&self, problem: &Problem) -> Vec<Vector3<f64>> {
+        problem
+            .mesh
+            .geometry()
+            .iter()
+            .zip(&self.displacement)
+            .map(|(x, u)| x + u)
+            .collect()
+    }
+
+    /// Deformed position of the material point `(e, xi)` \[m\].
+    pub fn deformed_point(&self, problem: &Problem, e: usize, xi: [f64; 3]) -> Vector3<f64> {
+        problem.mesh.point(e, xi) + problem.mesh.eval(&self.displacement, e, xi)
+    }
+
+    /// All field values at the material point `(e, xi)`.
+    pub fn evaluate(
+        &self,
+        problem: &Problem,
+        e: usize,
+        xi: [f64; 3],
+    ) -> Result<PointValues, MechanicsError> {
+        let mesh = &problem.mesh;
+        let (x0, j0) = mesh.point_and_jacobian(e, xi);
+        let (u, ju) = mesh.eval_with_jacobian(&self.displacement, e, xi);
+        let inv = j0.try_inverse().ok_or(MechanicsError::InvertedElement {
+            element: e,
+            gauss_point: usize::MAX,
+            det_f: 0.0,
+        })?;
+        let f = Matrix3::identity() + ju * inv;
+        let k = StrainState::from_deformation_gradient(&f).map_err(|_| {
+            MechanicsError::InvertedElement {
+                element: e,
+                gauss_point: usize::MAX,
+                det_f: f.determinant(),
+            }
+        })?;
+        let p = self.pressure_at(problem, e, xi);
+        let (_, s, _) = constitutive(problem.material.as_ref(), problem, &k, p, false);
+        let cauchy = cauchy_from_pk2(&f, &s);
+        let pressure = match problem.penalty() {
+            Some(pen) => -pen.dudj(k.j),
+            None => p,
+        };
+        Ok(PointValues {
+            reference: x0,
+            deformed: x0 + u,
+            f,
+            j: k.j,
+            cauchy,
+            pressure,
+        })
+    }
+
+    /// Interpolated pressure field at `(e, xi)` (0 for the penalty formulation).
+    pub fn pressure_at(&self, problem: &Problem, e: usize, xi: [f64; 3]) -> f64 {
+        if self.pressure.is_empty() {
+            return 0.0;
+        }
+        let mesh = &problem.mesh;
+        if self.pressure.len() == mesh.n_elements()
+            && mesh.kind() == mamma_hermite::ElementKind::Lagrange
+        {
+            return self.pressure[e];
+        }
+        let mut v = [0.0; 8];
+        mamma_hermite::ElementKind::trilinear().values_into(xi, &mut v);
+        mesh.elements()[e]
+            .iter()
+            .zip(v)
+            .map(|(&n, w)| self.pressure[n] * w)
+            .sum()
+    }
+
+    /// Deformed volume over reference volume, `int J dV0 / V0`, with the problem's quadrature.
+    pub fn volume_ratio(&self, problem: &Problem) -> Result<f64, MechanicsError> {
+        let mesh = &problem.mesh;
+        let q = problem.quadrature();
+        let x = self.geometry(problem);
+        let mut v = 0.0;
+        let mut v0 = 0.0;
+        for e in 0..mesh.n_elements() {
+            for (xi, w) in q.points.iter().zip(&q.weights) {
+                let (_, j0) = mesh.point_and_jacobian(e, *xi);
+                let (_, j) = mesh.eval_with_jacobian(&x, e, *xi);
+                v0 += j0.determinant() * w;
+                v += j.determinant() * w;
+            }
+        }
+        Ok(v / v0)
+    }
+}
