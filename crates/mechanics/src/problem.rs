@@ -175,9 +175,16 @@ pub struct SolverSettings {
     /// Gauss points per direction; default 4 for Hermite, 2 for trilinear elements.
     #[serde(default)]
     pub quadrature: Option<usize>,
-    /// Worker threads for assembly and factorisation; 0 = the ambient rayon pool.
+    /// Worker threads for assembly (and factorisation when `parallel_factorization`); 0 = the
+    /// ambient rayon pool.
     #[serde(default)]
     pub threads: usize,
+    /// Run the sparse factorisation on the thread pool too. Faster on large meshes, but faer's
+    /// parallel supernodal updates do not sum in a fixed order, so results then differ between
+    /// thread counts in the last bits (and Newton may stop one round-off step apart). Off by
+    /// default: assembly is always deterministic, and so is the whole solve unless this is set.
+    #[serde(default)]
+    pub parallel_factorization: bool,
 }
 
 impl Default for SolverSettings {
@@ -192,6 +199,7 @@ impl Default for SolverSettings {
             max_step: default_max_step(),
             quadrature: None,
             threads: 0,
+            parallel_factorization: false,
         }
     }
 }

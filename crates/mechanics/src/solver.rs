@@ -369,12 +369,13 @@ impl<'p> Solver<'p> {
                 Some(s)
             };
             let ordering = node_block_ordering(self.problem, l)?;
-            let solver = LdltSolver::analyse(
-                &self.assembler.matrix,
-                signs,
-                Some(ordering),
-                self.assembler.threads(),
-            )?;
+            let threads = if self.problem.settings.parallel_factorization {
+                self.assembler.threads()
+            } else {
+                1
+            };
+            let solver =
+                LdltSolver::analyse(&self.assembler.matrix, signs, Some(ordering), threads)?;
             timing.factor_entries = solver.factor_len();
             self.linear = Some(solver);
         }
