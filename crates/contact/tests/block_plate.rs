@@ -1,0 +1,162 @@
+//! Frictionless plate compressing the seed-sized block: the homogeneous solution.
+use mamma_contact::*;
+use mamma_hermite::{BoxSpec, ElementKind};
+use mamma_material::NeoHookean;
+use mamma_mechanics::*;
+
+fn problem(n: [usize; 3], kind: ElementKind) -> Problem {
+    let mesh = BoxSpec::seed_block(n).build(kind).unwrap();
+    let bcs = vec![
+        BoundaryCondition::Symmetry {
+            faces: "x_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "y_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "z_min".into(),
+            component: None,
+        },
+    ];
+    Problem::new(
+        mesh,
+        Box::new(NeoHookean::new(426.0).unwrap()),
+        Incompressibility::Mixed,
+        bcs,
+        None,
+        vec![],
+        SolverSettings::default(),
+    )
+    .unwrap()
+}
+
+fn plate() -> PlateSpec {
+    PlateSpec {
+        name: "plate".into(),
+        normal: [-1.0, 0.0, 0.0],
+        point: [0.080, 0.06, 0.08],
+        travel: 0.030,
+        size: None,
+        t1: None,
+        friction: 0.0,
+    }
+}
+
+#[test]
+fn frictionless_plate_gives_the_homogeneous_block_solution() {
+    for (n, kind) in [
+        ([1, 1, 1], ElementKind::Hermite),
+        ([2, 2, 2], ElementKind::Hermite),
+        ([2, 2, 2], ElementKind::Lagrange),
+    ] {
+        let p = problem(n, kind);
+        // a penetration tolerance of 1e-8 m: the stretches are then exact to ~1e-7
+        let settings = ContactSettings {
+            surfaces: vec!["x_max".into()],
+            tolerance: 1e-8,
+            ..Default::default()
+        };
+        let contact = ContactSet::new(&p, &[plate()], &settings).unwrap();
+        let eps = contact.normal_penalty();
+        let mut solver = Solver::new(&p, vec![Box::new(contact)]).unwrap();
+        let sol = match solver.solve(&mut |_| {}) {
+            Ok(s) => s,
+            Err(f) => panic!("{:?} {n:?}: {}", kind, f.error),
+        };
+        let lx = 0.625f64;
+        let ly = 1.0 / lx.sqrt();
+        let mut worst: f64 = 0.0;
+        for e in 0..p.mesh.n_elements() {
+            for xi in [[0.1, 0.2, 0.3], [0.5, 0.5, 0.5], [1.0, 1.0, 1.0]] {
+                let f = sol.state.evaluate(&p, e, xi).unwrap().f;
+                let ex = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(lx, ly, ly));
+                worst = worst.max((f - ex).abs().max());
+            }
+        }
+        // the plate report at the converged state
+        let u = sol.state.displacement.clone();
+        let x = sol.state.geometry(&p);
+        let layout = DofLayout::new(&p).unwrap();
+        let ctx = ContributionContext {
+            problem: &p,
+            layout: &layout,
+            displacement: &u,
+            geometry: &x,
+            load_factor: 1.0,
+            tangent: false,
+        };
+        let rep = &solver.contributions()[0].report(&ctx);
+        let force = rep[0]["normal_force"].as_f64().unwrap();
+        let pen = rep[0]["max_penetration"].as_f64().unwrap();
+        let exact = 2.0 * 426.0 * (lx.powi(-2) - lx) * 0.120 * 0.160;
+        let rel = (force - exact) / exact;
+        let augs: usize = sol.report.steps.iter().map(|s| s.augmentations).sum();
+        println!(
+            "{kind:?} {n:?}: penalty {eps:.3e} Pa/m, {} steps, {} iterations, {augs} augmentations; max |F - F_exact| {worst:.2e}; plate force {force:.5} N (exact {exact:.5}, rel {rel:.2e}); max penetration {:.2e} m",
+            sol.report.steps.len(),
+            sol.report.newton_iterations,
+            pen
+        );
+        assert!(worst < 1e-6, "stretch error {worst}");
+        assert!(rel.abs() < 1e-3, "force error {rel}");
+        assert!(pen <= 1e-8);
+    }
+}
+
+#[test]
+fn plate_that_never_reaches_adds_nothing_and_plate_inside_is_an_error() {
+    let p = problem([1, 1, 1], ElementKind::Hermite);
+    let settings = ContactSettings {
+        surfaces: vec!["x_max".into()],
+        ..Default::default()
+    };
+    // inside
+    let mut inside = plate();
+    inside.point = [0.07, 0.06, 0.08];
+    let err = ContactSet::new(&p, &[inside], &settings).unwrap_err();
+    println!("{err}");
+    assert!(matches!(err, ContactError::StartsInside { .. }));
+    // far away: moves 10 mm towards a body 50 mm away
+    let mut far = plate();
+    far.point = [0.13, 0.06, 0.08];
+    far.travel = 0.01;
+    let contact = ContactSet::new(&p, &[far], &settings).unwrap();
+    let u = vec![nalgebra::Vector3::zeros(); p.mesh.n_dofs()];
+    let x = p.mesh.geometry().to_vec();
+    let layout = DofLayout::new(&p).unwrap();
+    let ctx = ContributionContext {
+        problem: &p,
+        layout: &layout,
+        displacement: &u,
+        geometry: &x,
+        load_factor: 1.0,
+        tangent: true,
+    };
+    let mut sink = ElementSink::default();
+    let e = contact.assemble(&ctx, &mut sink).unwrap();
+    assert_eq!(e, 0.0);
+    assert!(
+        sink.entries.is_empty(),
+        "a plate that never reaches adds no entries"
+    );
+    // crossing plates
+    let a = plate();
+    let mut b = plate();
+    b.name = "b".into();
+    b.normal = [1.0, 0.0, 0.0];
+    b.point = [0.0, 0.06, 0.08];
+    b.travel = 0.06;
+    let err = ContactSet::new(
+        &p,
+        &[a, b],
+        &ContactSettings {
+            surfaces: vec!["x_max".into(), "x_min".into()],
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    println!("{err}");
+    assert!(matches!(err, ContactError::PlatesCross { .. }));
+}
