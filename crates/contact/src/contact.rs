@@ -71,6 +71,18 @@ pub struct ContactSettings {
     /// Gauss points per direction on each skin face. Default 4.
     #[serde(default = "default_points")]
     pub points: usize,
+    /// Augment at every load step (needed for friction, whose history depends on the path);
+    /// otherwise only the last step is augmented, since the frictionless end state does not
+    /// depend on intermediate multipliers. Default false (frictional plates always augment).
+    #[serde(default)]
+    pub augment_every_step: bool,
+    /// Largest number of augmentations per load step. Default 30.
+    #[serde(default = "default_max_aug")]
+    pub max_augmentations: usize,
+}
+
+fn default_max_aug() -> usize {
+    30
 }
 
 fn one() -> f64 {
@@ -86,6 +98,8 @@ impl Default for ContactSettings {
             tangential_ratio: 1.0,
             tolerance: default_tolerance(),
             points: default_points(),
+            augment_every_step: false,
+            max_augmentations: default_max_aug(),
         }
     }
 }
@@ -119,8 +133,11 @@ pub struct PlateReport {
     pub tangential_force: f64,
     /// Deformed skin area in contact \[m^2\].
     pub contact_area: f64,
-    /// Largest penetration \[m\] (0 when separated).
+    /// Largest penetration at a contact point \[m\] (0 when separated).
     pub max_penetration: f64,
+    /// Whether the augmentation brought the penetration below the tolerance (false when it
+    /// stalled above it, see [`ContactSettings::tolerance`]).
+    pub tolerance_met: bool,
     /// Number of contact points in contact.
     pub active_points: usize,
     /// Plate centre at the state \[m\].
@@ -154,6 +171,12 @@ pub struct ContactSet {
     eps_t: f64,
     tolerance: f64,
     npts: usize,
+    every_step: bool,
+    max_augmentations: usize,
+    /// Augmentations in the current step and the worst penetration after each.
+    passes: Vec<f64>,
+    /// Whether the last accepted state met the penetration tolerance.
+    met: bool,
     depth: f64,
     state: Vec<PlateState>,
     saved: Vec<PlateState>,
@@ -202,7 +225,8 @@ impl ContactSet {
         if settings.points == 0 || settings.points > 16 {
             return Err(bad("points", "must be between 1 and 16"));
         }
-        let plates: Vec<Plate> = plates.iter().map(Plate::new).collect::<Result<_, _>>()?;
+        let specs = plates;
+        let mut plates: Vec<Plate> = specs.iter().map(Plate::new).collect::<Result<_, _>>()?;
         let mesh = &problem.mesh;
         let mut faces = Vec::new();
         for s in &settings.surfaces {
@@ -260,6 +284,23 @@ impl ContactSet {
         );
         let depth = 2.0 * (hi - lo).norm();
         let npts = settings.points * settings.points;
+        // plates that start touching: shift to the closest contact point
+        for (p, spec) in plates.iter_mut().zip(specs) {
+            if spec.start_touching {
+                let mut min_gap = f64::INFINITY;
+                for bf in &faces {
+                    for xi in &quad[bf.face.index()].points {
+                        let x = mesh.point(bf.element, *xi);
+                        if p.covers(&x, 0.0) {
+                            min_gap = min_gap.min(p.gap(&x, 0.0));
+                        }
+                    }
+                }
+                if min_gap.is_finite() {
+                    p.shift_start(min_gap);
+                }
+            }
+        }
         let state: Vec<PlateState> = plates
             .iter()
             .map(|_| PlateState {
@@ -277,6 +318,10 @@ impl ContactSet {
             eps_t,
             tolerance: settings.tolerance,
             npts,
+            every_step: settings.augment_every_step,
+            max_augmentations: settings.max_augmentations,
+            passes: Vec::new(),
+            met: true,
             depth,
             saved: state.clone(),
             state,
@@ -509,6 +554,7 @@ impl ContactSet {
                 tangential_force: t_force,
                 contact_area: area,
                 max_penetration: pen,
+                tolerance_met: self.met,
                 active_points: active,
                 position: [pos.x, pos.y, pos.z],
             });
@@ -551,6 +597,7 @@ impl Contribution for ContactSet {
 
     fn begin_step(&mut self, ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
         self.saved = self.state.clone();
+        self.passes.clear();
         // friction history starts at the first converged state
         if self.plates.iter().any(|p| p.friction > 0.0) {
             let mesh = &ctx.problem.mesh;
@@ -585,6 +632,10 @@ impl Contribution for ContactSet {
         let mesh = &problem.mesh;
         let nf = mesh.n_element_functions();
         let lambda = ctx.load_factor;
+        let frictional = self.plates.iter().any(|p| p.friction > 0.0);
+        if !(self.every_step || frictional || lambda >= 1.0 - 1e-12) {
+            return Ok(false);
+        }
         let mut worst = 0.0f64;
         let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
         let mut updated = Vec::with_capacity(self.plates.len());
@@ -614,15 +665,25 @@ impl Contribution for ContactSet {
             }
             updated.push(new);
         }
-        // Keep the multipliers the equilibrium was computed with when the penetration is within
-        // the tolerance, so that reported forces equal the equilibrium tractions.
-        if worst > self.tolerance {
+        if std::env::var("MAMMA_DEBUG_UZAWA").is_ok() {
+            eprintln!("uzawa: lambda {lambda:.4} worst penetration {worst:.3e}");
+        }
+        // Stop when the penetration is within the tolerance; also when augmentation has stalled
+        // (less than 30 % reduction per pass: what is left is the part of the point-wise
+        // penetration no displacement of the discrete surface can remove, e.g. on a face only
+        // partly in contact) or after the pass limit; the report then says the tolerance was not
+        // met. The multipliers the equilibrium was computed with are kept, so that reported forces
+        // equal the equilibrium tractions.
+        let stalled = self.passes.last().is_some_and(|&prev| worst > 0.7 * prev);
+        self.passes.push(worst);
+        if worst <= self.tolerance || stalled || self.passes.len() > self.max_augmentations {
+            self.met = worst <= self.tolerance;
+            Ok(false)
+        } else {
             for (st, new) in self.state.iter_mut().zip(updated) {
                 st.multipliers = new;
             }
             Ok(true)
-        } else {
-            Ok(false)
         }
     }
 
@@ -681,6 +742,7 @@ impl Contribution for ContactSet {
 
     fn reject_step(&mut self) {
         self.state = self.saved.clone();
+        self.passes.clear();
     }
 
     fn report(&self, ctx: &ContributionContext<'_>) -> serde_json::Value {

@@ -27,8 +27,18 @@ pub struct PlateSpec {
     pub normal: [f64; 3],
     /// A point of the plate surface at load factor 0, the centre of the rectangle \[m\].
     pub point: [f64; 3],
-    /// Distance the plate moves along its normal between load factors 0 and 1 \[m\].
+    /// Distance the plate moves along its normal between load factors 0 and 1 \[m\]; with `to`,
+    /// leave it out (or 0).
+    #[serde(default)]
     pub travel: f64,
+    /// A point of the plate surface at load factor 1 \[m\] (alternative to `travel`: the travel
+    /// is `n . (to - start)`).
+    #[serde(default)]
+    pub to: Option<[f64; 3]>,
+    /// Move the starting position along the normal so that the plate just touches the body
+    /// (the closest contact point has gap 0). Default false.
+    #[serde(default)]
+    pub start_touching: bool,
     /// Half-sizes of the rectangle along `t1`, `t2` \[m\]; omitted = unbounded.
     #[serde(default)]
     pub size: Option<[f64; 2]>,
@@ -59,9 +69,20 @@ pub struct Plate {
     pub half_size: [f64; 2],
     /// Friction coefficient.
     pub friction: f64,
+    /// The final plane point when given by `to`.
+    pub final_point: Option<Vector3<f64>>,
 }
 
 impl Plate {
+    /// Move the starting plane by `shift` along the normal, keeping the final position when it
+    /// was given by `to`.
+    pub fn shift_start(&mut self, shift: f64) {
+        self.point += self.n * shift;
+        if let Some(to) = self.final_point {
+            self.travel = self.n.dot(&(to - self.point));
+        }
+    }
+
     /// Validate a specification.
     pub fn new(spec: &PlateSpec) -> Result<Self, ContactError> {
         let bad = |field: &'static str, reason: &'static str| ContactError::InvalidPlate {
@@ -79,6 +100,14 @@ impl Plate {
         }
         if !spec.travel.is_finite() {
             return Err(bad("travel", "must be finite"));
+        }
+        if let Some(to) = spec.to {
+            if !to.iter().all(|v| v.is_finite()) {
+                return Err(bad("to", "must be finite"));
+            }
+            if spec.travel != 0.0 {
+                return Err(bad("travel", "give either `travel` or `to`, not both"));
+            }
         }
         if !(spec.friction.is_finite() && spec.friction >= 0.0) {
             return Err(bad("friction", "must be finite and >= 0"));
@@ -111,13 +140,19 @@ impl Plate {
             }
         };
         let t2 = n.cross(&t1);
+        let point = Vector3::from(spec.point);
+        let travel = match spec.to {
+            Some(to) => n.dot(&(Vector3::from(to) - point)),
+            None => spec.travel,
+        };
         Ok(Self {
             name: spec.name.clone(),
             n,
             t1,
             t2,
-            point: Vector3::from(spec.point),
-            travel: spec.travel,
+            point,
+            travel,
+            final_point: spec.to.map(Vector3::from),
             half_size,
             friction: spec.friction,
         })

@@ -41,6 +41,8 @@ fn plate() -> PlateSpec {
         size: None,
         t1: None,
         friction: 0.0,
+        to: None,
+        start_touching: false,
     }
 }
 

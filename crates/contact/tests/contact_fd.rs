@@ -7,6 +7,14 @@ use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 use nalgebra::Vector3;
 
+/// Energy, global residual, global tangent and the touched unknowns with their weights.
+type Evaluated = (
+    f64,
+    Vec<f64>,
+    Option<nalgebra::DMatrix<f64>>,
+    Vec<(usize, f64)>,
+);
+
 fn setup(friction: f64) -> (Problem, ContactSet) {
     let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
         .build(ElementKind::Hermite)
@@ -35,22 +43,14 @@ fn setup(friction: f64) -> (Problem, ContactSet) {
         size: None,
         t1: None,
         friction,
+        to: None,
+        start_touching: false,
     };
     let c = ContactSet::new(&p, &[plate], &ContactSettings::default()).unwrap();
     (p, c)
 }
 
-fn eval(
-    p: &Problem,
-    c: &ContactSet,
-    u: &[Vector3<f64>],
-    tangent: bool,
-) -> (
-    f64,
-    Vec<f64>,
-    Option<nalgebra::DMatrix<f64>>,
-    Vec<(usize, f64)>,
-) {
+fn eval(p: &Problem, c: &ContactSet, u: &[Vector3<f64>], tangent: bool) -> Evaluated {
     // global residual over displacement unknowns by scattering the element entries
     let layout = DofLayout::new(p).unwrap();
     let x: Vec<Vector3<f64>> = p
@@ -97,7 +97,18 @@ fn eval(
             }
         }
     }
-    touched.sort_by(|a, b| a.0.cmp(&b.0));
+    for (unknowns, re, ke) in &sink.global {
+        for (a, &ga) in unknowns.iter().enumerate() {
+            r[ga] += re[a];
+            touched.push((ga, 1.0));
+            if let (Some(k), Some(ke)) = (k.as_mut(), ke.as_ref()) {
+                for (b, &gb) in unknowns.iter().enumerate() {
+                    k[(ga, gb)] += ke[(a, b)];
+                }
+            }
+        }
+    }
+    touched.sort_by_key(|a| a.0);
     touched.dedup_by_key(|a| a.0);
     (e, r, k, touched)
 }

@@ -61,6 +61,14 @@ fn tri(i: usize, j: usize) -> usize {
 impl Assembler {
     /// Build the numbering, the pattern, the scatter maps and the dead loads.
     pub fn new(problem: &Problem) -> Result<Self, MechanicsError> {
+        Self::with_contributions(problem, &[])
+    }
+
+    /// As [`Assembler::new`], with the extra couplings the contributions declare.
+    pub fn with_contributions(
+        problem: &Problem,
+        contributions: &[Box<dyn Contribution>],
+    ) -> Result<Self, MechanicsError> {
         let layout = DofLayout::new(problem)?;
         let tables = KernelTables::new(problem, layout.p_per_element);
         let mesh = &problem.mesh;
@@ -88,6 +96,23 @@ impl Assembler {
                 for c in cols.iter_mut() {
                     c.sort_unstable();
                     c.dedup();
+                }
+            }
+        }
+        for c in contributions {
+            for group in c.coupling_groups(problem) {
+                let free: Vec<u32> = group
+                    .iter()
+                    .flat_map(|&g| (0..3).map(move |k| 3 * g + k))
+                    .map(|k| layout.free_index[k])
+                    .filter(|&f| f != CONSTRAINED)
+                    .collect();
+                for &a in &free {
+                    for &b in &free {
+                        if a >= b {
+                            cols[b as usize].push(a);
+                        }
+                    }
                 }
             }
         }
@@ -258,6 +283,48 @@ impl Assembler {
                         lift,
                         &mut residual,
                     );
+                }
+                for (unknowns, r, k) in sink.global {
+                    if r.len() != unknowns.len()
+                        || k.as_ref().is_some_and(|k| k.nrows() != unknowns.len())
+                    {
+                        return Err(MechanicsError::Contribution(format!(
+                            "{}: global contribution of inconsistent size",
+                            c.name()
+                        )));
+                    }
+                    for (a, &ka) in unknowns.iter().enumerate() {
+                        residual[ka] += r[a];
+                    }
+                    let Some(k) = k else { continue };
+                    for (a, &ka) in unknowns.iter().enumerate() {
+                        let fa = layout.free_index[ka];
+                        for (b, &kb) in unknowns.iter().enumerate() {
+                            let fb = layout.free_index[kb];
+                            if fa == CONSTRAINED {
+                                break;
+                            }
+                            if fb == CONSTRAINED {
+                                if let Some(lift) = lift
+                                    && lift[kb] != 0.0
+                                {
+                                    residual[ka] += k[(a, b)] * lift[kb];
+                                }
+                                continue;
+                            }
+                            if fa >= fb {
+                                let p = self.matrix.position(fa as usize, fb as usize).ok_or_else(
+                                    || {
+                                        MechanicsError::Contribution(format!(
+                                            "{}: coupling outside the declared groups",
+                                            c.name()
+                                        ))
+                                    },
+                                )?;
+                                self.matrix.values[p] += k[(a, b)];
+                            }
+                        }
+                    }
                 }
             }
         }

@@ -32,12 +32,19 @@ pub struct ContributionContext<'a> {
     pub tangent: bool,
 }
 
-/// Collects element-local contributions.
+/// A contribution over explicit global unknowns: `(unknowns, residual, tangent)`.
+pub type GlobalEntry = (Vec<usize>, Vec<f64>, Option<DMatrix<f64>>);
+
+/// Collects contributions: element-local ones, and ones over explicit lists of global
+/// displacement unknowns (for terms coupling several elements, declared beforehand through
+/// [`Contribution::coupling_groups`] so that the sparsity pattern holds them).
 #[derive(Default, Debug)]
 pub struct ElementSink {
     /// `(element, residual, tangent)`; the residual has `3 * functions` entries, the tangent (when
     /// requested) is square of that size.
     pub entries: Vec<(usize, Vec<f64>, Option<DMatrix<f64>>)>,
+    /// `(unknowns, residual, tangent)` in global unknown numbering (`3 * dof + component`).
+    pub global: Vec<GlobalEntry>,
 }
 
 impl ElementSink {
@@ -45,12 +52,28 @@ impl ElementSink {
     pub fn add(&mut self, e: usize, residual: Vec<f64>, tangent: Option<DMatrix<f64>>) {
         self.entries.push((e, residual, tangent));
     }
+
+    /// Add a residual (and tangent) over explicit global displacement unknowns.
+    pub fn add_global(
+        &mut self,
+        unknowns: Vec<usize>,
+        residual: Vec<f64>,
+        tangent: Option<DMatrix<f64>>,
+    ) {
+        self.global.push((unknowns, residual, tangent));
+    }
 }
 
 /// A term added to the virtual work (contact with rigid plates, ...).
 pub trait Contribution: Send + Sync {
     /// A short name for reports.
     fn name(&self) -> String;
+
+    /// Groups of mesh dofs whose displacement unknowns this contribution couples across elements
+    /// (all pairs within a group enter the sparsity pattern). Default none.
+    fn coupling_groups(&self, _problem: &Problem) -> Vec<Vec<usize>> {
+        Vec::new()
+    }
 
     /// Add this term's residual (and tangent when `ctx.tangent`) for the state in `ctx`; return
     /// its energy (or 0 if it has none) \[J\]. Must be a pure function of `ctx` and the

@@ -129,6 +129,9 @@ pub enum TangentKind {
 fn default_tolerance() -> f64 {
     1e-10
 }
+fn default_stall() -> f64 {
+    1e-6
+}
 fn default_max_iterations() -> usize {
     25
 }
@@ -154,6 +157,12 @@ pub struct SolverSettings {
     /// \[m^3\]. Default 1e-10.
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
+    /// Stagnation tolerance: when the iterates stop making progress (the displacement residual
+    /// has not halved over the last three iterations, typically a contact point sitting on the
+    /// kink between touching and separating), the step is accepted if the residuals are below
+    /// `stall_tolerance` times the scales. Default 1e-6 (0 disables).
+    #[serde(default = "default_stall")]
+    pub stall_tolerance: f64,
     /// Newton iterations per load step before a cut-back. Default 25.
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
@@ -191,6 +200,7 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             tolerance: default_tolerance(),
+            stall_tolerance: default_stall(),
             max_iterations: default_max_iterations(),
             line_search: true,
             tangent: TangentKind::Analytic,
@@ -216,6 +226,16 @@ impl SolverSettings {
                 "tolerance",
                 self.tolerance.to_string(),
                 "must be in (0, 1)",
+            ));
+        }
+        if !(self.stall_tolerance.is_finite()
+            && self.stall_tolerance >= 0.0
+            && self.stall_tolerance < 1.0)
+        {
+            return Err(bad(
+                "stall_tolerance",
+                self.stall_tolerance.to_string(),
+                "must be in [0, 1)",
             ));
         }
         if self.max_iterations == 0 {

@@ -72,6 +72,8 @@ pub struct SolveReport {
     pub cutbacks: usize,
     /// Newton iterations in total (including rejected steps).
     pub newton_iterations: usize,
+    /// Steps accepted on the stagnation criterion instead of the full tolerance.
+    pub stagnated_steps: usize,
     /// Free unknowns.
     pub free_unknowns: usize,
     /// Entries of the `LDL^T` factor.
@@ -213,7 +215,7 @@ impl<'p> Solver<'p> {
         problem: &'p Problem,
         contributions: Vec<Box<dyn Contribution>>,
     ) -> Result<Self, MechanicsError> {
-        let assembler = Assembler::new(problem)?;
+        let assembler = Assembler::with_contributions(problem, &contributions)?;
         let v0 = problem.mesh.volume(problem.quadrature());
         let force_scale = problem.material.shear_modulus() * v0.powf(2.0 / 3.0);
         Ok(Self {
@@ -614,6 +616,7 @@ impl<'p> Solver<'p> {
         let mut it = 0usize;
         let mut energy_norm = 0.0;
         let mut alpha = 1.0;
+        let mut nonmonotone = 0usize;
         let mut current: Vec<f64>;
         let record = |s: &Self, it: usize, r: &[f64], en: f64, a: f64, report: &mut SolveReport| {
             let (ru, rp) = s.norms(r);
@@ -675,14 +678,35 @@ impl<'p> Solver<'p> {
                 .residual;
             report.assembly_time_s += t.elapsed().as_secs_f64();
         }
+        let debug = std::env::var("MAMMA_DEBUG_NEWTON").is_ok();
+        let mut history: Vec<f64> = Vec::new();
         loop {
             let rep = record(self, it, &current, energy_norm, alpha, report);
+            if debug {
+                eprintln!(
+                    "newton: lambda {lambda:.5} it {it} |R_u| {:.3e} |R_p| {:.3e} alpha {alpha:.3} energy {energy_norm:.3e}",
+                    rep.residual_displacement, rep.residual_pressure
+                );
+            }
             observer(&SolverEvent::Iteration(&rep));
             if self.converged(&current) && it > 0 {
                 return Ok((it, current));
             }
             if self.converged(&current) && it == 0 {
                 return Ok((0, current));
+            }
+            // stagnation: no halving of |R_u| over the last three iterations, residual small
+            let (ru, rp) = self.norms(&current);
+            history.push(ru);
+            let st = settings.stall_tolerance;
+            if st > 0.0
+                && history.len() >= 4
+                && ru > 0.5 * history[history.len() - 4]
+                && ru <= st * self.force_scale
+                && rp <= st * self.volume_scale
+            {
+                report.stagnated_steps += 1;
+                return Ok((it, current));
             }
             if let Some(flag) = &self.interrupt
                 && flag.load(Ordering::Relaxed)
@@ -714,8 +738,12 @@ impl<'p> Solver<'p> {
             let m0 = self.merit(&a.residual);
             alpha = 1.0;
             let mut accepted: Option<(Vec<f64>, Vec<f64>)> = None;
+            // the best trial so far (smallest merit), used when no trial decreases the merit:
+            // contact activity changes make the residual non-smooth, and a monotone line search
+            // then stalls at a kink although the full step is good
+            let mut best: Option<(f64, f64, Vec<f64>, Vec<f64>)> = None;
             let mut last_err: Option<MechanicsError> = None;
-            let tries = if settings.line_search { 10 } else { 1 };
+            let tries = if settings.line_search { 6 } else { 1 };
             for _ in 0..tries {
                 let mut z_try = z.clone();
                 self.apply_update(&mut z_try, &dz, alpha);
@@ -736,16 +764,25 @@ impl<'p> Solver<'p> {
                             accepted = Some((z_try, r.residual));
                             break;
                         }
-                        // accept a tiny increase near convergence (round-off floor)
-                        if m <= m0 * (1.0 + 1e-6) && m0 < (1e3 * settings.tolerance).powi(2) {
-                            accepted = Some((z_try, r.residual));
-                            break;
+                        if best.as_ref().is_none_or(|b| m < b.0) {
+                            best = Some((m, alpha, z_try, r.residual));
                         }
                     }
                     Err(e) if e.is_recoverable() => last_err = Some(e),
                     Err(e) => return Err(e),
                 }
                 alpha *= 0.5;
+            }
+            if accepted.is_none()
+                && let Some((m, a, zt, r)) = best
+                && m.is_finite()
+                && m <= 1e2 * m0
+            {
+                nonmonotone += 1;
+                if nonmonotone <= 3 {
+                    alpha = a;
+                    accepted = Some((zt, r));
+                }
             }
             it += 1;
             report.newton_iterations += 1;

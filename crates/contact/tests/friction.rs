@@ -1,0 +1,153 @@
+//! A block (80 x 120 x 160 mm, quarter in y and z) compressed by 20 % between two rough plates
+//! (no symmetry constraint on the contact faces)
+//! bulges instead of sliding: with friction the contact-face points stay put within the stick
+//! tolerance while the mid-plane bulges; with mu = 0 they slide. The plate force rises with mu.
+use mamma_contact::*;
+use mamma_hermite::{BoxSpec, ElementKind};
+use mamma_material::NeoHookean;
+use mamma_mechanics::*;
+use nalgebra::Vector3;
+
+struct Outcome {
+    force: f64,
+    face_slip: f64,
+    mid_bulge: f64,
+    face_bulge: f64,
+}
+
+fn compress(mu: f64) -> Outcome {
+    let mesh = BoxSpec::seed_block([2, 2, 2])
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let bcs = vec![
+        BoundaryCondition::Symmetry {
+            faces: "y_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "z_min".into(),
+            component: None,
+        },
+    ];
+    let p = Problem::new(
+        mesh,
+        Box::new(NeoHookean::new(426.0).unwrap()),
+        Incompressibility::Mixed,
+        bcs,
+        None,
+        vec![],
+        SolverSettings {
+            load_steps: 8,
+            max_iterations: 60,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let plate = |name: &str, nx: f64, x: f64| PlateSpec {
+        name: name.into(),
+        normal: [nx, 0.0, 0.0],
+        point: [x, 0.06, 0.08],
+        travel: 0.008,
+        to: None,
+        start_touching: false,
+        size: None,
+        t1: None,
+        friction: mu,
+    };
+    let settings = ContactSettings {
+        surfaces: vec!["x_min".into(), "x_max".into()],
+        ..Default::default()
+    };
+    let c = ContactSet::new(
+        &p,
+        &[plate("left", 1.0, 0.0), plate("right", -1.0, 0.080)],
+        &settings,
+    )
+    .unwrap();
+    let mut solver = Solver::new(&p, vec![Box::new(c)]).unwrap();
+    let sol = match solver.solve(&mut |_| {}) {
+        Ok(s) => s,
+        Err(f) => panic!("mu = {mu}: {}", f.error),
+    };
+    let u = sol.state.displacement.clone();
+    let x = sol.state.geometry(&p);
+    let layout = DofLayout::new(&p).unwrap();
+    let ctx = ContributionContext {
+        problem: &p,
+        layout: &layout,
+        displacement: &u,
+        geometry: &x,
+        load_factor: 1.0,
+        tangent: false,
+    };
+    let rep = solver.contributions()[0].report(&ctx);
+    let force = rep[1]["normal_force"].as_f64().unwrap();
+    // tangential motion of points of the right contact face, and the lateral bulge
+    let mut face_slip: f64 = 0.0;
+    let mut face_bulge: f64 = 0.0;
+    let mut mid_bulge: f64 = 0.0;
+    for e in 0..p.mesh.n_elements() {
+        for xi in [
+            [1.0, 0.3, 0.6],
+            [1.0, 1.0, 1.0],
+            [1.0, 0.8, 0.2],
+            [0.0, 1.0, 1.0],
+            [0.0, 0.5, 0.5],
+        ] {
+            let pv = sol.state.evaluate(&p, e, xi).unwrap();
+            let d = pv.deformed - pv.reference;
+            if (pv.reference.x - 0.08).abs() < 1e-12 {
+                face_slip = face_slip.max(Vector3::new(0.0, d.y, d.z).norm());
+            }
+            if (pv.reference.y - 0.12).abs() < 1e-12 && (pv.reference.x - 0.08).abs() < 1e-12 {
+                face_bulge = face_bulge.max(d.y);
+            }
+            if (pv.reference.y - 0.12).abs() < 1e-12 && (pv.reference.x - 0.04).abs() < 1e-12 {
+                mid_bulge = mid_bulge.max(d.y);
+            }
+        }
+    }
+    println!(
+        "mu = {mu}: plate force {force:.4} N, max tangential motion of contact-face points {:.4} mm, lateral bulge at the face {:.3} mm, at the mid-plane {:.3} mm ({} steps, {} iterations)",
+        face_slip * 1e3,
+        face_bulge * 1e3,
+        mid_bulge * 1e3,
+        sol.report.steps.len(),
+        sol.report.newton_iterations
+    );
+    Outcome {
+        force,
+        face_slip,
+        mid_bulge,
+        face_bulge,
+    }
+}
+
+#[test]
+fn rough_plates_make_the_block_bulge_and_raise_the_force() {
+    // mu = 1 (full stick) does not converge yet: slip is linearised with a symmetrised tangent
+    // (linear convergence); see the contact issue's note. mu = 0.3 shows the mechanism.
+    let free = compress(0.0);
+    let rough = compress(0.3);
+    // frictionless: homogeneous, the faces slide by the full lateral expansion
+    let l: f64 = 1.0 - 0.016 / 0.080;
+    let exact = 2.0 * 426.0 * (l.powi(-2) - l) * 0.120 * 0.160;
+    assert!(
+        (free.force - exact).abs() / exact < 1e-3,
+        "{} vs {exact}",
+        free.force
+    );
+    let k = 1.0 / l.sqrt() - 1.0;
+    let lateral = ((0.120 * k).powi(2) + (0.160 * k).powi(2)).sqrt();
+    assert!((free.face_slip - lateral).abs() < 1e-4 * lateral.max(1.0));
+    assert!((free.mid_bulge - free.face_bulge).abs() < 1e-6);
+    // rough: the faces slide much less and the middle bulges (barrelling)
+    assert!(
+        rough.face_slip < 0.5 * free.face_slip,
+        "slip {}",
+        rough.face_slip
+    );
+    assert!(rough.mid_bulge > 2.0 * rough.face_bulge);
+    // force rises with mu
+    assert!(free.force < rough.force);
+}
