@@ -1,63 +1,302 @@
 //! `mamma`: the command-line interface of the mamma breast-biomechanics toolkit.
 //!
-//! A thin layer that composes the library crates. Each subcommand documents itself (`--help`).
+//! A thin layer over [`mamma_cli`]: it parses the command line and prints results; every
+//! command is a library function.
 
 use clap::{Parser, Subcommand};
-use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec, VolumeQuadrature};
+use mamma_cli::demo::{DemoOptions, demo};
+use mamma_cli::run::{CliError, RunOptions, run};
+use mamma_cli::tools::{self, LocateView, parse_vec3};
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Breast biomechanics: mammographic compression and tumour tracking with tricubic Hermite
-/// finite elasticity.
+/// Breast biomechanics: simulate mammographic compression of a (phantom) breast with tricubic
+/// Hermite finite elasticity, render the mammograms, and locate a tumour seen in two views.
+///
+/// Start with `mamma demo`. Units are SI (metres, pascals) everywhere.
 #[derive(Parser, Debug)]
-#[command(name = "mamma", version, about, long_about = None)]
+#[command(name = "mamma", version, about, long_about)]
 struct Cli {
+    /// No progress bars.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true, default_value_t = 0)]
+    threads: usize,
     #[command(subcommand)]
     command: Command,
 }
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run the demonstration on the built-in phantom (80 x 120 x 160 mm half-ellipsoid).
+    /// Solve a scene file and write summary.json, state.json and VTU files for ParaView.
     ///
-    /// Today this meshes the phantom at four levels and reports volume error, skin accuracy and
-    /// element quality; compression, mammograms and localisation join as their layers land.
-    Demo,
-}
-
-fn demo() -> Result<(), String> {
-    let q = VolumeQuadrature::gauss(5).map_err(|e| e.to_string())?;
-    println!("mamma demo: the built-in phantom (quarter model, tricubic Hermite)");
-    println!("level  elements   dofs  volume error  min det J    min scaled J");
-    for level in 1..=4 {
-        let spec = PhantomSpec::level(PhantomPart::Quarter, level);
-        let mesh = spec
-            .build(ElementKind::Hermite)
-            .map_err(|e| e.to_string())?;
-        let v = mesh.volume(&q);
-        let exact = spec.exact_volume();
-        let r = mesh.check_orientation(&q).map_err(|e| e.to_string())?;
-        println!(
-            "{level:5} {:9} {:6}  {:+.3e}   {:.3e}   {:.3}",
-            mesh.n_elements(),
-            mesh.n_dofs(),
-            (v - exact) / exact,
-            r.min_det,
-            r.min_scaled
-        );
-    }
-    Ok(())
+    /// Example: `mamma run examples/scenes/block.toml --out out/block`. The output directory is
+    /// written atomically; an existing one is replaced only with --force. See docs/scenes.md.
+    Run {
+        /// The scene (TOML).
+        scene: PathBuf,
+        /// Output directory.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Replace an existing output directory.
+        #[arg(long)]
+        force: bool,
+    },
+    /// The demonstration on the built-in phantom: CC and ML compressions, mammograms with a
+    /// tumour, localisation from the two views, forward tracking to prone and supine.
+    ///
+    /// Writes report.md, summary.json, the mammograms and VTU files; prints the localisation error.
+    Demo {
+        /// Output directory.
+        #[arg(long, short, default_value = "demo-out")]
+        out: PathBuf,
+        /// Replace an existing output directory.
+        #[arg(long)]
+        force: bool,
+        /// Tumour centre, a material point of the undeformed breast [m]: X,Y,Z.
+        #[arg(long, value_parser = parse_vec3, default_value = "0.012,0.060,0.025")]
+        tumour: [f64; 3],
+        /// Tumour diameter [m].
+        #[arg(long, default_value_t = 0.005)]
+        tumour_size: f64,
+        /// Phantom semi-axes [m]: half-width, depth, half-height.
+        #[arg(long, value_parser = parse_vec3, default_value = "0.040,0.120,0.080")]
+        phantom: [f64; 3],
+        /// Mesh level (1: 28 elements in the quarter model; 2: 224; 3: 756).
+        #[arg(long, default_value_t = 1)]
+        level: usize,
+        /// Mammogram pixel size [m].
+        #[arg(long, default_value_t = 0.5e-3)]
+        pixel: f64,
+    },
+    /// Render a simulated mammogram of a solved state (16-bit PNG + JSON sidecar).
+    Mammogram {
+        /// A state.json written by `mamma run` or `mamma demo`.
+        state: PathBuf,
+        /// View: ml (beam along x), cc (beam along z), or x, y, z.
+        #[arg(long)]
+        view: String,
+        /// Tumour centre (material point) [m]: X,Y,Z.
+        #[arg(long, value_parser = parse_vec3)]
+        tumour: Option<[f64; 3]>,
+        /// Tumour diameter [m].
+        #[arg(long, default_value_t = 0.005)]
+        tumour_size: f64,
+        /// Pixel size [m].
+        #[arg(long, default_value_t = 0.5e-3)]
+        pixel: f64,
+        /// Output PNG.
+        #[arg(long, short)]
+        out: PathBuf,
+    },
+    /// Map material points into a solved state (prints JSON).
+    Track {
+        /// A state.json.
+        state: PathBuf,
+        /// Material point [m]: X,Y,Z (repeatable).
+        #[arg(long = "point", value_parser = parse_vec3, required = true)]
+        points: Vec<[f64; 3]>,
+    },
+    /// Locate a lesion from regions of interest in two or more views (prints JSON).
+    ///
+    /// Each --view is STATE:VIEW:U0,V0,U1,V1 with the ROI rectangle in mm on the detector that
+    /// `mamma mammogram` fits for that state and view (see the PNG's JSON sidecar).
+    Locate {
+        /// STATE:VIEW:U0,V0,U1,V1 (repeat for each view).
+        #[arg(long = "view", required = true)]
+        views: Vec<String>,
+        /// Pixel size of the fitted detector [m].
+        #[arg(long, default_value_t = 0.5e-3)]
+        pixel: f64,
+        /// Sampling spacing of the candidate sets [m].
+        #[arg(long, default_value_t = 0.5e-3)]
+        spacing: f64,
+    },
+    /// Distances from a point cloud (CSV, XYZ or ASCII PLY) to the skin of a solved state.
+    Compare {
+        /// A state.json.
+        state: PathBuf,
+        /// The point cloud.
+        #[arg(long)]
+        points: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let r = match cli.command {
-        Command::Demo => demo(),
-    };
-    match r {
+    if cli.threads > 0 {
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(cli.threads)
+            .build_global();
+    }
+    let interrupt = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!(
+                "\nmamma: interrupted; stopping at the next iteration and keeping the last converged state (Ctrl-C again to abort)"
+            );
+        });
+    }
+    match execute(cli, interrupt) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("mamma: {e}");
             ExitCode::FAILURE
         }
     }
+}
+
+fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
+    match cli.command {
+        Command::Run { scene, out, force } => {
+            let s = run(
+                &scene,
+                &RunOptions {
+                    out: out.clone(),
+                    force,
+                    quiet: cli.quiet,
+                    threads: cli.threads,
+                    interrupt: Some(interrupt),
+                },
+            )?;
+            println!(
+                "{}: converged in {} load steps, {} Newton iterations, {:.2} s; {} dofs; V/V0 = {:.9}",
+                scene.display(),
+                s.load_steps,
+                s.newton_iterations,
+                s.wall_time_s,
+                s.dofs,
+                s.volume_ratio
+            );
+            for p in &s.plates {
+                println!(
+                    "  plate {}: force {:.6} N (normal), max penetration {:.3e} m",
+                    p.name, p.normal_force, p.max_penetration
+                );
+            }
+            for r in &s.reactions {
+                println!(
+                    "  reaction on {} ({}): [{:.6}, {:.6}, {:.6}] N",
+                    r.faces, r.kind, r.force[0], r.force[1], r.force[2]
+                );
+            }
+            for p in &s.points {
+                match p.deformed {
+                    Some(d) => println!(
+                        "  point {}: ({:.3}, {:.3}, {:.3}) mm -> ({:.3}, {:.3}, {:.3}) mm",
+                        p.name,
+                        p.material[0] * 1e3,
+                        p.material[1] * 1e3,
+                        p.material[2] * 1e3,
+                        d[0] * 1e3,
+                        d[1] * 1e3,
+                        d[2] * 1e3
+                    ),
+                    None => println!("  point {}: outside the body", p.name),
+                }
+            }
+            println!("results in {}", out.display());
+        }
+        Command::Demo {
+            out,
+            force,
+            tumour,
+            tumour_size,
+            phantom,
+            level,
+            pixel,
+        } => {
+            let s = demo(&DemoOptions {
+                out: out.clone(),
+                force,
+                quiet: cli.quiet,
+                tumour,
+                tumour_size,
+                phantom,
+                level,
+                pixel,
+            })?;
+            let l = &s.localisation;
+            println!(
+                "mamma demo: tumour at ({:.2}, {:.2}, {:.2}) mm located at ({:.2}, {:.2}, {:.2}) mm: localisation error {:.3} mm ({:.1} s)",
+                l.truth[0] * 1e3,
+                l.truth[1] * 1e3,
+                l.truth[2] * 1e3,
+                l.estimate[0] * 1e3,
+                l.estimate[1] * 1e3,
+                l.estimate[2] * 1e3,
+                l.error * 1e3,
+                s.wall_time_s
+            );
+            println!("report: {}", out.join("report.md").display());
+        }
+        Command::Mammogram {
+            state,
+            view,
+            tumour,
+            tumour_size,
+            pixel,
+            out,
+        } => {
+            tools::mammogram(&state, &view, tumour, tumour_size, pixel, &out)?;
+            println!("wrote {}", out.display());
+        }
+        Command::Track { state, points } => {
+            let t = tools::track_points(&state, &points)?;
+            println!("{}", serde_json::to_string_pretty(&t).unwrap_or_default());
+        }
+        Command::Locate {
+            views,
+            pixel,
+            spacing,
+        } => {
+            let parsed: Vec<(PathBuf, String, [f64; 4])> = views
+                .iter()
+                .map(|v| parse_view(v))
+                .collect::<Result<_, _>>()?;
+            let lv: Vec<LocateView<'_>> = parsed
+                .iter()
+                .map(|(s, v, r)| LocateView {
+                    state: s,
+                    view: v,
+                    roi_mm: *r,
+                })
+                .collect();
+            let l = tools::locate(&lv, pixel, spacing)?;
+            println!("{}", serde_json::to_string_pretty(&l).unwrap_or_default());
+        }
+        Command::Compare { state, points } => {
+            let c = tools::compare(&state, &points)?;
+            println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
+        }
+    }
+    Ok(())
+}
+
+fn parse_view(s: &str) -> Result<(PathBuf, String, [f64; 4]), CliError> {
+    let bad = || CliError::Input(format!("--view `{s}`: expected STATE:VIEW:U0,V0,U1,V1"));
+    let mut parts = s.rsplitn(3, ':');
+    let roi = parts.next().ok_or_else(bad)?;
+    let view = parts.next().ok_or_else(bad)?;
+    let state = parts.next().ok_or_else(bad)?;
+    let r: Vec<f64> = roi
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    if r.len() != 4 || r.iter().any(|v| !v.is_finite()) {
+        return Err(bad());
+    }
+    Ok((
+        PathBuf::from(state),
+        view.to_string(),
+        [r[0], r[1], r[2], r[3]],
+    ))
 }

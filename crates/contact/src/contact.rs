@@ -567,6 +567,64 @@ impl ContactSet {
         self.evaluate(ctx, None, None).1
     }
 
+    /// Normal contact pressure \[Pa\] on the deformed surface at face coordinates `st` of the
+    /// contact face `(element, face)`, summed over plates: the Gauss-point values interpolated by
+    /// the tensor Lagrange polynomial through the Gauss points, clipped at 0. `None` when the face
+    /// is not a contact surface.
+    pub fn pressure_at(
+        &self,
+        ctx: &ContributionContext<'_>,
+        element: usize,
+        face: LocalFace,
+        st: [f64; 2],
+    ) -> Option<f64> {
+        let fi = self
+            .faces
+            .binary_search(&BoundaryFace { element, face })
+            .ok()?;
+        let mesh = &ctx.problem.mesh;
+        let nf = mesh.n_element_functions();
+        let q = &self.quad[face.index()];
+        let basis = &self.basis[face.index()];
+        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
+        mesh.gather_into(element, ctx.geometry, &mut coef[..nf]);
+        let n = (q.points.len() as f64).sqrt().round() as usize;
+        let abscissae: Vec<f64> = (0..n).map(|i| q.face_points[i][0]).collect();
+        let lag = |x: f64| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    (0..n)
+                        .filter(|&j| j != i)
+                        .map(|j| (x - abscissae[j]) / (abscissae[i] - abscissae[j]))
+                        .product()
+                })
+                .collect()
+        };
+        let (ls, lt) = (lag(st[0]), lag(st[1]));
+        let mut total = 0.0;
+        for (pi, plate) in self.plates.iter().enumerate() {
+            let mut value = 0.0;
+            for g in 0..q.points.len() {
+                let nv = &basis[g * nf..(g + 1) * nf];
+                let x: Vector3<f64> = (0..nf).map(|f| coef[f] * nv[f]).sum();
+                if !plate.covers(&x, ctx.load_factor) {
+                    continue;
+                }
+                let tn = (self.state[pi].multipliers[fi * self.npts + g]
+                    - self.eps_n * plate.gap(&x, ctx.load_factor))
+                .max(0.0);
+                if tn == 0.0 {
+                    continue;
+                }
+                let (_, da) = mesh.face_normal(ctx.geometry, element, face, q.face_points[g]);
+                let (_, da0) = mesh.face_normal(mesh.geometry(), element, face, q.face_points[g]);
+                value += ls[g % n] * lt[g / n] * tn * da0 / da;
+            }
+            total += value.max(0.0);
+        }
+        Some(total)
+    }
+
     /// Contact pressure at every skin Gauss point in contact.
     pub fn contact_points(&self, ctx: &ContributionContext<'_>) -> Vec<ContactPoint> {
         let mut pts = Vec::new();
@@ -743,6 +801,10 @@ impl Contribution for ContactSet {
     fn reject_step(&mut self) {
         self.state = self.saved.clone();
         self.passes.clear();
+    }
+
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        Some(self)
     }
 
     fn report(&self, ctx: &ContributionContext<'_>) -> serde_json::Value {

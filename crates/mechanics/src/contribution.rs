@@ -103,6 +103,12 @@ pub trait Contribution: Send + Sync {
     /// The step was rejected (cut back): forget what `begin_step` / `augment` changed.
     fn reject_step(&mut self) {}
 
+    /// The contribution as `Any`, so that callers can reach the concrete type (e.g. to sample
+    /// the contact pressure for output). Default `None`.
+    fn as_any(&self) -> Option<&dyn std::any::Any> {
+        None
+    }
+
     /// A JSON summary of the converged state (forces, areas...), for reports.
     fn report(&self, _ctx: &ContributionContext<'_>) -> serde_json::Value {
         serde_json::Value::Null
