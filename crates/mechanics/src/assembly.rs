@@ -448,6 +448,23 @@ fn external_loads(
             }
         }
     }
+    if let Some(bf) = &problem.body_force {
+        for e in 0..mesh.n_elements() {
+            layout.element_unknowns_into(mesh, e, &mut loc);
+            for (gp, xi) in problem.quadrature().points.iter().enumerate() {
+                let (x0, j0) = mesh.point_and_jacobian(e, *xi);
+                let dv = j0.determinant() * tables.weights[gp];
+                let b = (bf.0)([x0.x, x0.y, x0.z]);
+                for fn_ in 0..nf {
+                    let nval = tables.n[gp * nf + fn_];
+                    for c in 0..3 {
+                        let (k, w) = loc[3 * fn_ + c];
+                        f[k] += w * b[c] * nval * dv;
+                    }
+                }
+            }
+        }
+    }
     let basis = mesh.basis();
     let mut nv = vec![0.0; nf];
     for t in &problem.tractions {

@@ -267,6 +267,17 @@ impl SolverSettings {
     }
 }
 
+/// A dead body force density \[N/m^3 of reference volume\] as a function of the reference
+/// position, for manufactured solutions and non-uniform loads (not part of scene files).
+#[derive(Clone)]
+pub struct BodyForce(pub std::sync::Arc<dyn Fn([f64; 3]) -> [f64; 3] + Send + Sync>);
+
+impl std::fmt::Debug for BodyForce {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("BodyForce(..)")
+    }
+}
+
 /// A complete mechanics problem.
 #[derive(Debug)]
 pub struct Problem {
@@ -284,6 +295,8 @@ pub struct Problem {
     pub tractions: Vec<Traction>,
     /// Solver settings.
     pub settings: SolverSettings,
+    /// A body force field in addition to gravity, ramped with the load factor.
+    pub body_force: Option<BodyForce>,
     pub(crate) quadrature: VolumeQuadrature,
     pub(crate) penalty: Option<VolumetricPenalty>,
 }
@@ -379,9 +392,16 @@ impl Problem {
             gravity,
             tractions,
             settings,
+            body_force: None,
             quadrature,
             penalty,
         })
+    }
+
+    /// Add a body-force field (dead load per reference volume, ramped with the load factor).
+    pub fn with_body_force(mut self, f: BodyForce) -> Self {
+        self.body_force = Some(f);
+        self
     }
 
     /// The volume quadrature used for element integrals.

@@ -1,0 +1,115 @@
+//! The finite-difference tangent option (element-local central differences) reaches the same
+//! solution as the analytic tangent; its cost is printed (the criterion bench in benches/ measures
+//! the element-level ratio).
+use mamma_hermite::{BoxSpec, ElementKind, PhantomPart, PhantomSpec};
+use mamma_material::NeoHookean;
+use mamma_mechanics::*;
+use std::time::Instant;
+
+fn gravity(tangent: TangentKind) -> Problem {
+    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let bcs = vec![
+        BoundaryCondition::Fixed {
+            faces: "chest_wall".into(),
+        },
+        BoundaryCondition::Symmetry {
+            faces: "symmetry_x".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "symmetry_z".into(),
+            component: None,
+        },
+    ];
+    Problem::new(
+        mesh,
+        Box::new(NeoHookean::new(426.0).unwrap()),
+        Incompressibility::Mixed,
+        bcs,
+        Some(Gravity {
+            density: 1000.0,
+            acceleration: [0.0, 9.81, 0.0],
+        }),
+        vec![],
+        SolverSettings {
+            tangent,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn finite_difference_tangent_reaches_the_analytic_solution() {
+    let mut out = Vec::new();
+    for tangent in [TangentKind::Analytic, TangentKind::FiniteDifference] {
+        let p = gravity(tangent);
+        let t = Instant::now();
+        let sol = Solver::new(&p, vec![]).unwrap().solve(&mut |_| {}).unwrap();
+        let dt = t.elapsed().as_secs_f64();
+        println!(
+            "{tangent:?}: {} steps, {} Newton iterations, {:.2} s (assembly {:.2} s)",
+            sol.report.steps.len(),
+            sol.report.newton_iterations,
+            dt,
+            sol.report.assembly_time_s
+        );
+        out.push((sol, dt));
+    }
+    let d = out[0]
+        .0
+        .state
+        .displacement
+        .iter()
+        .zip(&out[1].0.state.displacement)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    println!(
+        "max |u_analytic - u_fd| = {d:.2e} m; wall-time ratio FD / analytic = {:.1}",
+        out[1].1 / out[0].1
+    );
+    // both stop at the residual tolerance: the iterates differ at that level
+    assert!(d < 1e-8);
+    // the block too, exact solution
+    let mesh = BoxSpec::seed_block([1, 1, 1])
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let bcs = vec![
+        BoundaryCondition::Symmetry {
+            faces: "x_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "y_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "z_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Displacement {
+            faces: "x_max".into(),
+            value: [Some(-0.030), None, None],
+        },
+    ];
+    let p = Problem::new(
+        mesh,
+        Box::new(NeoHookean::new(426.0).unwrap()),
+        Incompressibility::Mixed,
+        bcs,
+        None,
+        vec![],
+        SolverSettings {
+            tangent: TangentKind::FiniteDifference,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut s = Solver::new(&p, vec![]).unwrap();
+    let sol = s.solve(&mut |_| {}).unwrap();
+    let f = s.reactions(&sol.residual)[3][0].abs();
+    println!("block with FD tangent: plate force {f:.6} N");
+    assert!((f - 31.6535).abs() / 31.6535 < 1e-5);
+}
