@@ -807,6 +807,10 @@ impl Contribution for ContactSet {
         Some(self)
     }
 
+    fn resisted_translations(&self) -> Vec<Vector3<f64>> {
+        self.plates.iter().map(|p| p.n).collect()
+    }
+
     fn report(&self, ctx: &ContributionContext<'_>) -> serde_json::Value {
         serde_json::to_value(self.plate_reports(ctx)).unwrap_or(serde_json::Value::Null)
     }

@@ -103,6 +103,12 @@ pub trait Contribution: Send + Sync {
     /// The step was rejected (cut back): forget what `begin_step` / `augment` changed.
     fn reject_step(&mut self) {}
 
+    /// Rigid translations this contribution resists (e.g. a plate along its normal), for the
+    /// under-constraint check before the first solve. Default none.
+    fn resisted_translations(&self) -> Vec<Vector3<f64>> {
+        Vec::new()
+    }
+
     /// The contribution as `Any`, so that callers can reach the concrete type (e.g. to sample
     /// the contact pressure for output). Default `None`.
     fn as_any(&self) -> Option<&dyn std::any::Any> {

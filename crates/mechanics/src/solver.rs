@@ -189,6 +189,118 @@ pub fn node_block_ordering(
     Ok(keyed.into_iter().map(|(_, _, f)| f).collect())
 }
 
+/// Reject a problem whose boundary conditions (and contributions) leave a rigid-body motion
+/// free, naming the free motions, before any factorisation.
+///
+/// The six rigid modes (translations; rotations about the coordinate axes through the origin,
+/// scaled by the body size so both kinds have comparable norms) are expressed on the mesh dofs:
+/// a translation moves the node values, a rotation `w x` acts on every geometry coefficient
+/// (values and arc-length derivatives). The Gram matrix of their constrained parts (plus the
+/// translations that contributions resist, e.g. plate normals) is singular exactly when a
+/// combination of rigid modes is not constrained.
+pub fn check_rigid_body_modes(
+    problem: &Problem,
+    layout: &crate::dofs::DofLayout,
+    resisted: &[Vector3<f64>],
+) -> Result<(), MechanicsError> {
+    let mesh = &problem.mesh;
+    let geo = mesh.geometry();
+    let size = {
+        let pos = mesh.node_positions();
+        let (lo, hi) = pos.iter().fold(
+            (
+                Vector3::repeat(f64::INFINITY),
+                Vector3::repeat(f64::NEG_INFINITY),
+            ),
+            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+        );
+        (hi - lo).norm().max(f64::MIN_POSITIVE)
+    };
+    let centre = {
+        let pos = mesh.node_positions();
+        pos.iter().sum::<Vector3<f64>>() / pos.len().max(1) as f64
+    };
+    let mode = |m: usize, k: usize| -> f64 {
+        let (g, c) = (k / 3, k % 3);
+        if m < 3 {
+            if mesh.dofs()[g].order == 0 && c == m {
+                1.0
+            } else {
+                0.0
+            }
+        } else {
+            let w = Vector3::ith(m - 3, 1.0 / size);
+            let x = if mesh.dofs()[g].order == 0 {
+                geo[g] - centre
+            } else {
+                geo[g]
+            };
+            w.cross(&x)[c]
+        }
+    };
+    let mut gram = nalgebra::Matrix6::<f64>::zeros();
+    let mut norms = [0.0f64; 6];
+    for k in 0..layout.n_u {
+        let v: [f64; 6] = std::array::from_fn(|m| mode(m, k));
+        for m in 0..6 {
+            norms[m] += v[m] * v[m];
+        }
+        if layout.prescribed.contains_key(&k) {
+            for a in 0..6 {
+                for b in 0..6 {
+                    gram[(a, b)] += v[a] * v[b];
+                }
+            }
+        }
+    }
+    // a resisted translation n blocks the translation modes along n
+    let n_values = mesh.n_nodes() as f64;
+    for n in resisted {
+        for a in 0..3 {
+            for b in 0..3 {
+                gram[(a, b)] += n[a] * n[b] * n_values;
+            }
+        }
+    }
+    for a in 0..6 {
+        for b in 0..6 {
+            gram[(a, b)] /= (norms[a] * norms[b]).sqrt().max(f64::MIN_POSITIVE);
+        }
+    }
+    let eig = gram.symmetric_eigen();
+    let mut free = Vec::new();
+    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+        if l < 1e-10 {
+            let v = eig.eigenvectors.column(i);
+            let t = Vector3::new(v[0], v[1], v[2]);
+            let r = Vector3::new(v[3], v[4], v[5]);
+            let fmt = |u: &Vector3<f64>| {
+                let u = u / u.norm();
+                format!("({:.2}, {:.2}, {:.2})", u.x, u.y, u.z)
+            };
+            free.push(if r.norm() < 1e-6 {
+                format!("translation along {}", fmt(&t))
+            } else if t.norm() < 1e-6 {
+                format!("rotation about {} through the body's centre", fmt(&r))
+            } else {
+                format!(
+                    "rigid motion translation {} + rotation {}",
+                    fmt(&t),
+                    fmt(&r)
+                )
+            });
+        }
+    }
+    if free.is_empty() {
+        Ok(())
+    } else {
+        Err(MechanicsError::UnderConstrained {
+            free: free.join("; "),
+            hint: "add boundary conditions (fixed faces, symmetry planes) or plates that hold these motions".into(),
+        })
+    }
+}
+
 /// The Newton solver of a problem.
 pub struct Solver<'p> {
     problem: &'p Problem,
@@ -216,6 +328,11 @@ impl<'p> Solver<'p> {
         contributions: Vec<Box<dyn Contribution>>,
     ) -> Result<Self, MechanicsError> {
         let assembler = Assembler::with_contributions(problem, &contributions)?;
+        let resisted: Vec<Vector3<f64>> = contributions
+            .iter()
+            .flat_map(|c| c.resisted_translations())
+            .collect();
+        check_rigid_body_modes(problem, &assembler.layout, &resisted)?;
         let v0 = problem.mesh.volume(problem.quadrature());
         let force_scale = problem.material.shear_modulus() * v0.powf(2.0 / 3.0);
         Ok(Self {
