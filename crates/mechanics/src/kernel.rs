@@ -22,6 +22,8 @@
 
 use crate::MechanicsError;
 use crate::problem::Problem;
+use faer::linalg::matmul::triangular::{BlockStructure, matmul as tri_matmul};
+use faer::{Accum, Mat, Par};
 use mamma_material::{
     Hyperelastic, StrainState, pressure_coupling, pressure_stress, pressure_tangent, to_voigt,
 };
@@ -90,12 +92,12 @@ impl KernelTables {
 pub struct Workspace {
     x0: Vec<Vector3<f64>>,
     grads: Vec<[f64; 3]>,
-    bstack: DMatrix<f64>,
-    dbstack: DMatrix<f64>,
-    gstack: DMatrix<f64>,
-    sgstack: DMatrix<f64>,
-    kmat: DMatrix<f64>,
-    kgeo: DMatrix<f64>,
+    bstack: Mat<f64>,
+    dbstack: Mat<f64>,
+    gstack: Mat<f64>,
+    sgstack: Mat<f64>,
+    kmat: Mat<f64>,
+    kgeo: Mat<f64>,
     cvec: Vec<f64>,
     /// Local residual.
     pub r: Vec<f64>,
@@ -113,12 +115,12 @@ impl Workspace {
         Self {
             x0: vec![Vector3::zeros(); t.nf],
             grads: vec![[0.0; 3]; t.nf],
-            bstack: DMatrix::zeros(6 * t.ngp, nu),
-            dbstack: DMatrix::zeros(6 * t.ngp, nu),
-            gstack: DMatrix::zeros(3 * t.ngp, t.nf),
-            sgstack: DMatrix::zeros(3 * t.ngp, t.nf),
-            kmat: DMatrix::zeros(nu, nu),
-            kgeo: DMatrix::zeros(t.nf, t.nf),
+            bstack: Mat::zeros(6 * t.ngp, nu),
+            dbstack: Mat::zeros(6 * t.ngp, nu),
+            gstack: Mat::zeros(3 * t.ngp, t.nf),
+            sgstack: Mat::zeros(3 * t.ngp, t.nf),
+            kmat: Mat::zeros(nu, nu),
+            kgeo: Mat::zeros(t.nf, t.nf),
             cvec: vec![0.0; nu],
             r: vec![0.0; nl],
             k: DMatrix::zeros(nl, nl),
@@ -308,18 +310,44 @@ pub fn element_kernel(
         }
     }
     if tangent {
-        ws.kmat.gemm_tr(1.0, &ws.bstack, &ws.dbstack, 0.0);
-        ws.kgeo.gemm_tr(1.0, &ws.gstack, &ws.sgstack, 0.0);
+        // lower triangles of B^T (D B) and G^T (S G) (both symmetric), faer's GEMM
+        tri_matmul(
+            ws.kmat.as_mut(),
+            BlockStructure::TriangularLower,
+            Accum::Replace,
+            ws.bstack.as_ref().transpose(),
+            BlockStructure::Rectangular,
+            ws.dbstack.as_ref(),
+            BlockStructure::Rectangular,
+            1.0,
+            Par::Seq,
+        );
+        tri_matmul(
+            ws.kgeo.as_mut(),
+            BlockStructure::TriangularLower,
+            Accum::Replace,
+            ws.gstack.as_ref().transpose(),
+            BlockStructure::Rectangular,
+            ws.sgstack.as_ref(),
+            BlockStructure::Rectangular,
+            1.0,
+            Par::Seq,
+        );
         for cb in 0..nu {
-            for ca in 0..nu {
-                ws.k[(ca, cb)] = ws.kmat[(ca, cb)];
+            for ca in cb..nu {
+                let v = ws.kmat[(ca, cb)];
+                ws.k[(ca, cb)] = v;
+                ws.k[(cb, ca)] = v;
             }
         }
         for fb in 0..nf {
-            for fa in 0..nf {
+            for fa in fb..nf {
                 let v = ws.kgeo[(fa, fb)];
                 for i in 0..3 {
                     ws.k[(3 * fa + i, 3 * fb + i)] += v;
+                    if fa != fb {
+                        ws.k[(3 * fb + i, 3 * fa + i)] += v;
+                    }
                 }
             }
         }
