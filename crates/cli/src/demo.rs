@@ -238,12 +238,161 @@ fn view_axes(kind: &str) -> (Vector3<f64>, Vector3<f64>) {
     }
 }
 
+/// The result of [`locate_tumour`].
+pub struct Located {
+    /// Truth, estimate, error, intersection.
+    pub localisation: LocalisationSummary,
+    /// One line per view (detector, ROI and candidate-set sizes).
+    pub notes: Vec<String>,
+}
+
+/// Render each compressed view with a spherical tumour of diameter `size` at the material point
+/// `tumour`, detect the ROI, back-project it through the compressed body and intersect the views'
+/// candidate sets in the reference configuration. With `out`, writes the mammograms (16-bit PNG +
+/// sidecar and a display PNG) and the picture of the candidate sets.
+pub fn locate_tumour(
+    views: &[(&str, &Prepared, &State)],
+    tumour: Vector3<f64>,
+    size: f64,
+    pixel: f64,
+    out: Option<&Path>,
+) -> Result<Located, CliError> {
+    let mesh = &views[0].1.problem.mesh;
+    let mirrors = mirrors_of(mesh);
+    let err = |e: mamma_tracking::TrackingError| CliError::Output(e.to_string());
+    let reference = Configuration::reference(mesh)
+        .with_mirrors(mirrors.clone())
+        .map_err(err)?;
+    let ref_map = InverseMap::new(reference.clone()).map_err(err)?;
+    let inclusion = Inclusion {
+        shape: Shape::Sphere {
+            centre: tumour,
+            radius: 0.5 * size,
+        },
+        mu: 85.0,
+    };
+    let mut sets = Vec::new();
+    let mut notes = Vec::new();
+    for (kind, prepared, state) in views {
+        let x = state.geometry(&prepared.problem);
+        let config = Configuration::new(&prepared.problem.mesh, &x)
+            .and_then(|c| c.with_mirrors(mirrors.clone()))
+            .map_err(err)?;
+        let view = View::new(config, 8).map_err(err)?;
+        let (normal, u) = view_axes(kind);
+        let det = view.fit_detector(normal, u, pixel, 0.005).map_err(err)?;
+        let img = view
+            .render(
+                &det,
+                &ref_map,
+                std::slice::from_ref(&inclusion),
+                &RenderOptions::default(),
+            )
+            .map_err(err)?;
+        if let Some(dir) = out {
+            img.write_png(dir.join(format!("mammogram-{kind}.png")))
+                .map_err(err)?;
+            display_png(&img, &dir.join(format!("mammogram-{kind}-display.png")))?;
+        }
+        let roi = detect_roi(&img, 0.25 * size.min(0.002))
+            .map_err(|e| CliError::Output(format!("{kind}: ROI detection: {e}")))?;
+        let npix = roi.pixels(&det).map_err(err)?.len();
+        let set = CandidateSet::from_roi(&view, &reference, &det, &roi, 0.5e-3).map_err(err)?;
+        notes.push(format!(
+            "{}: {} x {} pixels of {:.2} mm; ROI {} pixels; candidate set {} samples",
+            kind.to_uppercase(),
+            det.extent[0],
+            det.extent[1],
+            pixel * 1e3,
+            npix,
+            set.points.len()
+        ));
+        sets.push(set);
+    }
+    let refs: Vec<&CandidateSet> = sets.iter().collect();
+    let loc = localise(&refs, Some(tumour)).map_err(err)?;
+    if let Some(dir) = out
+        && sets.len() >= 2
+    {
+        let [a, b, c] = [
+            mesh.node_positions()
+                .iter()
+                .map(|p| p.x)
+                .fold(0.0, f64::max),
+            mesh.node_positions()
+                .iter()
+                .map(|p| p.y)
+                .fold(0.0, f64::max),
+            mesh.node_positions()
+                .iter()
+                .map(|p| p.z)
+                .fold(0.0, f64::max),
+        ];
+        draw_candidates(
+            &dir.join("candidates.png"),
+            [a, b, c],
+            &sets[0].points,
+            &sets[1].points,
+            &loc.centroid,
+            &tumour,
+        )?;
+    }
+    Ok(Located {
+        localisation: LocalisationSummary {
+            truth: [tumour.x, tumour.y, tumour.z],
+            estimate: [loc.centroid.x, loc.centroid.y, loc.centroid.z],
+            error: loc.truth_distance.unwrap_or(f64::NAN),
+            volume: loc.volume,
+            bbox: [
+                [loc.bbox_min.x, loc.bbox_min.y, loc.bbox_min.z],
+                [loc.bbox_max.x, loc.bbox_max.y, loc.bbox_max.z],
+            ],
+        },
+        notes,
+    })
+}
+
+/// Solve one of the demonstration scenes (`"cc"`, `"ml"`, `"prone"`, `"supine"`).
+pub fn solve_demo_scene(
+    kind: &str,
+    phantom: [f64; 3],
+    level: usize,
+    quiet: bool,
+) -> Result<(Prepared, State), CliError> {
+    let scene = demo_scene(kind, phantom, level);
+    let text = toml::to_string(&scene).map_err(|e| CliError::Output(e.to_string()))?;
+    let path = PathBuf::from(format!("<built-in phantom-{kind}>"));
+    let prepared = scene.prepare(&text, &path)?;
+    let contributions = prepared.contributions(&text, &path)?;
+    let (_, result) = solve_prepared(&prepared, contributions, quiet, kind, None)?;
+    let sol = result.map_err(|f| CliError::Solve(format!("{kind}: {}", f.error)))?;
+    Ok((prepared, sol.state))
+}
+
 /// Run the demonstration.
 pub fn demo(opts: &DemoOptions) -> Result<DemoSummary, CliError> {
     let t0 = Instant::now();
     let [a, b, c] = opts.phantom;
     if !(opts.tumour_size.is_finite() && opts.tumour_size > 0.0) {
         return Err(CliError::Input("--tumour-size must be > 0".into()));
+    }
+    // checked here, before anything is solved or written, with the option's name
+    if !opts.phantom.iter().all(|v| v.is_finite() && *v > 0.0) {
+        return Err(CliError::Input(format!(
+            "--phantom {:?} m: the semi-axes must be finite and > 0",
+            opts.phantom
+        )));
+    }
+    if opts.level == 0 {
+        return Err(CliError::Input(
+            "--level must be at least 1 (1: 28 elements in the quarter model)".into(),
+        ));
+    }
+    if !(opts.pixel.is_finite() && opts.pixel > 0.0) {
+        return Err(CliError::Input(format!(
+            "--pixel {} m must be finite and > 0",
+            opts.pixel
+        )));
     }
     let tumour = Vector3::from(opts.tumour);
     let e2: f64 = (0..3).map(|i| (tumour[i] / opts.phantom[i]).powi(2)).sum();
@@ -296,77 +445,17 @@ pub fn demo(opts: &DemoOptions) -> Result<DemoSummary, CliError> {
         solved.push((kind.to_string(), prepared, sol.state));
     }
 
-    // mammograms, ROIs and candidate sets of the two compressed views
-    let mesh = &solved[0].1.problem.mesh;
-    let mirrors = mirrors_of(mesh);
-    let reference = Configuration::reference(mesh)
-        .with_mirrors(mirrors.clone())
-        .map_err(|e| CliError::Output(e.to_string()))?;
-    let ref_map =
-        InverseMap::new(reference.clone()).map_err(|e| CliError::Output(e.to_string()))?;
-    let inclusion = Inclusion {
-        shape: Shape::Sphere {
-            centre: tumour,
-            radius: 0.5 * opts.tumour_size,
-        },
-        mu: 85.0,
-    };
-    let mut sets = Vec::new();
-    let mut view_notes = Vec::new();
-    for (kind, prepared, state) in solved.iter().take(2) {
-        let x = state.geometry(&prepared.problem);
-        let config = Configuration::new(&prepared.problem.mesh, &x)
-            .and_then(|c| c.with_mirrors(mirrors.clone()))
-            .map_err(|e| CliError::Output(e.to_string()))?;
-        let view = View::new(config, 8).map_err(|e| CliError::Output(e.to_string()))?;
-        let (normal, u) = view_axes(kind);
-        let det = view
-            .fit_detector(normal, u, opts.pixel, 0.005)
-            .map_err(|e| CliError::Output(e.to_string()))?;
-        let img = view
-            .render(
-                &det,
-                &ref_map,
-                std::slice::from_ref(&inclusion),
-                &RenderOptions::default(),
-            )
-            .map_err(|e| CliError::Output(e.to_string()))?;
-        img.write_png(dir.join(format!("mammogram-{kind}.png")))
-            .map_err(|e| CliError::Output(e.to_string()))?;
-        display_png(&img, &dir.join(format!("mammogram-{kind}-display.png")))?;
-        let roi = detect_roi(&img, 0.25 * opts.tumour_size.min(0.002))
-            .map_err(|e| CliError::Output(format!("{kind}: ROI detection: {e}")))?;
-        let npix = roi
-            .pixels(&det)
-            .map_err(|e| CliError::Output(e.to_string()))?
-            .len();
-        let set = CandidateSet::from_roi(&view, &reference, &det, &roi, 0.5e-3)
-            .map_err(|e| CliError::Output(e.to_string()))?;
-        view_notes.push(format!(
-            "{}: {} x {} pixels of {:.2} mm; ROI {} pixels; candidate set {} samples",
-            kind.to_uppercase(),
-            det.extent[0],
-            det.extent[1],
-            opts.pixel * 1e3,
-            npix,
-            set.points.len()
-        ));
-        sets.push(set);
-    }
-    let loc = localise(&[&sets[0], &sets[1]], Some(tumour))
-        .map_err(|e| CliError::Output(e.to_string()))?;
-    let error = loc.truth_distance.unwrap_or(f64::NAN);
-    draw_candidates(
-        &dir.join("candidates.png"),
-        opts.phantom,
-        &sets[0].points,
-        &sets[1].points,
-        &loc.centroid,
-        &tumour,
-    )?;
+    let views: Vec<(&str, &Prepared, &State)> = solved
+        .iter()
+        .take(2)
+        .map(|(k, p, s)| (k.as_str(), p, s))
+        .collect();
+    let located = locate_tumour(&views, tumour, opts.tumour_size, opts.pixel, Some(&dir))?;
+    let (loc, view_notes) = (located.localisation, located.notes);
+    let error = loc.error;
+    let est = loc.estimate;
 
     // forward tracking of the estimate (and the truth) into every state
-    let est = [loc.centroid.x, loc.centroid.y, loc.centroid.z];
     for (i, (_, prepared, state)) in solved.iter().enumerate() {
         let x = state.geometry(&prepared.problem);
         let t = track(&prepared.problem.mesh, &x, &[opts.tumour, est])?;
@@ -385,16 +474,7 @@ pub fn demo(opts: &DemoOptions) -> Result<DemoSummary, CliError> {
         phantom: opts.phantom,
         tumour_size: opts.tumour_size,
         states,
-        localisation: LocalisationSummary {
-            truth: opts.tumour,
-            estimate: est,
-            error,
-            volume: loc.volume,
-            bbox: [
-                [loc.bbox_min.x, loc.bbox_min.y, loc.bbox_min.z],
-                [loc.bbox_max.x, loc.bbox_max.y, loc.bbox_max.z],
-            ],
-        },
+        localisation: LocalisationSummary { error, ..loc },
         wall_time_s: t0.elapsed().as_secs_f64(),
     };
     write_json_atomic(&dir.join("summary.json"), &summary)?;
