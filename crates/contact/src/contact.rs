@@ -9,7 +9,12 @@
 //!   with `lambda_N` the augmented-Lagrangian multiplier of the point (0 at the start) and
 //!   `eps_N` the penalty \[Pa/m\]; energy `(<lambda_N - eps_N g>^2 - lambda_N^2) / (2 eps_N)`;
 //! * after Newton converges, Uzawa updates `lambda_N <- t_N` are repeated until the largest
-//!   penetration is below the tolerance, so that the result does not depend on the penalty;
+//!   penetration is below the tolerance, so that the result does not depend on the penalty
+//!   (frictionless scenes augment only at the last load step, since their end state does not
+//!   depend on the path). Point-wise constraints can contradict each other on a face only partly
+//!   in contact (a cubic face cannot be flat on part of itself): that part of the penetration no
+//!   displacement can remove, and the augmentation stops when a pass reduces the penetration by
+//!   less than 30 %, reporting `tolerance_met = false`; it shrinks with refinement;
 //! * friction (only when `mu > 0`): trial tangential traction
 //!   `t_T* = t_T,old - eps_T P_T (x - x_old)`, stick if `|t_T*| <= mu t_N`, otherwise slip with
 //!   `t_T = mu t_N t_T*/|t_T*|` (return map), history `(x_old, t_T,old)` updated when a step is
@@ -18,10 +23,12 @@
 //!
 //! Linearisation: normal `eps_N n (x) n N_f N_h dA0` on points with `lambda_N - eps_N g >= 0`
 //! (touching points count as active, so a plate that has just touched already stiffens the
-//! system), stick `eps_T P_T N_f N_h dA0`; slip uses the symmetric part
-//! `mu t_N eps_T / |t_T*| (P_T - tau (x) tau) N_f N_h dA0`, dropping the non-symmetric coupling to
-//! the normal traction (the symmetric direct solver needs a symmetric tangent; convergence is
-//! then linear while points slip, quadratic otherwise).
+//! system), stick `eps_T P_T N_f N_h dA0`; slip
+//! `[mu t_N eps_T / |t_T*| (P_T - tau (x) tau) + mu eps_N tau (x) n] N_f N_h dA0`, whose second
+//! term (the slip traction follows the normal one) is not symmetric: a frictional scene then
+//! declares itself non-symmetric and the solver factorises with sparse LU (quadratic convergence).
+//! `symmetric_friction = true` drops that term and keeps LDL^T (linear convergence while points
+//! slip).
 //!
 //! Penalty: `eps_N = factor * mu0 / h` with `h` the mean skin-face diameter and `factor` 1000 by
 //! default (a traction of `mu0` penetrates `h / 1000` before augmentation).
@@ -79,6 +86,11 @@ pub struct ContactSettings {
     /// Largest number of augmentations per load step. Default 30.
     #[serde(default = "default_max_aug")]
     pub max_augmentations: usize,
+    /// Linearise frictional slip with the symmetric part only (keeps the LDL^T solver; Newton then
+    /// converges linearly while points slip). Default false: the consistent, non-symmetric slip
+    /// tangent with a sparse LU solve, quadratic convergence.
+    #[serde(default)]
+    pub symmetric_friction: bool,
 }
 
 fn default_max_aug() -> usize {
@@ -100,6 +112,7 @@ impl Default for ContactSettings {
             points: default_points(),
             augment_every_step: false,
             max_augmentations: default_max_aug(),
+            symmetric_friction: false,
         }
     }
 }
@@ -173,6 +186,7 @@ pub struct ContactSet {
     npts: usize,
     every_step: bool,
     max_augmentations: usize,
+    consistent_slip: bool,
     /// Augmentations in the current step and the worst penetration after each.
     passes: Vec<f64>,
     /// Whether the last accepted state met the penetration tolerance.
@@ -320,6 +334,7 @@ impl ContactSet {
             npts,
             every_step: settings.augment_every_step,
             max_augmentations: settings.max_augmentations,
+            consistent_slip: !settings.symmetric_friction,
             passes: Vec::new(),
             met: true,
             depth,
@@ -522,6 +537,11 @@ impl ContactSet {
                                 kp += pt * self.eps_t;
                             } else {
                                 kp += (pt - tau * tau.transpose()) * slip_coef;
+                                if self.consistent_slip {
+                                    // the slip traction mu t_N tau depends on the gap through
+                                    // t_N = lambda - eps_N g: -d(mu t_N tau)/dx = mu eps_N tau n^T
+                                    kp += tau * plate.n.transpose() * (plate.friction * self.eps_n);
+                                }
                             }
                         }
                         for b in 0..nf {
@@ -805,6 +825,10 @@ impl Contribution for ContactSet {
 
     fn as_any(&self) -> Option<&dyn std::any::Any> {
         Some(self)
+    }
+
+    fn symmetric(&self) -> bool {
+        !(self.consistent_slip && self.plates.iter().any(|p| p.friction > 0.0))
     }
 
     fn resisted_translations(&self) -> Vec<Vector3<f64>> {

@@ -115,7 +115,9 @@ fn eval(p: &Problem, c: &ContactSet, u: &[Vector3<f64>], tangent: bool) -> Evalu
 
 #[test]
 fn contact_residual_and_tangent_match_finite_differences() {
-    for friction in [0.0, 0.5] {
+    // (friction, slip): frictionless; sticking friction; slipping friction (consistent,
+    // non-symmetric tangent)
+    for (friction, slip) in [(0.0, false), (0.5, false), (0.5, true)] {
         let (p, mut c) = setup(friction);
         // frictionless: a smooth displacement field (a bit of compression along x);
         // with friction: a rigid motion along the plate normal, so every point sticks
@@ -127,7 +129,7 @@ fn contact_residual_and_tangent_match_finite_differences() {
             .zip(p.mesh.dofs())
             .map(|(x, d)| {
                 let s = if d.order == 0 { 1.0 } else { 0.0 };
-                if friction == 0.0 {
+                if friction == 0.0 || slip {
                     Vector3::new(-0.02 * x[0] + 1e-4 * s, 0.01 * x[1], 0.005 * x[2])
                 } else {
                     -n * (0.001 * s)

@@ -8,6 +8,10 @@ use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 use nalgebra::Vector3;
 
+struct Pv {
+    reference: Vector3<f64>,
+}
+
 struct Outcome {
     force: f64,
     face_slip: f64,
@@ -54,8 +58,14 @@ fn compress(mu: f64) -> Outcome {
         t1: None,
         friction: mu,
     };
+    // the free sides roll onto the plates as the block barrels: they can touch too
     let settings = ContactSettings {
-        surfaces: vec!["x_min".into(), "x_max".into()],
+        surfaces: vec![
+            "x_min".into(),
+            "x_max".into(),
+            "y_max".into(),
+            "z_max".into(),
+        ],
         ..Default::default()
     };
     let c = ContactSet::new(
@@ -94,8 +104,11 @@ fn compress(mu: f64) -> Outcome {
             [0.0, 1.0, 1.0],
             [0.0, 0.5, 0.5],
         ] {
-            let pv = sol.state.evaluate(&p, e, xi).unwrap();
-            let d = pv.deformed - pv.reference;
+            // positions only: at mu = 1 the coarse mesh folds at the block's edges (det F < 0 at
+            // an element corner where the side rolls onto the plate, not at a Gauss point)
+            let reference = p.mesh.point(e, xi);
+            let d = sol.state.deformed_point(&p, e, xi) - reference;
+            let pv = Pv { reference };
             if (pv.reference.x - 0.08).abs() < 1e-12 {
                 face_slip = face_slip.max(Vector3::new(0.0, d.y, d.z).norm());
             }
@@ -125,10 +138,9 @@ fn compress(mu: f64) -> Outcome {
 
 #[test]
 fn rough_plates_make_the_block_bulge_and_raise_the_force() {
-    // mu = 1 (full stick) does not converge yet: slip is linearised with a symmetrised tangent
-    // (linear convergence); see the contact issue's note. mu = 0.3 shows the mechanism.
     let free = compress(0.0);
     let rough = compress(0.3);
+    let sticky = compress(1.0);
     // frictionless: homogeneous, the faces slide by the full lateral expansion
     let l: f64 = 1.0 - 0.016 / 0.080;
     let exact = 2.0 * 426.0 * (l.powi(-2) - l) * 0.120 * 0.160;
@@ -148,6 +160,14 @@ fn rough_plates_make_the_block_bulge_and_raise_the_force() {
         rough.face_slip
     );
     assert!(rough.mid_bulge > 2.0 * rough.face_bulge);
+    // sticky (mu = 1): the contact faces barely slide (only near their edges, where the normal
+    // traction falls to zero and slip is the physical outcome) while the middle bulges
+    assert!(
+        sticky.face_slip < 0.1 * free.face_slip,
+        "slip {}",
+        sticky.face_slip
+    );
+    assert!(sticky.mid_bulge > 10.0 * sticky.face_bulge);
     // force rises with mu
-    assert!(free.force < rough.force);
+    assert!(free.force < rough.force && rough.force < sticky.force);
 }

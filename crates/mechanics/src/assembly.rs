@@ -34,8 +34,12 @@ pub struct Assembler {
     pub layout: DofLayout,
     /// Basis tables.
     pub tables: KernelTables,
-    /// The tangent over the free unknowns (values valid after a tangent assembly).
+    /// The tangent over the free unknowns (values valid after a tangent assembly): the lower
+    /// triangle, and the whole matrix when it is symmetric.
     pub matrix: SymmetricMatrix,
+    /// For a non-symmetric tangent (a contribution says so), the transposed entries: at the
+    /// position of `(i, j)`, `i >= j`, this holds `K[j][i]` while `matrix` holds `K[i][j]`.
+    pub upper: Option<Vec<f64>>,
     positions: Vec<u32>,
     tri_len: usize,
     /// Dead external force at load factor 1 over all unknowns (gravity, tractions) \[N\].
@@ -152,9 +156,15 @@ impl Assembler {
         }
         let external = external_loads(problem, &layout, &tables)?;
         let threads = problem.settings.threads;
+        let upper = if contributions.iter().any(|c| !c.symmetric()) {
+            Some(vec![0.0; matrix.nnz()])
+        } else {
+            None
+        };
         Ok(Self {
             layout,
             tables,
+            upper,
             matrix,
             positions,
             tri_len,
@@ -196,6 +206,9 @@ impl Assembler {
         let mut residual = vec![0.0; self.layout.n_total()];
         if tangent {
             self.matrix.values.iter_mut().for_each(|v| *v = 0.0);
+            if let Some(u) = self.upper.as_mut() {
+                u.iter_mut().for_each(|v| *v = 0.0);
+            }
         }
         let mut energy = 0.0;
         let layout = &self.layout;
@@ -237,6 +250,7 @@ impl Assembler {
                 layout.element_unknowns_into(mesh, e, &mut loc);
                 scatter(
                     &mut self.matrix.values,
+                    self.upper.as_deref_mut(),
                     &self.positions[e * self.tri_len..(e + 1) * self.tri_len],
                     &layout.free_index,
                     &loc,
@@ -275,6 +289,7 @@ impl Assembler {
                     loc.truncate(nu_loc);
                     scatter(
                         &mut self.matrix.values,
+                        self.upper.as_deref_mut(),
                         &self.positions[e * self.tri_len..(e + 1) * self.tri_len],
                         &layout.free_index,
                         &loc,
@@ -364,6 +379,7 @@ impl Assembler {
 #[allow(clippy::too_many_arguments)]
 fn scatter(
     values: &mut [f64],
+    mut upper: Option<&mut [f64]>,
     pos: &[u32],
     free_index: &[u32],
     loc: &[(usize, f64)],
@@ -383,7 +399,23 @@ fn scatter(
         for b in 0..=a {
             let p = pos[row + b];
             if p != u32::MAX {
-                values[p as usize] += wa * loc[b].1 * k[(a, b)];
+                let w = wa * loc[b].1;
+                match upper.as_deref_mut() {
+                    None => values[p as usize] += w * k[(a, b)],
+                    Some(up) => {
+                        // lower slot holds K[max][min] in global free numbering
+                        let (fa, fb) = (free_index[loc[a].0], free_index[loc[b].0]);
+                        let (lo, hi) = if fa >= fb {
+                            (k[(a, b)], k[(b, a)])
+                        } else {
+                            (k[(b, a)], k[(a, b)])
+                        };
+                        values[p as usize] += w * lo;
+                        if fa != fb {
+                            up[p as usize] += w * hi;
+                        }
+                    }
+                }
             }
         }
     }

@@ -103,6 +103,13 @@ pub trait Contribution: Send + Sync {
     /// The step was rejected (cut back): forget what `begin_step` / `augment` changed.
     fn reject_step(&mut self) {}
 
+    /// Whether this contribution's tangent is symmetric. A non-symmetric one (frictional slip with
+    /// its consistent linearisation) makes the solver assemble both triangles and factorise with
+    /// sparse LU instead of LDL^T. Default true.
+    fn symmetric(&self) -> bool {
+        true
+    }
+
     /// Rigid translations this contribution resists (e.g. a plate along its normal), for the
     /// under-constraint check before the first solve. Default none.
     fn resisted_translations(&self) -> Vec<Vector3<f64>> {

@@ -377,6 +377,178 @@ impl LdltSolver {
     }
 }
 
+/// Sparse LU for non-symmetric tangents (frictional slip with its consistent linearisation):
+/// both triangles from the assembler (`matrix` lower, `upper` the transposed entries), symmetric
+/// diagonal scaling, faer's sparse LU (COLAMD ordering, partial pivoting) with the symbolic
+/// analysis reused, and iterative refinement. About 7-10x slower than LDL^T with 5x its memory
+/// on large u-p systems (crate notes), so it is used only when a contribution is non-symmetric.
+pub struct LuSolver {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// For each full entry: index into the lower values, and whether it comes from `upper`.
+    src: Vec<(usize, bool)>,
+    values: Vec<f64>,
+    scale: Vec<f64>,
+    symbolic: faer::sparse::linalg::solvers::SymbolicLu<usize>,
+    lu: Option<faer::sparse::linalg::solvers::Lu<usize, f64>>,
+}
+
+impl std::fmt::Debug for LuSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LuSolver")
+            .field("n", &self.n)
+            .field("nnz", &self.values.len())
+            .finish()
+    }
+}
+
+impl LuSolver {
+    /// Symbolic analysis of the full pattern of `a` (lower triangle given).
+    pub fn analyse(a: &SymmetricMatrix) -> Result<Self, MechanicsError> {
+        let n = a.n;
+        let mut trip: Vec<(usize, usize, usize, bool)> = Vec::with_capacity(2 * a.nnz());
+        for j in 0..n {
+            for p in a.col_ptr[j]..a.col_ptr[j + 1] {
+                let i = a.row_idx[p];
+                trip.push((j, i, p, false));
+                if i != j {
+                    trip.push((i, j, p, true));
+                }
+            }
+        }
+        trip.sort_unstable_by_key(|t| (t.0, t.1));
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::with_capacity(trip.len());
+        let mut src = Vec::with_capacity(trip.len());
+        for &(c, r, p, u) in &trip {
+            col_ptr[c + 1] += 1;
+            row_idx.push(r);
+            src.push((p, u));
+        }
+        for j in 0..n {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = faer::sparse::linalg::solvers::SymbolicLu::try_new(sym)
+            .map_err(|e| MechanicsError::LinearSolver(format!("symbolic LU failed: {e:?}")))?;
+        let nnz = row_idx.len();
+        Ok(Self {
+            n,
+            col_ptr,
+            row_idx,
+            src,
+            values: vec![0.0; nnz],
+            scale: vec![1.0; n],
+            symbolic,
+            lu: None,
+        })
+    }
+
+    /// Numeric factorisation of the matrix given by `a` (lower) and `upper` (transposed
+    /// entries).
+    pub fn factorize(&mut self, a: &SymmetricMatrix, upper: &[f64]) -> Result<(), MechanicsError> {
+        let diag = a.diagonal();
+        self.scale = diag
+            .iter()
+            .map(|d| {
+                if d.abs() > 0.0 {
+                    1.0 / d.abs().sqrt()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        for j in 0..self.n {
+            for q in self.col_ptr[j]..self.col_ptr[j + 1] {
+                let i = self.row_idx[q];
+                let (p, u) = self.src[q];
+                let v = if u { upper[p] } else { a.values[p] };
+                self.values[q] = v * self.scale[i] * self.scale[j];
+            }
+        }
+        if self.values.iter().any(|v| !v.is_finite()) {
+            return Err(MechanicsError::LinearSolver(
+                "non-finite matrix entries".into(),
+            ));
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
+        let mat = SparseColMatRef::new(sym, &self.values);
+        faer::set_global_parallelism(Par::Seq);
+        let lu =
+            faer::sparse::linalg::solvers::Lu::try_new_with_symbolic(self.symbolic.clone(), mat)
+                .map_err(|e| {
+                    MechanicsError::LinearSolver(format!(
+                        "LU factorisation failed: {e:?} (a singular system)"
+                    ))
+                })?;
+        self.lu = Some(lu);
+        Ok(())
+    }
+
+    fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..self.n {
+            for q in self.col_ptr[j]..self.col_ptr[j + 1] {
+                y[self.row_idx[q]] += self.values[q] * x[j];
+            }
+        }
+    }
+
+    /// Solve in place with iterative refinement (as [`LdltSolver::solve`]).
+    pub fn solve(
+        &mut self,
+        b: &mut [f64],
+        max_refinement: usize,
+    ) -> Result<SolveInfo, MechanicsError> {
+        use faer::linalg::solvers::Solve;
+        let Some(lu) = self.lu.as_ref() else {
+            return Err(MechanicsError::LinearSolver(
+                "solve before factorisation".into(),
+            ));
+        };
+        let n = self.n;
+        for i in 0..n {
+            b[i] *= self.scale[i];
+        }
+        let bnorm = norm(b).max(f64::MIN_POSITIVE);
+        let rhs = b.to_vec();
+        lu.solve_in_place(MatMut::from_column_major_slice_mut(b, n, 1));
+        let mut r = vec![0.0; n];
+        let mut info = SolveInfo::default();
+        for step in 0..=max_refinement {
+            self.mul(b, &mut r);
+            for i in 0..n {
+                r[i] = rhs[i] - r[i];
+            }
+            info.relative_residual = norm(&r) / bnorm;
+            info.refinement_steps = step;
+            if info.relative_residual < 1e-14 || step == max_refinement {
+                break;
+            }
+            lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut r, n, 1));
+            for i in 0..n {
+                b[i] += r[i];
+            }
+        }
+        for i in 0..n {
+            b[i] *= self.scale[i];
+        }
+        if !info.relative_residual.is_finite() {
+            return Err(MechanicsError::LinearSolver(
+                "linear solve produced a non-finite result".into(),
+            ));
+        }
+        Ok(info)
+    }
+}
+
 /// Approximate-minimum-degree ordering of a graph given by its adjacency lists (faer's AMD);
 /// returns `order[k]` = the vertex eliminated `k`-th.
 pub fn amd_order(adjacency: &[Vec<usize>]) -> Result<Vec<usize>, MechanicsError> {

@@ -306,6 +306,7 @@ pub struct Solver<'p> {
     problem: &'p Problem,
     assembler: Assembler,
     linear: Option<LdltSolver>,
+    lu: Option<crate::linsolve::LuSolver>,
     contributions: Vec<Box<dyn Contribution>>,
     force_scale: f64,
     volume_scale: f64,
@@ -339,6 +340,7 @@ impl<'p> Solver<'p> {
             problem,
             assembler,
             linear: None,
+            lu: None,
             contributions,
             force_scale,
             volume_scale: v0,
@@ -474,6 +476,16 @@ impl<'p> Solver<'p> {
         timing: &mut SolveReport,
     ) -> Result<(), MechanicsError> {
         let t = Instant::now();
+        if let Some(upper) = self.assembler.upper.as_ref() {
+            if self.lu.is_none() {
+                self.lu = Some(crate::linsolve::LuSolver::analyse(&self.assembler.matrix)?);
+            }
+            let lu = self.lu.as_mut().expect("analysed");
+            lu.factorize(&self.assembler.matrix, upper)?;
+            lu.solve(rhs, 4)?;
+            timing.solve_time_s += t.elapsed().as_secs_f64();
+            return Ok(());
+        }
         if self.linear.is_none() {
             let l = &self.assembler.layout;
             let signs = if l.pressure == PressureLayout::None {
