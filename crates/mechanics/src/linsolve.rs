@@ -583,6 +583,113 @@ pub fn amd_order(adjacency: &[Vec<usize>]) -> Result<Vec<usize>, MechanicsError>
     Ok(perm)
 }
 
+/// Geometric nested dissection of a graph whose vertices have coordinates: split the vertex set
+/// at the median of its longest coordinate extent, take the vertices of the smaller side that
+/// touch the other side as the separator, order both halves recursively and the separator last.
+/// Sets of at most `leaf` vertices are ordered by AMD on their induced subgraph. On the meshes of
+/// structured 3D bodies this produces far less fill than minimum degree on the whole graph.
+pub fn nested_dissection_order(
+    adjacency: &[Vec<usize>],
+    coords: &[[f64; 3]],
+    leaf: usize,
+) -> Result<Vec<usize>, MechanicsError> {
+    let n = adjacency.len();
+    let mut order = Vec::with_capacity(n);
+    let mut mark = vec![0u8; n];
+    let all: Vec<usize> = (0..n).collect();
+    dissect(adjacency, coords, leaf.max(8), all, &mut mark, &mut order)?;
+    Ok(order)
+}
+
+fn dissect(
+    adj: &[Vec<usize>],
+    coords: &[[f64; 3]],
+    leaf: usize,
+    set: Vec<usize>,
+    mark: &mut [u8],
+    order: &mut Vec<usize>,
+) -> Result<(), MechanicsError> {
+    if set.len() <= leaf {
+        return order_leaf(adj, &set, mark, order);
+    }
+    // longest extent
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for &v in &set {
+        for a in 0..3 {
+            lo[a] = lo[a].min(coords[v][a]);
+            hi[a] = hi[a].max(coords[v][a]);
+        }
+    }
+    let axis = (0..3)
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+        .unwrap_or(0);
+    let mut sorted = set.clone();
+    sorted.sort_by(|&a, &b| coords[a][axis].total_cmp(&coords[b][axis]).then(a.cmp(&b)));
+    let half = sorted.len() / 2;
+    // 1 = side A, 2 = side B
+    for (i, &v) in sorted.iter().enumerate() {
+        mark[v] = if i < half { 1 } else { 2 };
+    }
+    let boundary = |side: u8, mark: &[u8]| -> Vec<usize> {
+        sorted
+            .iter()
+            .copied()
+            .filter(|&v| mark[v] == side && adj[v].iter().any(|&w| mark[w] == 3 - side))
+            .collect()
+    };
+    let ba = boundary(1, mark);
+    let bb = boundary(2, mark);
+    let sep = if ba.len() <= bb.len() { ba } else { bb };
+    for &v in &sep {
+        mark[v] = 4;
+    }
+    let a: Vec<usize> = sorted.iter().copied().filter(|&v| mark[v] == 1).collect();
+    let b: Vec<usize> = sorted.iter().copied().filter(|&v| mark[v] == 2).collect();
+    for &v in &set {
+        mark[v] = 0;
+    }
+    if a.is_empty() || b.is_empty() {
+        return order_leaf(adj, &set, mark, order);
+    }
+    dissect(adj, coords, leaf, a, mark, order)?;
+    dissect(adj, coords, leaf, b, mark, order)?;
+    order_leaf(adj, &sep, mark, order)
+}
+
+/// AMD on the subgraph induced by `set`, appended to `order`.
+fn order_leaf(
+    adj: &[Vec<usize>],
+    set: &[usize],
+    mark: &mut [u8],
+    order: &mut Vec<usize>,
+) -> Result<(), MechanicsError> {
+    if set.len() <= 2 {
+        order.extend_from_slice(set);
+        return Ok(());
+    }
+    let mut local = std::collections::HashMap::with_capacity(set.len());
+    for (i, &v) in set.iter().enumerate() {
+        local.insert(v, i);
+        mark[v] = 5;
+    }
+    let sub: Vec<Vec<usize>> = set
+        .iter()
+        .map(|&v| {
+            adj[v]
+                .iter()
+                .filter_map(|w| local.get(w).copied())
+                .collect()
+        })
+        .collect();
+    for &v in set {
+        mark[v] = 0;
+    }
+    let p = amd_order(&sub)?;
+    order.extend(p.into_iter().map(|i| set[i]));
+    Ok(())
+}
+
 /// Euclidean norm.
 pub fn norm(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()

@@ -114,6 +114,17 @@ impl Traction {
     }
 }
 
+/// Fill-reducing ordering of the factorisation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Ordering {
+    /// Approximate minimum degree on the node graph.
+    #[default]
+    Amd,
+    /// Geometric nested dissection of the node graph (coordinate bisection, AMD on the leaves).
+    NestedDissection,
+}
+
 /// How the Newton tangent is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -188,6 +199,11 @@ pub struct SolverSettings {
     /// ambient rayon pool.
     #[serde(default)]
     pub threads: usize,
+    /// Fill-reducing ordering of the mesh nodes for the factorisation (each node then expanded to
+    /// its unknowns). Default AMD: on the phantom (levels 2 and 3, up to 24k unknowns) the geometric
+    /// nested dissection gave 20-45 % more factor entries (docs/mechanics.md).
+    #[serde(default)]
+    pub ordering: Ordering,
     /// Run the sparse factorisation on the thread pool too. Faster on large meshes, but faer's
     /// parallel supernodal updates do not sum in a fixed order, so results then differ between
     /// thread counts in the last bits (and Newton may stop one round-off step apart). Off by
@@ -209,6 +225,7 @@ impl Default for SolverSettings {
             max_step: default_max_step(),
             quadrature: None,
             threads: 0,
+            ordering: Ordering::default(),
             parallel_factorization: false,
         }
     }

@@ -159,7 +159,17 @@ pub fn node_block_ordering(
         a.sort_unstable();
         a.dedup();
     }
-    let order = crate::linsolve::amd_order(&adj)?;
+    let order = match problem.settings.ordering {
+        crate::problem::Ordering::Amd => crate::linsolve::amd_order(&adj)?,
+        crate::problem::Ordering::NestedDissection => {
+            let pos: Vec<[f64; 3]> = mesh
+                .node_positions()
+                .iter()
+                .map(|p| [p.x, p.y, p.z])
+                .collect();
+            crate::linsolve::nested_dissection_order(&adj, &pos, 64)?
+        }
+    };
     let mut rank = vec![0usize; nn];
     for (k, &n) in order.iter().enumerate() {
         rank[n] = k;
