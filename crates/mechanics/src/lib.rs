@@ -30,8 +30,8 @@ pub use contribution::{Contribution, ContributionContext, ElementSink};
 pub use dofs::DofLayout;
 pub use error::MechanicsError;
 pub use problem::{
-    BodyForce, BoundaryCondition, Gravity, Incompressibility, Ordering, Problem, SolverSettings,
-    TangentKind, Traction,
+    BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Problem,
+    SolverSettings, TangentKind, Traction,
 };
 pub use solver::{
     IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StepReport,

@@ -114,6 +114,18 @@ impl Traction {
     }
 }
 
+/// Newton variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum NewtonKind {
+    /// New tangent and factorisation every iteration (quadratic convergence).
+    #[default]
+    Full,
+    /// Reuse the last factorisation while it contracts the residual fast enough (linear
+    /// convergence, cheaper iterations).
+    Modified,
+}
+
 /// Fill-reducing ordering of the factorisation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -199,6 +211,10 @@ pub struct SolverSettings {
     /// ambient rayon pool.
     #[serde(default)]
     pub threads: usize,
+    /// Full Newton (a new tangent and factorisation every iteration) or modified Newton (reuse the
+    /// factorisation while it contracts the residual by 4x per iteration). Default full.
+    #[serde(default)]
+    pub newton: NewtonKind,
     /// Fill-reducing ordering of the mesh nodes for the factorisation (each node then expanded to
     /// its unknowns). Default AMD: on the phantom (levels 2 and 3, up to 24k unknowns) the geometric
     /// nested dissection gave 20-45 % more factor entries (docs/mechanics.md).
@@ -226,6 +242,7 @@ impl Default for SolverSettings {
             quadrature: None,
             threads: 0,
             ordering: Ordering::default(),
+            newton: NewtonKind::default(),
             parallel_factorization: false,
         }
     }

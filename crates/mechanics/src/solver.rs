@@ -74,6 +74,8 @@ pub struct SolveReport {
     pub newton_iterations: usize,
     /// Steps accepted on the stagnation criterion instead of the full tolerance.
     pub stagnated_steps: usize,
+    /// Iterations that reused the previous factorisation (modified Newton).
+    pub reused_factorisations: usize,
     /// Free unknowns.
     pub free_unknowns: usize,
     /// Entries of the `LDL^T` factor.
@@ -527,6 +529,26 @@ impl<'p> Solver<'p> {
         Ok(())
     }
 
+    /// Solve with the current factorisation (modified Newton), without refactorising.
+    fn solve_only(
+        &mut self,
+        rhs: &mut [f64],
+        timing: &mut SolveReport,
+    ) -> Result<(), MechanicsError> {
+        let t = Instant::now();
+        if let Some(lu) = self.lu.as_mut() {
+            lu.solve(rhs, 4)?;
+        } else if let Some(lin) = self.linear.as_mut() {
+            lin.solve(&self.assembler.matrix, rhs, 4)?;
+        } else {
+            return Err(MechanicsError::LinearSolver(
+                "no factorisation to reuse".into(),
+            ));
+        }
+        timing.solve_time_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
     /// Solve from the undeformed state to load factor 1.
     pub fn solve(&mut self, observer: &mut Observer<'_>) -> Result<Solution, Box<SolveFailure>> {
         let n_p = self.assembler.layout.n_p;
@@ -819,6 +841,7 @@ impl<'p> Solver<'p> {
         }
         let debug = std::env::var("MAMMA_DEBUG_NEWTON").is_ok();
         let mut history: Vec<f64> = Vec::new();
+        let mut factor_fresh_for_step = false;
         loop {
             let rep = record(self, it, &current, energy_norm, alpha, report);
             if debug {
@@ -864,17 +887,34 @@ impl<'p> Solver<'p> {
                     ),
                 });
             }
-            let t = Instant::now();
-            let a = self
-                .assembler
-                .assemble(problem, z, lambda, true, None, &self.contributions)?;
-            report.assembly_time_s += t.elapsed().as_secs_f64();
-            let mut dz: Vec<f64> = self.assembler.free_part(&a.residual);
+            // modified Newton: keep the last factorisation while it still contracts the residual
+            // by 4x per iteration (no tangent assembly, no factorisation)
+            let reuse = settings.newton == crate::problem::NewtonKind::Modified
+                && factor_fresh_for_step
+                && history.len() >= 2
+                && history[history.len() - 1] < 0.25 * history[history.len() - 2];
+            let residual_now = if reuse {
+                current.clone()
+            } else {
+                let t = Instant::now();
+                let a =
+                    self.assembler
+                        .assemble(problem, z, lambda, true, None, &self.contributions)?;
+                report.assembly_time_s += t.elapsed().as_secs_f64();
+                a.residual
+            };
+            let mut dz: Vec<f64> = self.assembler.free_part(&residual_now);
             dz.iter_mut().for_each(|v| *v = -*v);
             let r0 = dz.clone();
-            self.factor_and_solve(&mut dz, report)?;
+            if reuse {
+                self.solve_only(&mut dz, report)?;
+                report.reused_factorisations += 1;
+            } else {
+                self.factor_and_solve(&mut dz, report)?;
+                factor_fresh_for_step = true;
+            }
             energy_norm = dz.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
-            let m0 = self.merit(&a.residual);
+            let m0 = self.merit(&residual_now);
             alpha = 1.0;
             let mut accepted: Option<(Vec<f64>, Vec<f64>)> = None;
             // the best trial so far (smallest merit), used when no trial decreases the merit:

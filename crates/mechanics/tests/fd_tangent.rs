@@ -58,14 +58,18 @@ fn finite_difference_tangent_reaches_the_analytic_solution() {
         );
         out.push((sol, dt));
     }
-    let d = out[0]
-        .0
-        .state
-        .displacement
-        .iter()
-        .zip(&out[1].0.state.displacement)
-        .map(|(a, b)| (a - b).norm())
-        .fold(0.0, f64::max);
+    // compare fields at points (raw derivative dofs carry scale factors)
+    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let mut d: f64 = 0.0;
+    for e in 0..mesh.n_elements() {
+        for xi in [[0.5, 0.5, 0.5], [0.1, 0.9, 0.3], [1.0, 1.0, 1.0]] {
+            let ua = mesh.eval(&out[0].0.state.displacement, e, xi);
+            let ub = mesh.eval(&out[1].0.state.displacement, e, xi);
+            d = d.max((ua - ub).norm());
+        }
+    }
     println!(
         "max |u_analytic - u_fd| = {d:.2e} m; wall-time ratio FD / analytic = {:.1}",
         out[1].1 / out[0].1
