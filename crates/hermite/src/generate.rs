@@ -7,9 +7,12 @@
 //! `(0, b, 0)`) is meshed as an **O-grid**: a core box `[-h_x a, h_x a] x [0, h_y b] x [-h_z c,
 //! h_z c]` (halved by the symmetry planes of the half and quarter models) surrounded by one shell
 //! block on each core face that does not lie on the chest wall or a symmetry plane. A shell block
-//! joins its core face to the skin along straight rays from the centre of the ellipsoid (the core
-//! point `P` goes to `P / |P|_E`, `|P|_E^2 = (x/a)^2 + (y/b)^2 + (z/c)^2`), linearly in the radial
-//! parameter.
+//! joins its core face to the skin along straight rays: the core point `P = (x, y, z)` moves along
+//! `d = (x/a, y/b, z/c)` to the skin point `P + t d`, `|P + t d|_E = 1` with
+//! `|v|_E^2 = (v_x/a)^2 + (v_y/b)^2 + (v_z/c)^2`, linearly in the radial parameter. The rays leave
+//! the core faces' centres normally and its corners along the diagonal of the (physical) unit cube,
+//! which keeps the elements at the core corners from shearing when the semi-axes differ (rays from
+//! the centre, `d = P`, shear them to a scaled Jacobian of 0.17 for the default phantom).
 //!
 //! Every element is well shaped (no collapsed edges, positive Jacobian everywhere); the price is a
 //! set of *extraordinary* edges where three shell blocks, or two shell blocks and the core, meet:
@@ -337,7 +340,8 @@ pub enum MeshSpec {
         /// Part.
         #[serde(default)]
         part: PhantomPart,
-        /// Mesh level (multiplies the default element counts); ignored when `core` is given.
+        /// Mesh level (multiplies the default element counts of the core and the shell); `core` and
+        /// `radial`, when given, override the corresponding counts.
         #[serde(default)]
         level: Option<usize>,
         /// Core element counts (overrides `level`).

@@ -5,18 +5,20 @@
 //! The tangent of the penalty formulation is symmetric and (near stable equilibria) positive
 //! definite; the mixed displacement-pressure tangent is a symmetric saddle-point matrix
 //! `[[K, B^T], [B, 0]]` with a zero pressure block. Both are solved by a sparse `LDL^T`
-//! factorisation of faer (0.24) with a fill-reducing AMD ordering:
+//! factorisation of faer (0.24):
 //!
-//! * the symbolic analysis (ordering, elimination tree, supernodes) depends only on the sparsity
-//!   pattern, which is fixed for a mesh; it is computed once and reused by every Newton iteration
-//!   and load step;
-//! * for the saddle point the factorisation uses *signed dynamic regularisation*: each pivot is
-//!   expected to be positive for a displacement dof and negative for a pressure dof; a pivot of the
-//!   wrong sign or of magnitude below `epsilon` is replaced by `sign * delta`. This makes the
-//!   factorisation of the quasi-definite neighbour of the matrix well defined in any elimination
-//!   order (an unregularised `LDL^T` meets an exactly zero pivot on a pressure dof). The solve is
-//!   then corrected by iterative refinement against the true matrix until the relative residual is
-//!   below `1e-13` (two or three steps in practice).
+//! * the ordering is chosen by the caller (`solver::node_block_ordering`: AMD on the mesh-node
+//!   graph, each node's displacements before its pressure, so that no pressure is eliminated before
+//!   the displacements it constrains); the symbolic analysis is computed once and reused by every
+//!   Newton iteration and load step;
+//! * the matrix is scaled symmetrically so that both blocks have pivots of order one, and tiny
+//!   pivots are perturbed keeping their sign (static pivoting, as PARDISO does); pivot signs are
+//!   not prescribed, since `K_uu` itself can be indefinite under pressure while the saddle point is
+//!   not singular;
+//! * iterative refinement against the scaled matrix removes the perturbation (relative residual
+//!   1e-14).
+//!
+//! Non-symmetric tangents (consistent frictional slip) go to [`LuSolver`] (sparse LU).
 //!
 //! Measured alternatives on this machine (68k-dof u-p system, `../shared/crate-notes.md`): sparse LU
 //! 58-85 s and 4.7 GB against 7-8 s and 0.85 GB for the regularised `LDL^T`; intranodal

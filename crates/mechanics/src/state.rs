@@ -33,7 +33,7 @@ pub struct PointValues {
     pub j: f64,
     /// Cauchy stress sigma = J^-1 F S F^T \[Pa\].
     pub cauchy: Matrix3<f64>,
-    /// Hydrostatic pressure \[Pa\]: the pressure field (mixed) or `-J U'(J)` (penalty); positive in
+    /// Hydrostatic pressure \[Pa\]: the pressure field (mixed) or `-U'(J)` (penalty); positive in
     /// compression.
     pub pressure: f64,
 }
