@@ -163,7 +163,8 @@ pub fn constitutive(
         } else {
             s += pen.stress(k);
         }
-    } else if problem.is_mixed() {
+    }
+    if problem.is_mixed() {
         w -= p * (k.j - 1.0);
         s += pressure_stress(k, p);
         if tangent {

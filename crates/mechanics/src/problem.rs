@@ -19,6 +19,15 @@ pub enum Incompressibility {
     /// pressure test function `q`. Stress `S = S_iso - p J C^-1` (`p > 0` in compression).
     #[default]
     Mixed,
+    /// The mixed formulation plus a stabilising quadratic penalty `kappa/2 (J - 1)^2`,
+    /// `kappa = kappa_over_mu * mu0` (an augmented Lagrangian): the pressure still enforces
+    /// `int q (J - 1) dV = 0` exactly, the penalty damps the point-wise deviations of `J` that a
+    /// trilinear pressure leaves on coarse Hermite meshes. An exactly incompressible solution is
+    /// unchanged by it.
+    StabilisedMixed {
+        /// Penalty modulus over the initial shear modulus (e.g. 10 to 100).
+        kappa_over_mu: f64,
+    },
     /// Nearly incompressible: `W = W_iso + U(J)` with bulk modulus `kappa = kappa_over_mu * mu0`.
     Penalty {
         /// Bulk modulus over the initial shear modulus of the law (e.g. 1000).
@@ -395,6 +404,19 @@ impl Problem {
         }
         let penalty = match incompressibility {
             Incompressibility::Mixed => None,
+            Incompressibility::StabilisedMixed { kappa_over_mu } => {
+                if !(kappa_over_mu.is_finite() && kappa_over_mu > 0.0) {
+                    return Err(MechanicsError::InvalidParameter {
+                        name: "kappa_over_mu".into(),
+                        value: kappa_over_mu.to_string(),
+                        reason: "must be finite and > 0".into(),
+                    });
+                }
+                Some(VolumetricPenalty::new(
+                    VolumetricForm::Quadratic,
+                    kappa_over_mu * material.shear_modulus(),
+                )?)
+            }
             Incompressibility::Penalty {
                 kappa_over_mu,
                 form,
@@ -450,6 +472,9 @@ impl Problem {
 
     /// True for the mixed u-p formulation.
     pub fn is_mixed(&self) -> bool {
-        matches!(self.incompressibility, Incompressibility::Mixed)
+        matches!(
+            self.incompressibility,
+            Incompressibility::Mixed | Incompressibility::StabilisedMixed { .. }
+        )
     }
 }

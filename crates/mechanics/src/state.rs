@@ -90,9 +90,11 @@ impl State {
         let p = self.pressure_at(problem, e, xi);
         let (_, s, _) = constitutive(problem.material.as_ref(), problem, &k, p, false);
         let cauchy = cauchy_from_pk2(&f, &s);
-        let pressure = match problem.penalty() {
-            Some(pen) => -pen.dudj(k.j),
-            None => p,
+        let pressure = match (problem.is_mixed(), problem.penalty()) {
+            (true, Some(pen)) => p - pen.dudj(k.j),
+            (true, None) => p,
+            (false, Some(pen)) => -pen.dudj(k.j),
+            (false, None) => 0.0,
         };
         Ok(PointValues {
             reference: x0,

@@ -106,6 +106,9 @@ fn element_residual_and_tangent_match_finite_differences() {
     ];
     let incs = [
         Incompressibility::Mixed,
+        Incompressibility::StabilisedMixed {
+            kappa_over_mu: 20.0,
+        },
         Incompressibility::Penalty {
             kappa_over_mu: 50.0,
             form: VolumetricForm::SimoTaylor,
