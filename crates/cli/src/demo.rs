@@ -177,6 +177,7 @@ pub fn demo_scene(kind: &str, phantom: [f64; 3], level: usize) -> Scene {
             },
         ],
         output: Default::default(),
+        accuracy: None,
     }
 }
 

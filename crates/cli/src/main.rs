@@ -5,8 +5,9 @@
 
 use clap::{Parser, Subcommand};
 use mamma_cli::demo::{DemoOptions, demo};
-use mamma_cli::run::{CliError, RunOptions, run};
+use mamma_cli::run::{CliError, RunOptions, run_with_accuracy};
 use mamma_cli::tools::{self, LocateView, parse_vec3};
+use mamma_cli::trade::{TradeOptions, trade};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -34,7 +35,8 @@ enum Command {
     /// Solve a scene file and write summary.json, state.json and VTU files for ParaView.
     ///
     /// Example: `mamma run examples/scenes/block.toml --out out/block`. The output directory is
-    /// written atomically; an existing one is replaced only with --force. See docs/scenes.md.
+    /// written atomically; an existing one is replaced only with --force. Scene files and
+    /// outputs are in SI units (m, Pa, N, kg/m^3, m/s^2). See docs/scenes.md.
     Run {
         /// The scene (TOML).
         scene: PathBuf,
@@ -44,6 +46,40 @@ enum Command {
         /// Replace an existing output directory.
         #[arg(long)]
         force: bool,
+        /// Accuracy-targeted mode: solve increasing mesh levels until the estimated error of
+        /// the tracked points and the skin is at most this (e.g. 0.1mm, 100um, 1e-4 = metres).
+        /// Overrides the scene's `[accuracy] target`. See docs/trade.md.
+        #[arg(long, value_parser = mamma_cli::accuracy::parse_length)]
+        accuracy: Option<f64>,
+    },
+    /// Measure the speed/accuracy trade: solve a set of configurations of the block and the
+    /// phantom scenes (each as a child `mamma run`), write a markdown report and an SVG plot.
+    ///
+    /// The full study (mesh levels up to --max-level, default 3) takes about 30-40 minutes on
+    /// two cores; --quick runs a small subset in under a minute. With --cache DIR every run is
+    /// kept and reused while its generated scene is unchanged.
+    Trade {
+        /// The report (markdown); the plot goes next to it as .svg unless --plot is given.
+        #[arg(long, short, default_value = "docs/trade.md")]
+        out: PathBuf,
+        /// The plot (SVG).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Keep and reuse the runs here (default: a temporary directory, removed afterwards).
+        #[arg(long)]
+        cache: Option<PathBuf>,
+        /// A small subset: a few block configurations and the phantom at level 1.
+        #[arg(long)]
+        quick: bool,
+        /// Finest Hermite phantom level (the reference solution).
+        #[arg(long, default_value_t = 3)]
+        max_level: usize,
+        /// Targets of the accuracy-mode demonstration [m] (comma separated; e.g. 1e-3,2e-4).
+        #[arg(long, value_delimiter = ',', default_values_t = [1e-3, 2e-4])]
+        targets: Vec<f64>,
+        /// Rerun every configuration even when the cache holds it.
+        #[arg(long)]
+        fresh: bool,
     },
     /// The demonstration on the built-in phantom: CC and ML compressions, mammograms with a
     /// tumour, localisation from the two views, forward tracking to prone and supine.
@@ -57,13 +93,13 @@ enum Command {
         #[arg(long)]
         force: bool,
         /// Tumour centre, a material point of the undeformed breast [m]: X,Y,Z.
-        #[arg(long, value_parser = parse_vec3, default_value = "0.012,0.060,0.025")]
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0.012,0.060,0.025")]
         tumour: [f64; 3],
         /// Tumour diameter [m].
         #[arg(long, default_value_t = 0.005)]
         tumour_size: f64,
         /// Phantom semi-axes [m]: half-width, depth, half-height.
-        #[arg(long, value_parser = parse_vec3, default_value = "0.040,0.120,0.080")]
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0.040,0.120,0.080")]
         phantom: [f64; 3],
         /// Mesh level (1: 28 elements in the quarter model; 2: 224; 3: 756).
         #[arg(long, default_value_t = 1)]
@@ -80,7 +116,7 @@ enum Command {
         #[arg(long)]
         view: String,
         /// Tumour centre (material point) [m]: X,Y,Z.
-        #[arg(long, value_parser = parse_vec3)]
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         tumour: Option<[f64; 3]>,
         /// Tumour diameter [m].
         #[arg(long, default_value_t = 0.005)]
@@ -92,12 +128,17 @@ enum Command {
         #[arg(long, short)]
         out: PathBuf,
     },
-    /// Map material points into a solved state (prints JSON).
+    /// Map material points into a solved state (prints JSON, positions in m).
     Track {
         /// A state.json.
         state: PathBuf,
         /// Material point [m]: X,Y,Z (repeatable).
-        #[arg(long = "point", value_parser = parse_vec3, required = true)]
+        #[arg(
+            long = "point",
+            value_parser = parse_vec3,
+            allow_hyphen_values = true,
+            required = true
+        )]
         points: Vec<[f64; 3]>,
     },
     /// Locate a lesion from regions of interest in two or more views (prints JSON).
@@ -116,13 +157,31 @@ enum Command {
         spacing: f64,
     },
     /// Distances from a point cloud (CSV, XYZ or ASCII PLY) to the skin of a solved state.
+    ///
+    /// The points are in metres, in the frame of the state; prints the RMS, mean and largest
+    /// distance [m] as JSON. The mesh needs a `skin` face set (the phantom has one).
     Compare {
         /// A state.json.
         state: PathBuf,
-        /// The point cloud.
+        /// The point cloud [m].
         #[arg(long)]
         points: PathBuf,
     },
+}
+
+/// `println!` that ends the program quietly when stdout is a closed pipe (`mamma track ... |
+/// head -1`) instead of panicking; the results on disk are complete by then.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            eprintln!("mamma: cannot write to stdout: {e}");
+            std::process::exit(1);
+        }
+    }};
 }
 
 fn main() -> ExitCode {
@@ -155,8 +214,13 @@ fn main() -> ExitCode {
 
 fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
     match cli.command {
-        Command::Run { scene, out, force } => {
-            let s = run(
+        Command::Run {
+            scene,
+            out,
+            force,
+            accuracy,
+        } => {
+            let s = run_with_accuracy(
                 &scene,
                 &RunOptions {
                     out: out.clone(),
@@ -165,8 +229,9 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                     threads: cli.threads,
                     interrupt: Some(interrupt),
                 },
+                accuracy,
             )?;
-            println!(
+            say!(
                 "{}: converged in {} load steps, {} Newton iterations, {:.2} s; {} dofs; V/V0 = {:.9}",
                 scene.display(),
                 s.load_steps,
@@ -176,20 +241,26 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 s.volume_ratio
             );
             for p in &s.plates {
-                println!(
+                say!(
                     "  plate {}: force {:.6} N (normal), max penetration {:.3e} m",
-                    p.name, p.normal_force, p.max_penetration
+                    p.name,
+                    p.normal_force,
+                    p.max_penetration
                 );
             }
             for r in &s.reactions {
-                println!(
+                say!(
                     "  reaction on {} ({}): [{:.6}, {:.6}, {:.6}] N",
-                    r.faces, r.kind, r.force[0], r.force[1], r.force[2]
+                    r.faces,
+                    r.kind,
+                    r.force[0],
+                    r.force[1],
+                    r.force[2]
                 );
             }
             for p in &s.points {
                 match p.deformed {
-                    Some(d) => println!(
+                    Some(d) => say!(
                         "  point {}: ({:.3}, {:.3}, {:.3}) mm -> ({:.3}, {:.3}, {:.3}) mm",
                         p.name,
                         p.material[0] * 1e3,
@@ -199,10 +270,67 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                         d[1] * 1e3,
                         d[2] * 1e3
                     ),
-                    None => println!("  point {}: outside the body", p.name),
+                    None => say!("  point {}: outside the body", p.name),
                 }
             }
-            println!("results in {}", out.display());
+            // accuracy-targeted mode (mamma_cli::accuracy)
+            if let Some(a) = &s.accuracy {
+                let est = a
+                    .estimated_error
+                    .map_or("n/a".to_string(), |e| format!("{:.4} mm", e * 1e3));
+                say!(
+                    "  accuracy: {} = {} chosen ({} levels, {:.1} s in all): estimated error {est}, target {:.4} mm{}",
+                    a.parameter.name(),
+                    a.chosen_level,
+                    a.levels.len(),
+                    a.total_wall_time_s,
+                    a.target * 1e3,
+                    if a.met { "" } else { " (NOT met)" }
+                );
+                if !a.met {
+                    eprintln!(
+                        "mamma: warning: the accuracy target {:.4} mm is not met at the highest level tried ({} = {}); raise [accuracy] max_level",
+                        a.target * 1e3,
+                        a.parameter.name(),
+                        a.chosen_level
+                    );
+                }
+            }
+            say!("results in {}", out.display());
+        }
+        Command::Trade {
+            out,
+            plot,
+            cache,
+            quick,
+            max_level,
+            targets,
+            fresh,
+        } => {
+            let exe = std::env::current_exe()
+                .map_err(|e| CliError::Output(format!("cannot locate the mamma binary: {e}")))?;
+            let t = trade(&TradeOptions {
+                plot: plot.unwrap_or_else(|| out.with_extension("svg")),
+                out: out.clone(),
+                cache,
+                quick,
+                max_level,
+                targets,
+                fresh,
+                exe,
+                threads: cli.threads,
+                quiet: cli.quiet,
+                command: std::env::args().skip(1).collect::<Vec<_>>().join(" "),
+                interrupt: Some(interrupt),
+            })?;
+            say!(
+                "mamma trade: {} runs ({} from the cache) in {:.1} min; wrote {} and {}",
+                t.runs,
+                t.cached,
+                t.wall_time_s / 60.0,
+                out.display(),
+                t.plot.display()
+            );
         }
         Command::Demo {
             out,
@@ -224,7 +352,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 pixel,
             })?;
             let l = &s.localisation;
-            println!(
+            say!(
                 "mamma demo: tumour at ({:.2}, {:.2}, {:.2}) mm located at ({:.2}, {:.2}, {:.2}) mm: localisation error {:.3} mm ({:.1} s)",
                 l.truth[0] * 1e3,
                 l.truth[1] * 1e3,
@@ -235,7 +363,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 l.error * 1e3,
                 s.wall_time_s
             );
-            println!("report: {}", out.join("report.md").display());
+            say!("report: {}", out.join("report.md").display());
         }
         Command::Mammogram {
             state,
@@ -246,11 +374,11 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             out,
         } => {
             tools::mammogram(&state, &view, tumour, tumour_size, pixel, &out)?;
-            println!("wrote {}", out.display());
+            say!("wrote {}", out.display());
         }
         Command::Track { state, points } => {
             let t = tools::track_points(&state, &points)?;
-            println!("{}", serde_json::to_string_pretty(&t).unwrap_or_default());
+            say!("{}", serde_json::to_string_pretty(&t).unwrap_or_default());
         }
         Command::Locate {
             views,
@@ -270,11 +398,11 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 })
                 .collect();
             let l = tools::locate(&lv, pixel, spacing)?;
-            println!("{}", serde_json::to_string_pretty(&l).unwrap_or_default());
+            say!("{}", serde_json::to_string_pretty(&l).unwrap_or_default());
         }
         Command::Compare { state, points } => {
             let c = tools::compare(&state, &points)?;
-            println!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
+            say!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
         }
     }
     Ok(())

@@ -137,6 +137,22 @@ pub struct Summary {
     pub points: Vec<PointSummary>,
     /// Per-iteration convergence history.
     pub iterations: Vec<mamma_mechanics::IterationReport>,
+    /// Peak resident memory of the process at the end of the run (`VmHWM` of
+    /// `/proc/self/status`) \[bytes\]; null where `/proc` is not available.
+    #[serde(default)]
+    pub peak_memory_bytes: Option<u64>,
+    /// The accuracy-targeted mode's report (`[accuracy]` / `--accuracy`, see
+    /// [`crate::accuracy`]); absent in a plain run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<crate::accuracy::AccuracyReport>,
+}
+
+/// Peak resident memory of this process so far (`VmHWM` in `/proc/self/status`) \[bytes\].
+pub fn peak_memory_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }
 
 /// `state.json`: everything needed to reload a solved state.
@@ -344,6 +360,8 @@ pub fn summarise(
         reactions,
         points,
         iterations: Vec::new(),
+        peak_memory_bytes: None,
+        accuracy: None,
     })
 }
 
@@ -369,12 +387,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CliError> {
         })
 }
 
-/// A staging directory next to `out`, renamed onto `out` by [`Staging::commit`].
+/// A staging directory next to `out`, renamed onto `out` by [`Staging::commit`]. Dropped
+/// without a commit (an error on the way), it removes the staging directory, so that a failed
+/// command leaves neither a partial result nor a hidden `.NAME.partial-PID` directory behind.
 pub struct Staging {
     /// The final directory.
     pub out: PathBuf,
     /// The directory being written.
     pub dir: PathBuf,
+    committed: bool,
 }
 
 impl Staging {
@@ -406,24 +427,44 @@ impl Staging {
         Ok(Self {
             out: out.to_path_buf(),
             dir,
+            committed: false,
         })
     }
 
-    /// Move the staged directory into place (replacing the old result only now).
-    pub fn commit(self) -> Result<PathBuf, CliError> {
+    /// Move the staged directory into place (replacing the old result only now; if the move
+    /// fails, the old result is put back).
+    pub fn commit(mut self) -> Result<PathBuf, CliError> {
+        let moved = |e: std::io::Error| {
+            CliError::Output(format!(
+                "cannot move the result into place at {}: {e}",
+                self.out.display()
+            ))
+        };
         if self.out.exists() {
-            let old = self.dir.with_extension("old");
+            let mut old = self.dir.clone().into_os_string();
+            old.push("-old");
+            let old = PathBuf::from(old);
             std::fs::rename(&self.out, &old).map_err(|e| {
                 CliError::Output(format!("cannot replace {}: {e}", self.out.display()))
             })?;
-            std::fs::rename(&self.dir, &self.out)
-                .map_err(|e| CliError::Output(format!("cannot move the result into place: {e}")))?;
+            if let Err(e) = std::fs::rename(&self.dir, &self.out) {
+                let _ = std::fs::rename(&old, &self.out);
+                return Err(moved(e));
+            }
             let _ = std::fs::remove_dir_all(old);
         } else {
-            std::fs::rename(&self.dir, &self.out)
-                .map_err(|e| CliError::Output(format!("cannot move the result into place: {e}")))?;
+            std::fs::rename(&self.dir, &self.out).map_err(moved)?;
         }
-        Ok(self.out)
+        self.committed = true;
+        Ok(self.out.clone())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
     }
 }
 
@@ -487,6 +528,16 @@ pub fn solve_prepared<'p>(
 
 /// `mamma run SCENE --out DIR`.
 pub fn run(scene_path: &Path, opts: &RunOptions) -> Result<Summary, CliError> {
+    run_with_accuracy(scene_path, opts, None)
+}
+
+/// `mamma run SCENE --out DIR [--accuracy TARGET]`: with a target (here or in the scene's
+/// `[accuracy]`), the accuracy-targeted mode of [`crate::accuracy`] picks the mesh level.
+pub fn run_with_accuracy(
+    scene_path: &Path,
+    opts: &RunOptions,
+    accuracy: Option<f64>,
+) -> Result<Summary, CliError> {
     let text = std::fs::read_to_string(scene_path).map_err(|e| {
         CliError::Scene(SceneError {
             file: scene_path.to_path_buf(),
@@ -498,6 +549,10 @@ pub fn run(scene_path: &Path, opts: &RunOptions) -> Result<Summary, CliError> {
     if opts.threads > 0 {
         scene.solver.threads = opts.threads;
     }
+    // accuracy-targeted mode (crate::accuracy): solves several mesh levels
+    if let Some(spec) = crate::accuracy::requested(&scene, accuracy) {
+        return crate::accuracy::run_accuracy(scene_path, &text, scene, spec, opts);
+    }
     let prepared = scene.clone().prepare(&text, scene_path)?;
     let contributions = prepared.contributions(&text, scene_path)?;
     let staging = Staging::new(&opts.out, opts.force)?;
@@ -508,7 +563,16 @@ pub fn run(scene_path: &Path, opts: &RunOptions) -> Result<Summary, CliError> {
         opts.quiet,
         "solve",
         opts.interrupt.clone(),
-    )?;
+    )
+    .map_err(|e| match e {
+        // the solver could not be set up (an under-constrained scene): a scene problem
+        CliError::Solve(message) => CliError::Scene(SceneError {
+            file: scene_path.to_path_buf(),
+            line: None,
+            message,
+        }),
+        e => e,
+    })?;
     let wall = t0.elapsed().as_secs_f64();
     let (state, report, failure) = match result {
         Ok(sol) => (sol.state, sol.report, None),
@@ -524,41 +588,15 @@ pub fn run(scene_path: &Path, opts: &RunOptions) -> Result<Summary, CliError> {
         summary.status = "failed".into();
         summary.error = Some(e.clone());
     }
-    write_json_atomic(&staging.dir.join("summary.json"), &summary)?;
-    write_json_atomic(
-        &staging.dir.join("state.json"),
-        &SavedState {
-            scene: scene.clone(),
-            state: state.clone(),
-        },
+    summary.peak_memory_bytes = peak_memory_bytes();
+    write_result(
+        &staging.dir,
+        &prepared,
+        &scene,
+        &state,
+        solver.contributions(),
+        &summary,
     )?;
-    if prepared.scene.output.vtu {
-        let grid = state_grid(
-            &prepared,
-            &state,
-            solver.contributions(),
-            prepared.scene.output.vtu_subdivisions,
-        )?;
-        write_vtu(staging.dir.join("result.vtu"), &grid)
-            .map_err(|e| CliError::Output(e.to_string()))?;
-        let undeformed = State::zero(&prepared.problem, state.pressure.len());
-        let grid0 = state_grid(
-            &prepared,
-            &undeformed,
-            &[],
-            prepared.scene.output.vtu_subdivisions,
-        )?;
-        write_vtu(staging.dir.join("reference.vtu"), &grid0)
-            .map_err(|e| CliError::Output(e.to_string()))?;
-        write_pvd(
-            staging.dir.join("result.pvd"),
-            &[
-                (0.0, "reference.vtu".to_string()),
-                (state.load_factor, "result.vtu".to_string()),
-            ],
-        )
-        .map_err(|e| CliError::Output(e.to_string()))?;
-    }
     let out = staging.commit()?;
     if let Some(e) = failure {
         return Err(CliError::Solve(format!(
@@ -568,4 +606,51 @@ pub fn run(scene_path: &Path, opts: &RunOptions) -> Result<Summary, CliError> {
         )));
     }
     Ok(summary)
+}
+
+/// Write `summary.json`, `state.json` (with `scene`) and, when the scene asks for them, the VTU
+/// files of a solved state into `dir`.
+pub fn write_result(
+    dir: &Path,
+    prepared: &Prepared,
+    scene: &Scene,
+    state: &State,
+    contributions: &[Box<dyn Contribution>],
+    summary: &Summary,
+) -> Result<(), CliError> {
+    write_json_atomic(&dir.join("summary.json"), summary)?;
+    write_json_atomic(
+        &dir.join("state.json"),
+        &SavedState {
+            scene: scene.clone(),
+            state: state.clone(),
+        },
+    )?;
+    if prepared.scene.output.vtu {
+        let grid = state_grid(
+            prepared,
+            state,
+            contributions,
+            prepared.scene.output.vtu_subdivisions,
+        )?;
+        write_vtu(dir.join("result.vtu"), &grid).map_err(|e| CliError::Output(e.to_string()))?;
+        let undeformed = State::zero(&prepared.problem, state.pressure.len());
+        let grid0 = state_grid(
+            prepared,
+            &undeformed,
+            &[],
+            prepared.scene.output.vtu_subdivisions,
+        )?;
+        write_vtu(dir.join("reference.vtu"), &grid0)
+            .map_err(|e| CliError::Output(e.to_string()))?;
+        write_pvd(
+            dir.join("result.pvd"),
+            &[
+                (0.0, "reference.vtu".to_string()),
+                (state.load_factor, "result.vtu".to_string()),
+            ],
+        )
+        .map_err(|e| CliError::Output(e.to_string()))?;
+    }
+    Ok(())
 }

@@ -6,11 +6,12 @@
 //! A scene computes only what it declares: no `[[plates]]`, no contact; no `[gravity]`, no body
 //! force; no `[[boundary]]` of a face set, no constraint on it.
 
-use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
-use mamma_hermite::{Mesh, MeshSpec};
+use mamma_contact::{ContactError, ContactSet, ContactSettings, PlateSpec};
+use mamma_hermite::{Mesh, MeshError, MeshSpec};
 use mamma_material::MaterialSpec;
 use mamma_mechanics::{
-    BoundaryCondition, Contribution, Gravity, Incompressibility, Problem, SolverSettings, Traction,
+    BoundaryCondition, Contribution, Gravity, Incompressibility, MechanicsError, Problem,
+    SolverSettings, Traction,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -94,6 +95,10 @@ pub struct Scene {
     /// Outputs.
     #[serde(default)]
     pub output: OutputSpec,
+    /// Accuracy-targeted mode: `[accuracy] target = 1e-4` (or `accuracy = 1e-4`) \[m\] makes
+    /// `mamma run` choose the mesh level (see [`crate::accuracy`]). Absent: one solve as given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<crate::accuracy::AccuracySpec>,
 }
 
 /// A scene error with its location.
@@ -128,37 +133,44 @@ impl Scene {
     }
 
     /// Parse scene text (`path` is used in messages).
+    ///
+    /// Errors name the file, the 1-based line and the table and field: toml reports an error
+    /// inside an internally tagged table (`[mesh]`, `[material]`, `[incompressibility]`,
+    /// `[[boundary]]`) at the table's header, so the field is found again in the table's lines
+    /// (by name, or by the offending value for a type error).
     pub fn from_str_at(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        toml::from_str::<Scene>(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            // keep toml's message but drop its own rendering of the source line
-            let msg = e.message().to_string();
+        let scene = toml::from_str::<Scene>(text).map_err(|e| {
+            let (line, message) = locate_toml_error(text, &e);
             SceneError {
                 file: path.to_path_buf(),
                 line,
-                message: msg,
+                message,
             }
-        })
+        })?;
+        check_mixed_fields(text, path)?;
+        Ok(scene)
     }
 
     /// Build the mesh and the problem, validating every value; errors name the field and, when
     /// it can be found, the line in `text`.
     pub fn prepare(self, text: &str, path: &Path) -> Result<Prepared, SceneError> {
-        let err = |key: &str, message: String| SceneError {
+        let at = |section: &str, index: Option<usize>, key: &str, message: String| SceneError {
             file: path.to_path_buf(),
-            line: find_line(text, key),
+            line: key_line(text, section, index, key),
             message,
         };
         let mesh: Mesh = self
             .mesh
             .build()
-            .map_err(|e| err(mesh_key(&e), format!("[mesh] {e}")))?;
-        let material = self
-            .material
-            .build()
-            .map_err(|e| err(material_key(&e), format!("[material] {e}")))?;
+            .map_err(|e| at("mesh", None, mesh_key(&e), format!("[mesh] {e}")))?;
+        let material = self.material.build().map_err(|e| {
+            at(
+                "material",
+                None,
+                material_key(&e),
+                format!("[material] {e}"),
+            )
+        })?;
         let problem = Problem::new(
             mesh,
             material,
@@ -169,24 +181,20 @@ impl Scene {
             self.solver.clone(),
         )
         .map_err(|e| {
-            let msg = e.to_string();
-            let key = [
-                "faces",
-                "kappa_over_mu",
-                "density",
-                "tolerance",
-                "load_steps",
-                "component",
-                "quadrature",
-            ]
-            .into_iter()
-            .find(|k| msg.contains(k))
-            .unwrap_or("");
-            err(key, msg)
+            let (section, index, key, message) = self.problem_error(&e);
+            let mut err = at(section, index, key, message);
+            if err.line.is_none()
+                && let MechanicsError::Mesh(MeshError::UnknownFaceSet { name, .. }) = &e
+            {
+                err.line = value_line(text, "faces", name);
+            }
+            err
         })?;
         for (i, p) in self.points.iter().enumerate() {
             if !p.material.iter().all(|v| v.is_finite()) {
-                return Err(err(
+                return Err(at(
+                    "points",
+                    Some(i),
                     "material",
                     format!(
                         "[[points]] #{} `{}`: material must be finite",
@@ -197,7 +205,9 @@ impl Scene {
             }
         }
         if self.output.vtu_subdivisions == 0 || self.output.vtu_subdivisions > 16 {
-            return Err(err(
+            return Err(at(
+                "output",
+                None,
                 "vtu_subdivisions",
                 "[output] vtu_subdivisions must be between 1 and 16".into(),
             ));
@@ -206,6 +216,85 @@ impl Scene {
             scene: self,
             problem,
         })
+    }
+
+    /// Where in the scene a [`Problem::new`] error belongs: section, index of an array of
+    /// tables, key, and the message (naming the table and field).
+    fn problem_error<'e>(
+        &self,
+        e: &'e MechanicsError,
+    ) -> (&'static str, Option<usize>, &'e str, String) {
+        match e {
+            MechanicsError::Mesh(MeshError::UnknownFaceSet { name, .. }) => {
+                if let Some(i) = self.boundary.iter().position(|b| b.faces() == name) {
+                    (
+                        "boundary",
+                        Some(i),
+                        "faces",
+                        format!("[[boundary]] #{} faces: {e}", i + 1),
+                    )
+                } else if let Some(i) = self.traction.iter().position(|t| t.faces == *name) {
+                    (
+                        "traction",
+                        Some(i),
+                        "faces",
+                        format!("[[traction]] #{} faces: {e}", i + 1),
+                    )
+                } else {
+                    ("", None, "faces", format!("faces: {e}"))
+                }
+            }
+            MechanicsError::InvalidParameter { name, .. } => match name.as_str() {
+                "kappa_over_mu" => (
+                    "incompressibility",
+                    None,
+                    "kappa_over_mu",
+                    format!("[incompressibility] {e}"),
+                ),
+                "displacement value" => {
+                    let i = self.boundary.iter().position(|b| {
+                        matches!(b, BoundaryCondition::Displacement { value, .. }
+                            if value.iter().flatten().any(|v| !v.is_finite()))
+                    });
+                    ("boundary", i, "value", format!("[[boundary]] {e}"))
+                }
+                "symmetry component" => {
+                    let i = self.boundary.iter().position(|b| {
+                        matches!(b, BoundaryCondition::Symmetry { component: Some(c), .. } if *c > 2)
+                    });
+                    ("boundary", i, "component", format!("[[boundary]] {e}"))
+                }
+                "traction" => {
+                    let i = self.traction.iter().position(|t| {
+                        t.traction
+                            .iter()
+                            .chain(t.pressure.iter())
+                            .any(|v| !v.is_finite())
+                    });
+                    let key = match i.map(|i| &self.traction[i]) {
+                        Some(t) if t.pressure.is_some_and(|p| !p.is_finite()) => "pressure",
+                        _ => "traction",
+                    };
+                    ("traction", i, key, format!("[[traction]] {e}"))
+                }
+                "gravity" => {
+                    let key = match &self.gravity {
+                        Some(g) if !(g.density.is_finite() && g.density > 0.0) => "density",
+                        _ => "acceleration",
+                    };
+                    ("gravity", None, key, format!("[gravity] {e}"))
+                }
+                n => ("solver", None, n, format!("[solver] {e}")),
+            },
+            MechanicsError::MaterialDefinition(_) => (
+                "incompressibility",
+                None,
+                "kappa_over_mu",
+                format!("[incompressibility] {e}"),
+            ),
+            MechanicsError::Mesh(_) => ("mesh", None, "generator", format!("[mesh] {e}")),
+            _ => ("", None, "", e.to_string()),
+        }
     }
 }
 
@@ -221,33 +310,46 @@ impl Prepared {
         }
         let settings = self.scene.contact.clone().unwrap_or_default();
         let c = ContactSet::new(&self.problem, &self.scene.plates, &settings).map_err(|e| {
-            let msg = e.to_string();
-            let key = [
-                "normal",
-                "point",
-                "travel",
-                "friction",
-                "size",
-                "surfaces",
-                "penalty",
-                "tolerance",
-            ]
-            .into_iter()
-            .find(|k| msg.contains(k))
-            .unwrap_or("plates");
+            let plate = |name: &str| self.scene.plates.iter().position(|p| p.name == name);
+            let (section, index, key, message) = match &e {
+                ContactError::InvalidPlate {
+                    plate: p, field, ..
+                } => ("plates", plate(p), *field, format!("[[plates]] {e}")),
+                ContactError::StartsInside { plate: p, .. } => {
+                    ("plates", plate(p), "point", format!("[[plates]] {e}"))
+                }
+                ContactError::PlatesCross { b, .. } => {
+                    let i = plate(b);
+                    let key = match i.map(|i| &self.scene.plates[i]) {
+                        Some(p) if p.to.is_some() => "to",
+                        _ => "travel",
+                    };
+                    ("plates", i, key, format!("[[plates]] {e}"))
+                }
+                ContactError::InvalidSetting { field, .. } => {
+                    ("contact", None, *field, format!("[contact] {e}"))
+                }
+                ContactError::Mesh(_) => (
+                    "contact",
+                    None,
+                    "surfaces",
+                    format!("[contact] surfaces: {e}"),
+                ),
+                _ => ("plates", None, "name", format!("[[plates]] {e}")),
+            };
             SceneError {
                 file: path.to_path_buf(),
-                line: find_line(text, key),
-                message: format!("[[plates]] {msg}"),
+                line: key_line(text, section, index, key),
+                message,
             }
         })?;
         Ok(vec![Box::new(c)])
     }
 }
 
-fn mesh_key(e: &mamma_hermite::MeshError) -> &'static str {
+fn mesh_key(e: &MeshError) -> &'static str {
     match e {
-        mamma_hermite::MeshError::InvalidParameter { name, .. } => name,
+        MeshError::InvalidParameter { name, .. } => name,
         _ => "generator",
     }
 }
@@ -271,4 +373,253 @@ pub fn find_line(text: &str, key: &str) -> Option<usize> {
                 .is_some_and(|rest| rest.trim_start().starts_with('='))
         })
         .map(|i| i + 1)
+}
+
+/// A table of a TOML text, by lines: the top level (`name` empty), a `[name]` table or one
+/// `[[name]]` element.
+#[derive(Clone, Debug)]
+struct Section<'a> {
+    /// Table name, "" for the top level.
+    name: &'a str,
+    /// 0-based position among the sections of the same name (the element of an array of tables).
+    index: usize,
+    /// 0-based line of the header (the top level has none).
+    header: Option<usize>,
+    /// 0-based lines `[start, end)` of the body.
+    start: usize,
+    end: usize,
+}
+
+impl Section<'_> {
+    /// "[material] ", "[[boundary]] #2 " or "" for the top level.
+    fn label(&self, text: &str) -> String {
+        match self.header.and_then(|h| text.lines().nth(h)) {
+            Some(l) if l.trim_start().starts_with("[[") => {
+                format!("[[{}]] #{} ", self.name, self.index + 1)
+            }
+            Some(_) => format!("[{}] ", self.name),
+            None => String::new(),
+        }
+    }
+}
+
+/// The table name of a header line `[name]` or `[[name]]` (comments allowed after it).
+fn header_name(line: &str) -> Option<&str> {
+    let t = line.trim();
+    let (inner, rest) = if let Some(r) = t.strip_prefix("[[") {
+        let i = r.find("]]")?;
+        (&r[..i], &r[i + 2..])
+    } else {
+        let r = t.strip_prefix('[')?;
+        let i = r.find(']')?;
+        (&r[..i], &r[i + 1..])
+    };
+    let inner = inner.trim();
+    let rest = rest.trim();
+    let valid = !inner.is_empty()
+        && inner
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    (valid && (rest.is_empty() || rest.starts_with('#'))).then_some(inner)
+}
+
+/// The key of a `key = value` line.
+fn key_of(line: &str) -> Option<&str> {
+    let t = line.trim_start();
+    let n = t
+        .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'))
+        .unwrap_or(t.len());
+    (n > 0 && t[n..].trim_start().starts_with('=')).then(|| &t[..n])
+}
+
+/// The value of a one-line `key = value` (None for multi-line values).
+fn value_of(line: &str) -> Option<toml::Value> {
+    let (_, rest) = line.split_once('=')?;
+    toml::from_str::<toml::Table>(&format!("v = {rest}"))
+        .ok()?
+        .remove("v")
+}
+
+fn sections(text: &str) -> Vec<Section<'_>> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = vec![Section {
+        name: "",
+        index: 0,
+        header: None,
+        start: 0,
+        end: lines.len(),
+    }];
+    for (i, l) in lines.iter().enumerate() {
+        if let Some(name) = header_name(l) {
+            if let Some(last) = out.last_mut() {
+                last.end = i;
+            }
+            let index = out.iter().filter(|s| s.name == name).count();
+            out.push(Section {
+                name,
+                index,
+                header: Some(i),
+                start: i + 1,
+                end: lines.len(),
+            });
+        }
+    }
+    out
+}
+
+/// The 1-based line of `key = ...` in the table `section` ("" for the top level; `index`
+/// selects the element of an array of tables, `None` the first table that has the key).
+fn key_line(text: &str, section: &str, index: Option<usize>, key: &str) -> Option<usize> {
+    if key.is_empty() {
+        return None;
+    }
+    let lines: Vec<&str> = text.lines().collect();
+    sections(text)
+        .iter()
+        .filter(|s| s.name == section && index.is_none_or(|i| s.index == i))
+        .find_map(|s| (s.start..s.end).find(|&i| key_of(lines[i]) == Some(key)))
+        .map(|i| i + 1)
+}
+
+/// The 1-based line of `key = "value"` anywhere in the text.
+fn value_line(text: &str, key: &str, value: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            key_of(l) == Some(key) && value_of(l).is_some_and(|v| v.as_str() == Some(value))
+        })
+        .map(|i| i + 1)
+}
+
+/// Whether a TOML value is (or, in an array, contains) what serde describes as `unexpected`
+/// (`string "soft"`, `integer `3``, `floating point `0.5``, `boolean `true``, `sequence`,
+/// `map`).
+fn is_unexpected(v: &toml::Value, unexpected: &str) -> bool {
+    let quoted = |prefix: &str| {
+        unexpected
+            .strip_prefix(prefix)
+            .and_then(|r| r.strip_prefix('`'))
+            .and_then(|r| r.strip_suffix('`'))
+    };
+    match v {
+        toml::Value::Array(a) => {
+            unexpected == "sequence" || a.iter().any(|x| is_unexpected(x, unexpected))
+        }
+        toml::Value::Table(_) => unexpected == "map",
+        toml::Value::String(s) => unexpected == format!("string {s:?}"),
+        toml::Value::Integer(i) => quoted("integer ") == Some(&i.to_string()),
+        toml::Value::Float(f) => {
+            quoted("floating point ").and_then(|r| r.parse::<f64>().ok()) == Some(*f)
+        }
+        toml::Value::Boolean(b) => quoted("boolean ") == Some(&b.to_string()),
+        toml::Value::Datetime(_) => false,
+    }
+}
+
+/// Whether a TOML value is (or contains) an array of length `n`.
+fn has_array_of_len(v: &toml::Value, n: usize) -> bool {
+    match v {
+        toml::Value::Array(a) => a.len() == n || a.iter().any(|x| has_array_of_len(x, n)),
+        _ => false,
+    }
+}
+
+/// The text between `prefix` and the next backtick.
+fn backticked<'m>(message: &'m str, prefix: &str) -> Option<&'m str> {
+    let r = &message[message.find(prefix)? + prefix.len()..];
+    Some(&r[..r.find('`')?])
+}
+
+/// Line and message (naming the table and the field) of a toml deserialisation error.
+fn locate_toml_error(text: &str, e: &toml::de::Error) -> (Option<usize>, String) {
+    let message = e.message().trim().to_string();
+    let Some(span) = e.span() else {
+        return (None, message);
+    };
+    let lines: Vec<&str> = text.lines().collect();
+    let start = span.start.min(text.len());
+    let mut line = text.get(..start).map_or(0, |t| t.matches('\n').count());
+    let secs = sections(text);
+    let Some(sec) = secs
+        .iter()
+        .rev()
+        .find(|s| s.header.is_none_or(|h| h <= line))
+    else {
+        return (Some(line + 1), message);
+    };
+    let body = sec.start..sec.end.min(lines.len());
+    let mut key = None;
+    if sec.header == Some(line) {
+        // An error inside an internally tagged table is reported at its header: find the field.
+        let field = backticked(&message, "unknown field `");
+        let unexpected = ["invalid type: ", "invalid value: "].iter().find_map(|p| {
+            let r = &message[message.find(p)? + p.len()..];
+            Some(r.split(", expected").next().unwrap_or(r))
+        });
+        let length = backticked(&format!("{message}`"), "invalid length ")
+            .and_then(|r| r.split(',').next())
+            .and_then(|n| n.trim().parse::<usize>().ok());
+        let found = body.clone().find(|&i| {
+            let Some(k) = key_of(lines[i]) else {
+                return false;
+            };
+            if let Some(f) = field {
+                return k == f;
+            }
+            let Some(v) = value_of(lines[i]) else {
+                return false;
+            };
+            match (unexpected, length) {
+                (Some(u), _) => is_unexpected(&v, u),
+                (None, Some(n)) => has_array_of_len(&v, n),
+                _ => false,
+            }
+        });
+        if let Some(i) = found {
+            line = i;
+            key = key_of(lines[i]);
+        }
+    } else {
+        // The span is on a key or a value: its key is on this line or, inside a multi-line
+        // value, on the closest line above.
+        key = (sec.start.min(line)..=line)
+            .rev()
+            .find_map(|i| lines.get(i).and_then(|l| key_of(l)));
+    }
+    let field = match key {
+        Some(k) if !message.contains(&format!("`{k}`")) => format!("{k}: "),
+        _ => String::new(),
+    };
+    // an unknown table (`[solvr]`) is an unknown field of the top level, not of itself
+    let label = if backticked(&message, "unknown field `") == Some(sec.name) {
+        String::new()
+    } else {
+        sec.label(text)
+    };
+    (Some(line + 1), format!("{label}{field}{message}"))
+}
+
+/// serde accepts any other field next to `mode = "mixed"` (a unit variant of the internally
+/// tagged [`Incompressibility`] ignores the rest of its table); reject them here, so that
+/// unknown fields are errors everywhere.
+fn check_mixed_fields(text: &str, path: &Path) -> Result<(), SceneError> {
+    let Ok(table) = toml::from_str::<toml::Table>(text) else {
+        return Ok(());
+    };
+    let Some(t) = table.get("incompressibility").and_then(|v| v.as_table()) else {
+        return Ok(());
+    };
+    if t.get("mode").and_then(|m| m.as_str()) != Some("mixed") {
+        return Ok(());
+    }
+    match t.keys().find(|k| k.as_str() != "mode") {
+        Some(k) => Err(SceneError {
+            file: path.to_path_buf(),
+            line: key_line(text, "incompressibility", None, k),
+            message: format!(
+                "[incompressibility] unknown field `{k}`: mode = \"mixed\" takes no other field \
+                 (kappa_over_mu and form belong to mode = \"penalty\")"
+            ),
+        }),
+        None => Ok(()),
+    }
 }

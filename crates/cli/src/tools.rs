@@ -222,6 +222,15 @@ pub fn compare(state: &Path, points: &Path) -> Result<Compared, CliError> {
     let l = load_state(state)?;
     let pts = read_point_cloud(points).map_err(|e| CliError::Input(e.to_string()))?;
     let mesh = &l.prepared.problem.mesh;
+    if !mesh.face_sets().contains_key("skin") {
+        let mut names: Vec<&str> = mesh.face_sets().keys().map(|k| k.as_str()).collect();
+        names.sort_unstable();
+        return Err(CliError::Input(format!(
+            "{}: `mamma compare` measures distances to the `skin` face set, which this mesh does not have (it has: {})",
+            state.display(),
+            names.join(", ")
+        )));
+    }
     let x = l.state.geometry(&l.prepared.problem);
     let err = |e: mamma_tracking::TrackingError| CliError::Output(e.to_string());
     let config = Configuration::new(mesh, &x)

@@ -1,0 +1,103 @@
+//! `mamma trade --quick`: the small subset of the trade study runs as child processes of the
+//! binary and writes the report's tables and the plot; a second run reads every configuration
+//! from the cache and keeps the hand-written notes of the report.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn scratch() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mamma-trade-quick-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn trade(dir: &std::path::Path) -> (String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_mamma"))
+        .args(["--quiet", "trade", "--quick", "--out"])
+        .arg(dir.join("report/trade.md"))
+        .arg("--cache")
+        .arg(dir.join("cache"))
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "stdout:\n{out}\nstderr:\n{err}");
+    (out, err)
+}
+
+#[test]
+fn quick_trade_writes_the_tables_and_the_plot() {
+    let dir = scratch();
+    let t0 = std::time::Instant::now();
+    let (out, _) = trade(&dir);
+    let first = t0.elapsed().as_secs_f64();
+    assert!(out.contains("(0 from the cache)"), "{out}");
+    let runs: usize = out
+        .split("mamma trade: ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no run count in {out}"));
+    assert!(runs >= 10, "{out}");
+    let md = std::fs::read_to_string(dir.join("report/trade.md")).unwrap();
+    for heading in [
+        "# Speed against accuracy",
+        "## Block (analytic)",
+        "## phantom-ml",
+        "## phantom-cc",
+        "## Pareto fronts",
+        "## Plot",
+        "cargo run --release -p mamma-cli -- --quiet trade --quick",
+        "**Machine:**",
+        "**Load average**",
+    ] {
+        assert!(md.contains(heading), "missing `{heading}` in\n{md}");
+    }
+    // the block rows: the baseline reaches the exact force to the contact tolerance
+    let base = md
+        .lines()
+        .find(|l| l.starts_with("| Hermite 1x1x1"))
+        .unwrap_or_else(|| panic!("no block baseline row in\n{md}"));
+    let cols: Vec<&str> = base.split('|').map(|c| c.trim()).collect();
+    let force: f64 = cols[9].parse().unwrap();
+    assert!((force - 31.6535).abs() < 1e-3, "{base}");
+    let rel: f64 = cols[10].parse().unwrap();
+    assert!(rel < 1e-6, "{base}");
+    // every phantom table has its runs with dofs, iterations, times and memory
+    let rows: Vec<&str> = md
+        .lines()
+        .filter(|l| l.starts_with("| trilinear L") || l.starts_with("| Hermite L1"))
+        .collect();
+    assert!(rows.len() >= 6, "{rows:?}");
+    for r in &rows {
+        let c: Vec<&str> = r.split('|').map(|c| c.trim()).collect();
+        assert!(c[3].parse::<usize>().unwrap() > 0, "dofs in {r}");
+        assert!(c[4].parse::<usize>().unwrap() > 0, "iterations in {r}");
+        assert!(c[6].parse::<f64>().unwrap() > 0.0, "wall time in {r}");
+        assert!(c[8].parse::<f64>().unwrap() > 0.0, "peak memory in {r}");
+    }
+    assert!(
+        !md.contains("NOT CONVERGED") && !md.contains("**failed**"),
+        "{md}"
+    );
+    assert!(md.contains("Accuracy-targeted mode on the block"), "{md}");
+    // the plot
+    let svg = std::fs::read_to_string(dir.join("report/trade.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert!(svg.matches("<circle").count() >= 3, "phantom-ml markers");
+    // the quick subset is quick (generous bound for a loaded CI machine)
+    assert!(first < 180.0, "{first} s");
+
+    // notes after the marker survive a regeneration, which reads every run from the cache
+    let notes = "\nA hand-written note.\n";
+    std::fs::write(dir.join("report/trade.md"), format!("{md}{notes}")).unwrap();
+    let (out, _) = trade(&dir);
+    assert!(
+        out.contains(&format!("{runs} runs ({runs} from the cache)")),
+        "{out}"
+    );
+    let md2 = std::fs::read_to_string(dir.join("report/trade.md")).unwrap();
+    assert!(md2.ends_with(notes), "{md2}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
