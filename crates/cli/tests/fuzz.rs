@@ -16,8 +16,9 @@
 //! ```
 //!
 //! Scenes whose mesh would be large (more than [`MAX_ELEMENTS`] elements, estimated from the
-//! `[mesh]` table before anything is built) are skipped: the library has no upper bound on the
-//! element count (see `docs/stability.md`), so such a scene would run out of memory, not panic.
+//! `[mesh]` table before anything is built) are skipped, for speed: the library rejects meshes
+//! above `mamma_hermite::MAX_ELEMENTS` (2e6 elements) before building them, but a mesh below that
+//! limit can still take seconds to minutes to build and solve.
 
 use mamma_cli::run::SavedState;
 use mamma_cli::scene::Scene;
@@ -30,7 +31,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Largest mesh a fuzz case may build.
+/// Largest mesh a fuzz case may build (for speed).
 const MAX_ELEMENTS: u128 = 300;
 
 fn config() -> ProptestConfig {
@@ -373,10 +374,18 @@ fn exercise_scene(text: &str, solve: bool) -> &'static str {
             return "parse error";
         }
     };
-    if mesh_elements(&scene.mesh) > MAX_ELEMENTS {
+    // the library's count agrees with the estimate (they saturate differently above the guard)
+    let elements = mesh_elements(&scene.mesh);
+    let n = scene.mesh.n_elements() as u128;
+    if elements > MAX_ELEMENTS {
+        assert!(
+            n > MAX_ELEMENTS,
+            "MeshSpec::n_elements = {n}, estimate {elements}"
+        );
         SKIPPED.fetch_add(1, Ordering::Relaxed);
         return "skipped: mesh too large";
     }
+    assert_eq!(n, elements, "MeshSpec::n_elements");
     let mut scene = scene;
     if solve {
         scene.solver = SolverSettings {
@@ -664,13 +673,19 @@ fn example_scenes_prepare_and_a_huge_mesh_is_recognised_before_building() {
     for (name, text) in example_scenes() {
         let scene = Scene::from_str_at(&text, Path::new(&name)).unwrap();
         assert!(mesh_elements(&scene.mesh) <= 28, "{name}");
+        assert_eq!(
+            scene.mesh.n_elements() as u128,
+            mesh_elements(&scene.mesh),
+            "{name}"
+        );
         let p = scene.prepare(&text, Path::new(&name)).unwrap();
         p.contributions(&text, Path::new(&name)).unwrap();
     }
-    // 1e9 elements parse fine: nothing in the library rejects them before building
+    // 1e9 elements parse fine (`prepare` rejects them, `regression_scene_1e9_elements_aborts`)
     let text = block_scene().replace("elements = [1, 1, 1]", "elements = [1000, 1000, 1000]");
     let scene = Scene::from_str_at(&text, Path::new("big.toml")).unwrap();
     assert_eq!(mesh_elements(&scene.mesh), 1_000_000_000);
+    assert_eq!(scene.mesh.n_elements(), 1_000_000_000);
     println!(
         "scenes skipped by the mesh-size guard so far: {}",
         SKIPPED.load(Ordering::Relaxed)
@@ -719,16 +734,6 @@ fn ply_of(p: &[[f64; 3]]) -> String {
     s
 }
 
-/// A PLY header declaring more vertices than any real file (the known abort, see
-/// `regression_ply_huge_vertex_count`): kept out of the random runs so that they can report
-/// other findings.
-fn declares_huge_vertex_count(text: &str) -> bool {
-    text.lines().any(|l| {
-        let t: Vec<&str> = l.split_whitespace().collect();
-        t.len() == 3 && t[0] == "element" && t[2].parse::<usize>().is_ok_and(|n| n > 10_000_000)
-    })
-}
-
 fn exercise_clouds(text: &str) -> Result<(), TestCaseError> {
     let f = Path::new("fuzz.txt");
     no_panic("parse_csv", text, || {
@@ -737,11 +742,9 @@ fn exercise_clouds(text: &str) -> Result<(), TestCaseError> {
     no_panic("parse_xyz", text, || {
         let _ = mamma_tracking::parse_xyz(text, f).map_err(|e| e.to_string());
     })?;
-    if !declares_huge_vertex_count(text) {
-        no_panic("parse_ply", text, || {
-            let _ = mamma_tracking::parse_ply(text, f).map_err(|e| e.to_string());
-        })?;
-    }
+    no_panic("parse_ply", text, || {
+        let _ = mamma_tracking::parse_ply(text, f).map_err(|e| e.to_string());
+    })?;
     Ok(())
 }
 
@@ -990,23 +993,39 @@ fn the_unmutated_state_loads() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// regressions: inputs that panic or abort today (ignored until fixed; run them with
-// `cargo test --release -p mamma-cli --test fuzz -- --ignored regression_`)
+// regressions: inputs that panicked or aborted the process (docs/stability.md, "Findings")
 // ---------------------------------------------------------------------------------------------
 
 /// Run the test `name` of this binary again in a child process limited to 4 GB of address
 /// space, with `MAMMA_FUZZ_CHILD` set: an abort (failed allocation) in the child is then a
-/// failed status here instead of the end of the whole test run.
-fn in_child(name: &str) -> std::process::Output {
+/// failed status here instead of the end of the whole test run, and an allocation that would
+/// succeed but exhaust the machine fails fast. The child runs one rayon thread and at most two
+/// malloc arenas, so that its own address space stays far below the limit on machines with many
+/// cores. If `ulimit -v` is refused (a lower hard limit), the child runs under that limit.
+fn in_child(name: &str) {
     let exe = std::env::current_exe().unwrap();
-    std::process::Command::new("sh")
+    let out = std::process::Command::new("sh")
         .arg("-c")
         .arg("ulimit -v 4000000; exec \"$0\" --exact \"$1\" --include-ignored --nocapture --test-threads 1")
         .arg(exe)
         .arg(name)
         .env("MAMMA_FUZZ_CHILD", "1")
+        .env("RAYON_NUM_THREADS", "1")
+        .env("MALLOC_ARENA_MAX", "2")
         .output()
-        .expect("run the child")
+        .expect("run the child");
+    assert!(
+        out.status.success(),
+        "the child died: {:?}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // the child ran the test (a filter matching nothing would pass vacuously)
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("test result: ok. 1 passed"),
+        "the child did not run `{name}`:\n{stdout}"
+    );
 }
 
 fn is_child() -> bool {
@@ -1019,60 +1038,88 @@ fn ply_with_vertex_count(count: &str) -> String {
     )
 }
 
+/// The error `parse_ply` must return for `ply_with_vertex_count`: the file ends after one row.
+fn assert_truncated(r: &mamma_tracking::Result<Vec<nalgebra::Vector3<f64>>>) {
+    match r {
+        Err(mamma_tracking::TrackingError::Parse {
+            file,
+            line,
+            message,
+        }) => {
+            assert_eq!(file, Path::new("huge.ply"));
+            assert_eq!(*line, 9, "{message}");
+            assert!(
+                message.starts_with("truncated: element `vertex` declares"),
+                "{message}"
+            );
+        }
+        other => panic!("expected the truncation error, got {other:?}"),
+    }
+}
+
 /// `element vertex 18446744073709551615`: `Vec::with_capacity(count)` in
-/// `crates/tracking/src/pointcloud.rs` (`parse_ply`) panics with "capacity overflow" instead of
-/// returning the "truncated" error.
+/// `crates/tracking/src/pointcloud.rs` (`parse_ply`) panicked with "capacity overflow" instead of
+/// returning the "truncated" error. Fixed: the preallocation is capped by the text length.
 #[test]
-#[ignore = "known panic: crates/tracking/src/pointcloud.rs parse_ply preallocates the declared vertex count"]
 fn regression_ply_vertex_count_capacity_overflow() {
     let text = ply_with_vertex_count("18446744073709551615");
-    let r =
-        catch_unwind(|| mamma_tracking::parse_ply(&text, Path::new("huge.ply")).map(|v| v.len()));
+    let r = catch_unwind(|| mamma_tracking::parse_ply(&text, Path::new("huge.ply")));
     match r {
-        Ok(res) => assert!(res.is_err(), "{res:?}"),
+        Ok(res) => assert_truncated(&res),
         Err(p) => panic!("parse_ply panicked: {}", panic_message(&p)),
     }
 }
 
-/// `element vertex 1000000000` (a 3-line file): the same preallocation asks for 24 GB and the
-/// process aborts ("memory allocation of 24000000000 bytes failed"): not even `catch_unwind`
-/// helps.
+/// `element vertex 1000000000` (a 3-line file): the same preallocation asked for 24 GB and the
+/// process aborted ("memory allocation of 24000000000 bytes failed"): not even `catch_unwind`
+/// helps, hence the child process.
 #[test]
-#[ignore = "known abort: crates/tracking/src/pointcloud.rs parse_ply preallocates the declared vertex count"]
 fn regression_ply_huge_vertex_count_aborts() {
     if is_child() {
         let text = ply_with_vertex_count("1000000000");
-        let r = mamma_tracking::parse_ply(&text, Path::new("huge.ply"));
-        assert!(r.is_err());
+        assert_truncated(&mamma_tracking::parse_ply(&text, Path::new("huge.ply")));
         return;
     }
-    let out = in_child("regression_ply_huge_vertex_count_aborts");
-    assert!(
-        out.status.success(),
-        "the child died: {:?}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
+    in_child("regression_ply_huge_vertex_count_aborts");
 }
 
-/// A scene asking for 1e9 elements (`elements = [1000, 1000, 1000]`): nothing bounds the mesh
-/// size, `mesh_blocks` (`crates/hermite/src/blocks.rs`) allocates 192 GB for the nodal
-/// derivatives and the process aborts instead of returning a scene error naming `elements`.
+/// A scene asking for 1e9 elements (`elements = [1000, 1000, 1000]`): nothing bounded the mesh
+/// size, `mesh_blocks` (`crates/hermite/src/blocks.rs`) allocated 192 GB for the nodal
+/// derivatives and the process aborted. Fixed: `MeshSpec::build` rejects more than
+/// `mamma_hermite::MAX_ELEMENTS` before building, and the scene error names `elements` and its
+/// line; the same for a state file carrying such a scene (`load_state`).
 #[test]
-#[ignore = "known abort: no upper bound on the mesh size (crates/hermite/src/blocks.rs mesh_blocks)"]
 fn regression_scene_1e9_elements_aborts() {
     if is_child() {
         let text = block_scene().replace("elements = [1, 1, 1]", "elements = [1000, 1000, 1000]");
         let path = Path::new("big.toml");
         let scene = Scene::from_str_at(&text, path).unwrap();
-        assert!(scene.prepare(&text, path).is_err());
+        let err = match scene.prepare(&text, path) {
+            Ok(_) => panic!("a mesh of 1e9 elements was prepared"),
+            Err(e) => e,
+        };
+        let line = text
+            .lines()
+            .position(|l| l.trim_start().starts_with("elements"))
+            .map(|k| k + 1);
+        assert_eq!(err.line, line, "{err}");
+        assert!(
+            err.message.contains("[mesh] invalid elements = 1000000000")
+                && err.message.contains("MAX_ELEMENTS"),
+            "{err}"
+        );
+        // a state file carrying that scene
+        let mut v: serde_json::Value = serde_json::from_str(block_state_json()).unwrap();
+        v["scene"]["mesh"]["elements"] = serde_json::json!([1000, 1000, 1000]);
+        let state = temp_path("json");
+        std::fs::write(&state, v.to_string()).unwrap();
+        let r = load_state(&state);
+        let _ = std::fs::remove_file(&state);
+        match r {
+            Ok(_) => panic!("a state of 1e9 elements was loaded"),
+            Err(e) => assert!(e.to_string().contains("invalid elements"), "{e}"),
+        }
         return;
     }
-    let out = in_child("regression_scene_1e9_elements_aborts");
-    assert!(
-        out.status.success(),
-        "the child died: {:?}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
+    in_child("regression_scene_1e9_elements_aborts");
 }

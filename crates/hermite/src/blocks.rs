@@ -8,6 +8,8 @@
 use crate::MeshError;
 use crate::build::{RawMesh, build_mesh};
 use crate::dual::Dual8;
+use crate::error::too_many_elements;
+use crate::generate::MAX_ELEMENTS;
 use crate::mesh::{BoundaryFace, ElementKind, Mesh};
 use crate::quadrature::GaussLegendre;
 use crate::topology::{LocalFace, edges, node_bits};
@@ -64,11 +66,21 @@ impl Block {
 pub type FaceClassifier<'a> = &'a dyn Fn(&[Vector3<f64>; 4], &Vector3<f64>) -> String;
 
 /// Mesh a list of blocks. Coincident nodes (within `1e-9` of the model size) are merged.
+///
+/// More than [`MAX_ELEMENTS`] elements in all is an [`MeshError::InvalidParameter`] naming
+/// `elements`, returned before anything is allocated.
 pub fn mesh_blocks(
     kind: ElementKind,
     blocks: &[Block],
     classify: FaceClassifier<'_>,
 ) -> Result<Mesh, MeshError> {
+    let n_elements = blocks.iter().fold(0usize, |total, b| {
+        let n = b.breaks.each_ref().map(|br| br.len().saturating_sub(1));
+        total.saturating_add(n[0].saturating_mul(n[1]).saturating_mul(n[2]))
+    });
+    if n_elements > MAX_ELEMENTS {
+        return Err(too_many_elements("elements", n_elements));
+    }
     let gl = GaussLegendre::new(8)?;
     let mut positions: Vec<Vector3<f64>> = Vec::new();
     let mut elements: Vec<[usize; 8]> = Vec::new();
@@ -141,7 +153,12 @@ pub fn mesh_blocks(
         ];
         // evaluate all grid nodes once
         let idx = |i: usize, j: usize, l: usize| i + (n[0] + 1) * (j + (n[1] + 1) * l);
-        let mut node_d = vec![[Vector3::zeros(); 8]; (n[0] + 1) * (n[1] + 1) * (n[2] + 1)];
+        // at most 8 MAX_ELEMENTS (n[0] n[1] n[2] <= MAX_ELEMENTS, checked above)
+        let n_nodes = (n[0] + 1)
+            .checked_mul(n[1] + 1)
+            .and_then(|m| m.checked_mul(n[2] + 1))
+            .ok_or_else(|| MeshError::Topology(format!("block {bi}: too many nodes")))?;
+        let mut node_d = vec![[Vector3::zeros(); 8]; n_nodes];
         let mut node_id = vec![0usize; node_d.len()];
         for l in 0..=n[2] {
             for j in 0..=n[1] {

@@ -69,3 +69,18 @@ pub(crate) fn count(name: &'static str, value: usize) -> Result<usize, MeshError
         })
     }
 }
+
+/// The `reason` of the [`MeshError::InvalidParameter`] for a mesh larger than
+/// [`crate::MAX_ELEMENTS`].
+pub(crate) const TOO_MANY_ELEMENTS: &str =
+    "the mesh would have more than MAX_ELEMENTS = 2000000 elements";
+
+/// The error for a mesh larger than [`crate::MAX_ELEMENTS`]: `name` is the field that asks for
+/// it, `value` its value.
+pub(crate) fn too_many_elements(name: &'static str, value: usize) -> MeshError {
+    MeshError::InvalidParameter {
+        name,
+        value: value as f64,
+        reason: TOO_MANY_ELEMENTS,
+    }
+}

@@ -23,7 +23,7 @@
 use crate::MeshError;
 use crate::blocks::{Block, mesh_blocks};
 use crate::dual::Dual8;
-use crate::error::{count, positive};
+use crate::error::{TOO_MANY_ELEMENTS, count, positive, too_many_elements};
 use crate::mesh::{ElementKind, Mesh};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -41,7 +41,31 @@ pub enum PhantomPart {
     Quarter,
 }
 
+/// The largest mesh the generators build, in elements (counted after the uniform refinements
+/// of [`MeshSpec`]). [`MeshSpec::build`], [`BoxSpec::build`], [`PhantomSpec::build`] and
+/// [`mesh_blocks`] reject a larger one, before allocating anything, with
+/// [`MeshError::InvalidParameter`] naming the field that asks for it (`elements`, `level`,
+/// `core`, `radial` or `refine`). The limit only keeps a typo from exhausting the memory or
+/// overflowing the counts: building a tricubic Hermite box takes about 6 kB and 25 us per element
+/// (measured up to 27,000 elements), so a mesh at the limit needs about 12 GB and a minute before
+/// anything is solved.
+pub const MAX_ELEMENTS: usize = 2_000_000;
+
+/// `a * b * c`, saturating at `usize::MAX`.
+fn product(n: [usize; 3]) -> usize {
+    n[0].saturating_mul(n[1]).saturating_mul(n[2])
+}
+
 impl PhantomPart {
+    /// Which axes the part mirrors (the full model: x and z; the half model: x).
+    fn mirrored(&self) -> [bool; 3] {
+        match self {
+            PhantomPart::Full => [true, false, true],
+            PhantomPart::Half => [true, false, false],
+            PhantomPart::Quarter => [false, false, false],
+        }
+    }
+
     /// Volume fraction of the half-ellipsoid that the part holds.
     pub fn volume_fraction(&self) -> f64 {
         match self {
@@ -106,14 +130,56 @@ impl Default for PhantomSpec {
 impl PhantomSpec {
     /// The default phantom at mesh level `level >= 1`: `level` times the default element counts
     /// in every direction (level 1: 28 elements in the quarter, level 2: 224, level 3: 756).
+    /// The counts saturate at `usize::MAX`; [`PhantomSpec::build`] rejects a level whose mesh
+    /// would have more than [`MAX_ELEMENTS`] elements (from level 42 of the quarter model, 33 of
+    /// the half, 27 of the full).
     pub fn level(part: PhantomPart, level: usize) -> Self {
         let l = level.max(1);
         Self {
             part,
-            core: default_core().map(|n| n * l),
-            radial: default_radial() * l,
+            core: default_core().map(|n| n.saturating_mul(l)),
+            radial: default_radial().saturating_mul(l),
             ..Self::default()
         }
+    }
+
+    /// The element counts of the core block per axis (twice `core` along a mirrored axis),
+    /// saturating.
+    fn core_counts(&self) -> [usize; 3] {
+        let mirror = self.part.mirrored();
+        std::array::from_fn(|a| {
+            if mirror[a] {
+                self.core[a].saturating_mul(2)
+            } else {
+                self.core[a]
+            }
+        })
+    }
+
+    /// The shell blocks: the core face each one sits on (axis, side).
+    fn shell_faces(&self) -> Vec<(usize, f64)> {
+        let mirror = self.part.mirrored();
+        let mut faces = vec![(0usize, 1.0f64), (1, 1.0), (2, 1.0)];
+        if mirror[0] {
+            faces.push((0, -1.0));
+        }
+        if mirror[2] {
+            faces.push((2, -1.0));
+        }
+        faces
+    }
+
+    /// The number of elements [`PhantomSpec::build`] generates (saturating at `usize::MAX`;
+    /// computed without building anything).
+    pub fn n_elements(&self) -> usize {
+        let ncore = self.core_counts();
+        self.shell_faces()
+            .into_iter()
+            .fold(product(ncore), |total, (axis, _)| {
+                let mut n = ncore;
+                n[axis] = self.radial;
+                total.saturating_add(product(n))
+            })
     }
 
     /// The exact volume of the part \[m^3\]: `(2/3) pi a b c` times the part's fraction.
@@ -148,29 +214,34 @@ impl PhantomSpec {
             count("core", n)?;
         }
         count("radial", self.radial)?;
+        if self.n_elements() > MAX_ELEMENTS {
+            // name the count that makes the mesh large: the core's (the core and every shell grow
+            // with it) unless the radial count is larger
+            let core = self.core.iter().copied().max().unwrap_or(0);
+            return Err(if core >= self.radial {
+                too_many_elements("core", core)
+            } else {
+                too_many_elements("radial", self.radial)
+            });
+        }
         Ok(())
     }
 
     /// Generate the mesh.
     pub fn build(&self, kind: ElementKind) -> Result<Mesh, MeshError> {
         self.validate()?;
+        self.generate(kind)
+    }
+
+    /// Generate the mesh of a validated spec.
+    fn generate(&self, kind: ElementKind) -> Result<Mesh, MeshError> {
         let s = self.semi_axes;
         let h = self.core_fraction;
-        // mirrored axes: x for the full model, z for the full model
-        let mirror = match self.part {
-            PhantomPart::Full => [true, false, true],
-            PhantomPart::Half => [true, false, false],
-            PhantomPart::Quarter => [false, false, false],
-        };
+        // mirrored axes: x for the half and the full model, z for the full model
+        let mirror = self.part.mirrored();
         let lo: [f64; 3] = std::array::from_fn(|a| if mirror[a] { -h[a] * s[a] } else { 0.0 });
         let hi: [f64; 3] = std::array::from_fn(|a| h[a] * s[a]);
-        let ncore: [usize; 3] = std::array::from_fn(|a| {
-            if mirror[a] {
-                2 * self.core[a]
-            } else {
-                self.core[a]
-            }
-        });
+        let ncore = self.core_counts();
 
         let mut blocks = Vec::new();
         // core
@@ -180,15 +251,8 @@ impl PhantomSpec {
             }),
             ncore,
         ));
-        // shells: +x, -x (mirrored), +y, +z, -z (mirrored)
-        let mut faces = vec![(0usize, 1.0f64), (1, 1.0), (2, 1.0)];
-        if mirror[0] {
-            faces.push((0, -1.0));
-        }
-        if mirror[2] {
-            faces.push((2, -1.0));
-        }
-        for (axis, side) in faces {
+        // shells: +x, +y, +z, -x (mirrored), -z (mirrored)
+        for (axis, side) in self.shell_faces() {
             let mut n = ncore;
             n[axis] = self.radial;
             blocks.push(Block::uniform(
@@ -264,8 +328,12 @@ impl BoxSpec {
         }
     }
 
-    /// Generate the mesh.
-    pub fn build(&self, kind: ElementKind) -> Result<Mesh, MeshError> {
+    /// The number of elements [`BoxSpec::build`] generates (saturating at `usize::MAX`).
+    pub fn n_elements(&self) -> usize {
+        product(self.elements)
+    }
+
+    fn validate(&self) -> Result<(), MeshError> {
         for v in self.size {
             positive("size", v)?;
         }
@@ -281,6 +349,20 @@ impl BoxSpec {
         for n in self.elements {
             count("elements", n)?;
         }
+        if self.n_elements() > MAX_ELEMENTS {
+            return Err(too_many_elements("elements", self.n_elements()));
+        }
+        Ok(())
+    }
+
+    /// Generate the mesh.
+    pub fn build(&self, kind: ElementKind) -> Result<Mesh, MeshError> {
+        self.validate()?;
+        self.generate(kind)
+    }
+
+    /// Generate the mesh of a validated spec.
+    fn generate(&self, kind: ElementKind) -> Result<Mesh, MeshError> {
         let (o, sz) = (self.origin, self.size);
         let map =
             move |p: [Dual8; 3]| -> [Dual8; 3] { std::array::from_fn(|a| p[a] * sz[a] + o[a]) };
@@ -363,24 +445,99 @@ pub enum MeshSpec {
 }
 
 impl MeshSpec {
-    /// Build the described mesh.
+    /// The number of uniform refinements.
+    fn refinements(&self) -> usize {
+        match self {
+            MeshSpec::Box { refine, .. } | MeshSpec::Phantom { refine, .. } => *refine,
+        }
+    }
+
+    /// The generator's spec for a phantom (`level` times the default counts, `core` and
+    /// `radial` overriding them).
+    fn phantom(
+        semi_axes: [f64; 3],
+        part: PhantomPart,
+        level: usize,
+        core: Option<[usize; 3]>,
+        radial: Option<usize>,
+        core_fraction: [f64; 3],
+    ) -> PhantomSpec {
+        let mut p = PhantomSpec::level(part, level);
+        p.semi_axes = semi_axes;
+        p.core_fraction = core_fraction;
+        if let Some(c) = core {
+            p.core = c;
+        }
+        if let Some(r) = radial {
+            p.radial = r;
+        }
+        p
+    }
+
+    /// The number of elements of the described mesh, refinements included (saturating at
+    /// `usize::MAX`; computed without building anything). [`MeshSpec::build`] rejects more than
+    /// [`MAX_ELEMENTS`].
+    pub fn n_elements(&self) -> usize {
+        let base = match self {
+            MeshSpec::Box {
+                size,
+                elements,
+                origin,
+                ..
+            } => BoxSpec {
+                size: *size,
+                elements: *elements,
+                origin: *origin,
+            }
+            .n_elements(),
+            MeshSpec::Phantom {
+                semi_axes,
+                part,
+                level,
+                core,
+                radial,
+                core_fraction,
+                ..
+            } => Self::phantom(
+                *semi_axes,
+                *part,
+                level.unwrap_or(1),
+                *core,
+                *radial,
+                *core_fraction,
+            )
+            .n_elements(),
+        };
+        let refine = u32::try_from(self.refinements()).unwrap_or(u32::MAX);
+        base.saturating_mul(8usize.saturating_pow(refine))
+    }
+
+    /// Build the described mesh. Every parameter is checked before anything is generated,
+    /// including the size: more than [`MAX_ELEMENTS`] elements (after the refinements) is an
+    /// [`MeshError::InvalidParameter`] naming `elements` (box), `level`, `core` or `radial`
+    /// (phantom; the count that makes the mesh large), or `refine`.
     pub fn build(&self) -> Result<Mesh, MeshError> {
-        let (mesh, refine) = match self {
+        enum Generator {
+            Box(BoxSpec, ElementKind),
+            Phantom(PhantomSpec, ElementKind),
+        }
+        let (generator, base) = match self {
             MeshSpec::Box {
                 size,
                 elements,
                 origin,
                 element,
-                refine,
-            } => (
-                BoxSpec {
+                ..
+            } => {
+                let b = BoxSpec {
                     size: *size,
                     elements: *elements,
                     origin: *origin,
-                }
-                .build(*element)?,
-                *refine,
-            ),
+                };
+                b.validate()?;
+                let n = b.n_elements();
+                (Generator::Box(b, *element), n)
+            }
             MeshSpec::Phantom {
                 semi_axes,
                 part,
@@ -389,22 +546,30 @@ impl MeshSpec {
                 radial,
                 core_fraction,
                 element,
-                refine,
+                ..
             } => {
                 let l = level.unwrap_or(1);
                 count("level", l)?;
-                let mut p = PhantomSpec::level(*part, l);
-                p.semi_axes = *semi_axes;
-                p.core_fraction = *core_fraction;
-                if let Some(c) = core {
-                    p.core = *c;
-                }
-                if let Some(r) = radial {
-                    p.radial = *r;
-                }
-                (p.build(*element)?, *refine)
+                let p = Self::phantom(*semi_axes, *part, l, *core, *radial, *core_fraction);
+                p.validate().map_err(|e| match e {
+                    // a count that comes from the level: name the level
+                    MeshError::InvalidParameter {
+                        name: "core",
+                        reason: TOO_MANY_ELEMENTS,
+                        ..
+                    } if core.is_none() => too_many_elements("level", l),
+                    MeshError::InvalidParameter {
+                        name: "radial",
+                        reason: TOO_MANY_ELEMENTS,
+                        ..
+                    } if radial.is_none() => too_many_elements("level", l),
+                    e => e,
+                })?;
+                let n = p.n_elements();
+                (Generator::Phantom(p, *element), n)
             }
         };
+        let refine = self.refinements();
         if refine > 4 {
             return Err(MeshError::InvalidParameter {
                 name: "refine",
@@ -412,7 +577,13 @@ impl MeshSpec {
                 reason: "at most 4 uniform refinements (each multiplies the elements by 8)",
             });
         }
-        let mut m = mesh;
+        if base.saturating_mul(8usize.pow(refine as u32)) > MAX_ELEMENTS {
+            return Err(too_many_elements("refine", refine));
+        }
+        let mut m = match generator {
+            Generator::Box(b, kind) => b.generate(kind)?,
+            Generator::Phantom(p, kind) => p.generate(kind)?,
+        };
         for _ in 0..refine {
             m = m.refine()?;
         }

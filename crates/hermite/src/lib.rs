@@ -35,7 +35,7 @@ pub use basis::{
 pub use blocks::{Block, BlockMap, mesh_blocks};
 pub use dual::Dual8;
 pub use error::MeshError;
-pub use generate::{BoxSpec, MeshSpec, PhantomPart, PhantomSpec, mapped_block_mesh};
+pub use generate::{BoxSpec, MAX_ELEMENTS, MeshSpec, PhantomPart, PhantomSpec, mapped_block_mesh};
 pub use mesh::{BoundaryFace, DofInfo, ElementKind, InteriorFace, JacobianReport, Mesh};
 pub use quadrature::{FaceQuadrature, GaussLegendre, VolumeQuadrature};
 pub use tessellate::{SurfacePoint, Triangulation};

@@ -264,7 +264,9 @@ pub fn parse_ply(text: &str, file: &Path) -> Result<Vec<Vector3<f64>>> {
             "list properties in the vertex element are not supported",
         ));
     }
-    let mut out = Vec::with_capacity(v.count);
+    // the declared count is not trusted: a vertex row takes at least 6 bytes (`0 0 0` and a line
+    // break), so the text cannot hold more; a file with fewer rows is the "truncated" error below
+    let mut out = Vec::with_capacity(v.count.min(text.len() / 6));
     let mut data = lines.filter(|(_, l)| !l.is_empty());
     for (k, e) in elements.iter().enumerate() {
         for r in 0..e.count {

@@ -128,3 +128,36 @@ fn bad_files_are_errors_with_file_and_line() {
     }
     std::fs::remove_dir_all(dir()).ok();
 }
+
+/// A header declaring far more rows than the file holds (`usize::MAX`, 1e9 vertices, a huge
+/// face element) is the "truncated" parse error at the line after the last one, without
+/// preallocating the declared count (that was a capacity-overflow panic, or a 24 GB allocation
+/// that aborted the process; `docs/stability.md`).
+#[test]
+fn huge_declared_counts_are_truncation_errors() {
+    let file = Path::new("huge.ply");
+    for (vertices, faces, element) in [
+        ("18446744073709551615", "0", "vertex"),
+        ("1000000000", "0", "vertex"),
+        ("1", "18446744073709551615", "face"),
+    ] {
+        let text = format!(
+            "ply\nformat ascii 1.0\nelement vertex {vertices}\nproperty float x\nproperty float y\nproperty float z\nelement face {faces}\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n"
+        );
+        match mamma_tracking::parse_ply(&text, file) {
+            Err(TrackingError::Parse {
+                file: f,
+                line,
+                message,
+            }) => {
+                assert_eq!(f, file);
+                assert_eq!(line, 11, "{message}");
+                assert!(
+                    message.starts_with(&format!("truncated: element `{element}` declares")),
+                    "{message}"
+                );
+            }
+            other => panic!("expected a truncation error, got {other:?}"),
+        }
+    }
+}
