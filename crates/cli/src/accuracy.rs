@@ -607,6 +607,9 @@ pub fn run_accuracy(
         summary.load_steps = report.steps.len();
         summary.newton_iterations = report.newton_iterations;
         summary.cutbacks = report.cutbacks;
+        summary
+            .warnings
+            .extend(crate::run::stagnation_warning(&report));
         summary.wall_time_s = wall;
         summary.iterations = report.iterations.clone();
         if let Some(e) = &failure {

@@ -296,6 +296,9 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                     );
                 }
             }
+            for w in &s.warnings {
+                eprintln!("mamma: warning: {w}");
+            }
             say!("results in {}", out.display());
         }
         Command::Trade {

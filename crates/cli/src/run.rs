@@ -137,6 +137,11 @@ pub struct Summary {
     pub points: Vec<PointSummary>,
     /// Per-iteration convergence history.
     pub iterations: Vec<mamma_mechanics::IterationReport>,
+    /// What the result holds with but a user should know: a plate whose penetration tolerance
+    /// was not met (the augmentation stalled on the discretisation's contradictory part, see
+    /// docs/contact.md; refine the mesh), load steps accepted on stagnation of the residual.
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// Peak resident memory of the process at the end of the run (`VmHWM` of
     /// `/proc/self/status`) \[bytes\]; null where `/proc` is not available.
     #[serde(default)]
@@ -356,12 +361,32 @@ pub fn summarise(
         volume_ratio: state
             .volume_ratio(problem)
             .map_err(|e| CliError::Output(e.to_string()))?,
+        warnings: plates
+            .iter()
+            .filter(|p| !p.tolerance_met)
+            .map(|p| {
+                format!(
+                    "plate {}: the penetration tolerance is not met (largest penetration {:.3e} m); the augmentation stalled, refine the contact surface",
+                    p.name, p.max_penetration
+                )
+            })
+            .collect(),
         plates,
         reactions,
         points,
         iterations: Vec::new(),
         peak_memory_bytes: None,
         accuracy: None,
+    })
+}
+
+/// The warning for load steps accepted on stagnation (residual small but no longer halving).
+pub fn stagnation_warning(report: &mamma_mechanics::SolveReport) -> Option<String> {
+    (report.stagnated_steps > 0).then(|| {
+        format!(
+            "{} load step(s) accepted on stagnation: the residual stopped decreasing below the stall tolerance but above the tolerance",
+            report.stagnated_steps
+        )
     })
 }
 
@@ -582,6 +607,7 @@ pub fn run_with_accuracy(
     summary.load_steps = report.steps.len();
     summary.newton_iterations = report.newton_iterations;
     summary.cutbacks = report.cutbacks;
+    summary.warnings.extend(stagnation_warning(&report));
     summary.wall_time_s = wall;
     summary.iterations = report.iterations.clone();
     if let Some(e) = &failure {

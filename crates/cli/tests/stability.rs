@@ -960,8 +960,18 @@ fn full_sweep() {
             let _ = std::fs::write(path, table(rows));
         }
     };
+    // STABILITY_ONLY=friction,penalty (a comma list of groups: block, phantom, gravity, c1,
+    // aspect, penalty, friction, symmetrised) runs part of the sweep
+    let only = std::env::var("STABILITY_ONLY").ok();
+    let want = |g: &str| {
+        only.as_ref()
+            .is_none_or(|o| o.split(',').any(|x| x.trim() == g))
+    };
     // the brief's range (50-70 %) and beyond it (80, 90 %) to find the envelope
-    for s in [0.375, 0.5, 0.6, 0.7, 0.8, 0.9] {
+    for s in [0.375, 0.5, 0.6, 0.7, 0.8, 0.9]
+        .into_iter()
+        .filter(|_| want("block"))
+    {
         push(block_plate(s, [1, 1, 1]), &mut rows);
         push(block_plate(s, [2, 2, 2]), &mut rows);
         push(
@@ -977,12 +987,12 @@ fn full_sweep() {
             &mut rows,
         );
     }
-    for view in ["ml", "cc"] {
+    for view in ["ml", "cc"].into_iter().filter(|_| want("phantom")) {
         for s in [0.375, 0.5, 0.6, 0.7, 0.8] {
             push(phantom_compression(view, s, 1), &mut rows);
         }
     }
-    for kind in ["prone", "supine"] {
+    for kind in ["prone", "supine"].into_iter().filter(|_| want("gravity")) {
         for ratio in [0.1, 0.3, 1.0, 1.382, 2.0, 3.0, 5.0, 10.0] {
             push(phantom_gravity(kind, ratio, false), &mut rows);
         }
@@ -992,7 +1002,10 @@ fn full_sweep() {
     }
     let c1s = [1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6];
     let mut c1_summary = String::new();
-    for which in ["homogeneous", "clamped"] {
+    for which in ["homogeneous", "clamped"]
+        .into_iter()
+        .filter(|_| want("c1"))
+    {
         let (r, du, df) = c1_sweep(which, &c1s);
         let _ = writeln!(
             c1_summary,
@@ -1002,7 +1015,10 @@ fn full_sweep() {
             push(o, &mut rows);
         }
     }
-    for r in [1.0, 5.0, 10.0, 20.0, 50.0, 200.0] {
+    for r in [1.0, 5.0, 10.0, 20.0, 50.0, 200.0]
+        .into_iter()
+        .filter(|_| want("aspect"))
+    {
         for (n, kind) in [
             ([1, 1, 1], ElementKind::Hermite),
             ([1, 1, 4], ElementKind::Hermite),
@@ -1013,15 +1029,18 @@ fn full_sweep() {
             }
         }
     }
-    for k in [10.0, 100.0, 1e3, 1e4, 1e5, 1e6, 1e8, 1e10] {
+    for k in [10.0, 100.0, 1e3, 1e4, 1e5, 1e6, 1e8, 1e10]
+        .into_iter()
+        .filter(|_| want("penalty"))
+    {
         push(penalty(k, VolumetricForm::SimoTaylor, 0.375), &mut rows);
     }
-    for k in [1e3, 1e6] {
+    for k in [1e3, 1e6].into_iter().filter(|_| want("penalty")) {
         push(penalty(k, VolumetricForm::Quadratic, 0.375), &mut rows);
         push(penalty(k, VolumetricForm::LogQuadratic, 0.375), &mut rows);
         push(penalty(k, VolumetricForm::SimoTaylor, 0.6), &mut rows);
     }
-    for sides in [true, false] {
+    for sides in [true, false].into_iter().filter(|_| want("friction")) {
         for mu in [0.0, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0] {
             push(friction(mu, sides, false), &mut rows);
         }
@@ -1036,7 +1055,10 @@ fn full_sweep() {
         (1.0, true),
         (0.3, false),
         (1.0, false),
-    ] {
+    ]
+    .into_iter()
+    .filter(|_| want("symmetrised"))
+    {
         push(friction(mu, sides, true), &mut rows);
     }
     let mut doc = table(&rows);

@@ -11,7 +11,9 @@
 //! Converged when `|R_u| <= tol F` and `|R_p| <= tol V` (free unknowns). A step is cut back
 //! (halved) on an inverted element, a material failure, a non-finite value, a failed line search,
 //! a singular factorisation or too many iterations; it grows by 1.5 after a step that converged in
-//! at most 4 iterations. Below `min_step` the solve stops with
+//! at most 4 iterations, and after a cut-back by the iteration count ([`grown_step`]). The line
+//! search halves on an inverted trial without counting it as a failed try. Below `min_step` the
+//! solve stops with
 //! [`MechanicsError::StepTooSmall`] and the last converged state is returned with the error.
 //!
 //! The symbolic factorisation is computed once and reused for every iteration.
@@ -586,7 +588,8 @@ impl<'p> Solver<'p> {
         };
         let mut z = self.unknowns_of(&start);
         let mut lam = start.load_factor;
-        let mut dlam = (1.0 / settings.load_steps as f64).min(settings.max_step);
+        let dlam0 = (1.0 / settings.load_steps as f64).min(settings.max_step);
+        let mut dlam = dlam0;
         let mut step = 0usize;
         let prescribed: Vec<(usize, f64)> = self
             .assembler
@@ -659,9 +662,7 @@ impl<'p> Solver<'p> {
                     observer(&SolverEvent::StepConverged(&sr));
                     report.steps.push(sr);
                     last_residual = Some(residual);
-                    if its <= 4 {
-                        dlam = (dlam * 1.5).min(settings.max_step);
-                    }
+                    dlam = grown_step(dlam, dlam0, its, &settings);
                 }
                 Err(e) => {
                     z = z_old;
@@ -691,7 +692,7 @@ impl<'p> Solver<'p> {
                     if dlam < settings.min_step {
                         let err = MechanicsError::StepTooSmall {
                             min_step: settings.min_step,
-                            attempted: lam + dlam * 2.0,
+                            attempted: lam_new,
                             last_converged: lam,
                             reason: e.to_string(),
                         };
@@ -922,8 +923,15 @@ impl<'p> Solver<'p> {
             // then stalls at a kink although the full step is good
             let mut best: Option<(f64, f64, Vec<f64>, Vec<f64>)> = None;
             let mut last_err: Option<MechanicsError> = None;
+            // up to 6 residual evaluations; trials that fail recoverably (an inverted Gauss
+            // point: the step is too long, not wrong) do not count, down to alpha = 2^-11
             let tries = if settings.line_search { 6 } else { 1 };
-            for _ in 0..tries {
+            let max_trials = if settings.line_search { 12 } else { 1 };
+            let mut evaluated = 0usize;
+            for _ in 0..max_trials {
+                if evaluated >= tries {
+                    break;
+                }
                 let mut z_try = z.clone();
                 self.apply_update(&mut z_try, &dz, alpha);
                 let t = Instant::now();
@@ -938,6 +946,7 @@ impl<'p> Solver<'p> {
                 report.assembly_time_s += t.elapsed().as_secs_f64();
                 match r {
                     Ok(r) => {
+                        evaluated += 1;
                         let m = self.merit(&r.residual);
                         if !settings.line_search || m <= (1.0 - 1e-4 * alpha) * m0 || m0 == 0.0 {
                             accepted = Some((z_try, r.residual));
@@ -992,5 +1001,59 @@ impl<'p> Solver<'p> {
     /// Norm helper for tests: Euclidean norm of a vector.
     pub fn norm(v: &[f64]) -> f64 {
         norm(v)
+    }
+}
+
+/// The next load increment after a step that converged in `its` Newton iterations.
+///
+/// * `its <= 4`: grow by 1.5 (up to `max_step`).
+/// * otherwise, while recovering from a cut-back (`dlam < dlam0`, the initial increment): grow by
+///   `min(1.5, sqrt(target / its))`, `target = max(4, max_iterations / 2)`, up to `dlam0`. A
+///   Newton that converges linearly (the symmetrised slip tangent, a very stiff penalty) never
+///   converges in 4 iterations; without this rule its steps stay at their smallest after the
+///   first cut-back (docs/stability.md, failure 1b: 829 load steps).
+/// * otherwise unchanged.
+pub fn grown_step(dlam: f64, dlam0: f64, its: usize, settings: &crate::SolverSettings) -> f64 {
+    if its <= 4 {
+        return (dlam * 1.5).min(settings.max_step);
+    }
+    if dlam < dlam0 {
+        let target = (settings.max_iterations as f64 / 2.0).max(4.0);
+        let its = its as f64;
+        if its < target {
+            return (dlam * (target / its).sqrt().min(1.5)).min(dlam0);
+        }
+    }
+    dlam
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grown_step;
+    use crate::SolverSettings;
+
+    #[test]
+    fn fast_steps_grow_by_one_and_a_half_up_to_max_step() {
+        let s = SolverSettings::default();
+        assert_eq!(grown_step(0.25, 0.25, 3, &s), 0.375);
+        assert_eq!(grown_step(0.8, 0.25, 4, &s), 1.0);
+    }
+
+    #[test]
+    fn slow_steps_grow_only_while_recovering_from_a_cut_back() {
+        let s = SolverSettings::default(); // max_iterations 25: target 12.5
+        // not after a cut-back: unchanged
+        assert_eq!(grown_step(0.25, 0.25, 8, &s), 0.25);
+        // after a cut-back: sqrt(12.5 / 8) = 1.25
+        let g = grown_step(0.01, 0.25, 8, &s);
+        assert!((g - 0.01 * (12.5f64 / 8.0).sqrt()).abs() < 1e-15, "{g}");
+        // capped at 1.5 and at the initial increment
+        assert_eq!(
+            grown_step(0.01, 0.25, 5, &s),
+            0.01 * (12.5f64 / 5.0).sqrt().min(1.5)
+        );
+        assert_eq!(grown_step(0.24, 0.25, 5, &s), 0.25);
+        // at or above the target: unchanged
+        assert_eq!(grown_step(0.01, 0.25, 13, &s), 0.01);
     }
 }
