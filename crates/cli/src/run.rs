@@ -318,8 +318,15 @@ pub fn summarise(
         tangent: false,
     };
     let mut plates = Vec::new();
+    let mut warnings = Vec::new();
     for c in solver.contributions() {
         if let Some(cs) = c.as_any().and_then(|a| a.downcast_ref::<ContactSet>()) {
+            for (plate, faces, depth) in cs.uncovered_penetrations(problem, &x, state.load_factor) {
+                warnings.push(format!(
+                    "plate {plate}: {faces} boundary face(s) that are not contact surfaces pass through it (up to {:.3} mm): add their face set to the plate's `surfaces`",
+                    depth * 1e3
+                ));
+            }
             for r in cs.plate_reports(&ctx) {
                 plates.push(PlateSummary {
                     name: r.name,
@@ -370,6 +377,7 @@ pub fn summarise(
                     p.name, p.max_penetration
                 )
             })
+            .chain(warnings)
             .collect(),
         plates,
         reactions,

@@ -390,6 +390,78 @@ impl ContactSet {
         &self.plates
     }
 
+    /// Boundary faces that are **not** contact surfaces and pass through a plate in the geometry
+    /// `x` at load factor `lambda`: the largest depth behind each plate (sampled on a 5 x 5 grid
+    /// per face, points under the plate's rectangle only), reported when it exceeds
+    /// `max(100 tolerance, 1e-5 m)`. Such a face is not stopped by the plate (it is not a contact
+    /// surface), so the state is unphysical there: add the face set to `surfaces`. Faces that
+    /// carry a boundary condition (supports, symmetry planes) are not checked.
+    ///
+    /// Returns `(plate name, face count, largest depth [m])` per offending plate.
+    pub fn uncovered_penetrations(
+        &self,
+        problem: &Problem,
+        x: &[Vector3<f64>],
+        lambda: f64,
+    ) -> Vec<(String, usize, f64)> {
+        let mesh = &problem.mesh;
+        let contact: std::collections::HashSet<BoundaryFace> = self.faces.iter().copied().collect();
+        let mut skip: std::collections::HashSet<BoundaryFace> = std::collections::HashSet::new();
+        for bc in &problem.boundary_conditions {
+            if let Ok(set) = mesh.face_set(bc.faces()) {
+                skip.extend(set.iter().copied());
+            }
+        }
+        let mut interior = std::collections::HashSet::new();
+        for f in mesh.interior_faces() {
+            interior.insert(BoundaryFace {
+                element: f.a.0,
+                face: f.a.1,
+            });
+            interior.insert(BoundaryFace {
+                element: f.b.0,
+                face: f.b.1,
+            });
+        }
+        let threshold = (100.0 * self.tolerance).max(1e-5);
+        let n = 5;
+        let mut out = Vec::new();
+        for plate in &self.plates {
+            let mut faces = 0usize;
+            let mut worst = 0.0f64;
+            for e in 0..mesh.n_elements() {
+                for face in LocalFace::ALL {
+                    let bf = BoundaryFace { element: e, face };
+                    if interior.contains(&bf) || contact.contains(&bf) || skip.contains(&bf) {
+                        continue;
+                    }
+                    let [b, c] = face.tangent_axes();
+                    let mut deepest = 0.0f64;
+                    for i in 0..n {
+                        for j in 0..n {
+                            let mut xi = [0.0; 3];
+                            xi[face.axis] = face.side as f64;
+                            xi[b] = i as f64 / (n - 1) as f64;
+                            xi[c] = j as f64 / (n - 1) as f64;
+                            let p = mesh.eval(x, e, xi);
+                            if plate.covers(&p, lambda) {
+                                deepest = deepest.max(-plate.gap(&p, lambda));
+                            }
+                        }
+                    }
+                    if deepest > threshold {
+                        faces += 1;
+                        worst = worst.max(deepest);
+                    }
+                }
+            }
+            if faces > 0 {
+                out.push((plate.name.clone(), faces, worst));
+            }
+        }
+        out
+    }
+
     /// Normal penalty \[Pa/m\].
     pub fn normal_penalty(&self) -> f64 {
         self.eps_n

@@ -162,3 +162,50 @@ fn plate_that_never_reaches_adds_nothing_and_plate_inside_is_an_error() {
     println!("{err}");
     assert!(matches!(err, ContactError::PlatesCross { .. }));
 }
+
+/// docs/stability.md, failure 1: a boundary face that is not a contact surface can pass
+/// through a plate unnoticed; `uncovered_penetrations` names it.
+#[test]
+fn faces_that_are_not_contact_surfaces_behind_a_plate_are_reported() {
+    let p = problem([1, 1, 1], ElementKind::Hermite);
+    let plate = plate(); // normal -x at x = 80 mm, the body's x_max face
+    // the body moved 5 mm into the plate (node values only: a rigid translation)
+    let mut x = p.mesh.geometry().to_vec();
+    for &d in p.mesh.node_value_dofs() {
+        x[d].x += 0.005;
+    }
+    // contact surface x_max: the faces without a boundary condition are y_max and z_max, both
+    // reach x = 85 mm under the plate
+    let only_x_max = ContactSet::new(
+        &p,
+        std::slice::from_ref(&plate),
+        &ContactSettings {
+            surfaces: vec!["x_max".into()],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let found = only_x_max.uncovered_penetrations(&p, &x, 0.0);
+    println!("{found:?}");
+    assert_eq!(found.len(), 1);
+    assert_eq!(found[0].0, "plate");
+    assert_eq!(found[0].1, 2);
+    assert!((found[0].2 - 0.005).abs() < 1e-12, "{}", found[0].2);
+    // every free face a contact surface: nothing to report
+    let all = ContactSet::new(
+        &p,
+        &[plate],
+        &ContactSettings {
+            surfaces: vec!["x_max".into(), "y_max".into(), "z_max".into()],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(all.uncovered_penetrations(&p, &x, 0.0).is_empty());
+    // the reference geometry: nothing behind the plate
+    assert!(
+        only_x_max
+            .uncovered_penetrations(&p, p.mesh.geometry(), 0.0)
+            .is_empty()
+    );
+}
