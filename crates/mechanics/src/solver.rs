@@ -11,10 +11,10 @@
 //! Converged when `|R_u| <= tol F` and `|R_p| <= tol V` (free unknowns). A step is cut back
 //! (halved) on an inverted element, a material failure, a non-finite value, a failed line search,
 //! a singular factorisation or too many iterations; it grows by 1.5 after a step that converged in
-//! at most 4 iterations, and after a cut-back by the iteration count ([`grown_step`]). The line
-//! search halves on an inverted trial without counting it as a failed try. Below `min_step` the
-//! solve stops with
-//! [`MechanicsError::StepTooSmall`] and the last converged state is returned with the error.
+//! at most 4 iterations, and after a cut-back by the iteration count ([`grown_step`]). Trials of
+//! the line search that invert an element do not count against its six tries (it halves down to
+//! `2^-11`). Below `min_step` the solve stops with [`MechanicsError::StepTooSmall`] and the last
+//! converged state is returned with the error.
 //!
 //! The symbolic factorisation is computed once and reused for every iteration.
 
