@@ -4,7 +4,9 @@
 //!   when the new scene is invalid, with or without `--force`);
 //! * a failing solve still writes `summary.json` with `status = "failed"`, the error and the
 //!   last converged load factor, and a loadable `state.json` of that state;
-//! * `--threads 1` and `--threads 2` give the same displacement (to 1e-12 m).
+//! * `--threads 1` and `--threads 2` give the same displacement (to 1e-12 m);
+//! * Ctrl-C (SIGINT) mid-run stops at the next iteration and writes the summary (status
+//!   "failed", "interrupted at load factor ...") and the last converged state.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -212,5 +214,67 @@ fn one_and_two_threads_give_identical_results() {
         println!("{scene}: max |u(1 thread) - u(2 threads)| = {diff:.2e} m");
         assert!(diff <= 1e-12, "{scene}: {diff:e}");
     }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The block in 4000 load steps of 0.025 % each (several seconds), interrupted with SIGINT after
+/// one second: the run stops, says where, and keeps the last converged state.
+#[test]
+#[cfg(unix)]
+fn ctrl_c_keeps_the_last_converged_state_and_says_where() {
+    let d = scratch("sigint");
+    let src = std::fs::read_to_string(scenes().join("block.toml")).unwrap();
+    let scene = d.join("block-slow.toml");
+    std::fs::write(
+        &scene,
+        src.replace(
+            "[solver]\n",
+            "[solver]\nload_steps = 4000\nmax_step = 0.00025\n",
+        ),
+    )
+    .unwrap();
+    let out = d.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_mamma"))
+        .args([
+            "--quiet",
+            "--threads",
+            "1",
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn mamma");
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill -INT");
+    assert!(kill.success());
+    let o = child.wait_with_output().expect("wait");
+    println!("{}", text(&o));
+    assert!(!o.status.success(), "an interrupted run must not succeed");
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["status"], "failed", "{s:#}");
+    let error = s["error"].as_str().expect("error string");
+    assert!(error.contains("interrupted at load factor"), "{error}");
+    let lambda = s["load_factor"].as_f64().unwrap();
+    println!(
+        "summary: `{error}`, load factor {lambda}, {} steps",
+        s["load_steps"]
+    );
+    assert!(lambda > 0.0 && lambda < 1.0, "{lambda}");
+    let loaded = mamma_cli::tools::load_state(&out.join("state.json")).expect("state loads");
+    assert_eq!(loaded.state.load_factor, lambda);
+    // no staging directory left behind
+    let leftovers: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
     let _ = std::fs::remove_dir_all(&d);
 }
