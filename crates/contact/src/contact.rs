@@ -91,6 +91,15 @@ pub struct ContactSettings {
     /// tangent with a sparse LU solve, quadratic convergence.
     #[serde(default)]
     pub symmetric_friction: bool,
+    /// Largest factor by which the normal (and tangential) penalty may be raised at the last
+    /// load step when the augmentation stalls above `tolerance` (a pass reduces the penetration
+    /// by less than 30 %): the penalty is multiplied by 10 per stall until this factor is
+    /// reached. The Uzawa contraction per pass is about `k / (k + eps_N)`, `k` the body's
+    /// normal stiffness, which grows with the compression; raising `eps_N` restores it. Earlier
+    /// load steps, and a retried last step, use the initial penalty. Default 1 (never raised);
+    /// 100 brings the level-1 ML phantom from 1.5e-5 m to 1.1e-6 m (docs/contact.md).
+    #[serde(default = "one")]
+    pub penalty_growth: f64,
 }
 
 fn default_max_aug() -> usize {
@@ -113,6 +122,7 @@ impl Default for ContactSettings {
             augment_every_step: false,
             max_augmentations: default_max_aug(),
             symmetric_friction: false,
+            penalty_growth: 1.0,
         }
     }
 }
@@ -182,6 +192,10 @@ pub struct ContactSet {
     da0: Vec<Vec<f64>>,
     eps_n: f64,
     eps_t: f64,
+    /// The initial penalties (`eps_n`, `eps_t` are raised by `penalty_growth` at most).
+    eps_n0: f64,
+    eps_t0: f64,
+    penalty_growth: f64,
     tolerance: f64,
     npts: usize,
     every_step: bool,
@@ -235,6 +249,9 @@ impl ContactSet {
         }
         if !(settings.tangential_ratio.is_finite() && settings.tangential_ratio > 0.0) {
             return Err(bad("tangential_ratio", "must be finite and > 0"));
+        }
+        if !(settings.penalty_growth.is_finite() && settings.penalty_growth >= 1.0) {
+            return Err(bad("penalty_growth", "must be finite and >= 1"));
         }
         if settings.points == 0 || settings.points > 16 {
             return Err(bad("points", "must be between 1 and 16"));
@@ -330,6 +347,9 @@ impl ContactSet {
             da0,
             eps_n,
             eps_t,
+            eps_n0: eps_n,
+            eps_t0: eps_t,
+            penalty_growth: settings.penalty_growth,
             tolerance: settings.tolerance,
             npts,
             every_step: settings.augment_every_step,
@@ -393,7 +413,8 @@ impl ContactSet {
     /// Boundary faces that are **not** contact surfaces and pass through a plate in the geometry
     /// `x` at load factor `lambda`: the largest depth behind each plate (sampled on a 5 x 5 grid
     /// per face, points under the plate's rectangle only), reported when it exceeds
-    /// `max(100 tolerance, 1e-5 m)`. Such a face is not stopped by the plate (it is not a contact
+    /// `max(100 tolerance, 1e-5 m)` plus the contact surfaces' own largest penetration (which
+    /// reaches the neighbouring faces through the shared edges). Such a face is not stopped by the plate (it is not a contact
     /// surface), so the state is unphysical there: add the face set to `surfaces`. Faces that
     /// carry a boundary condition (supports, symmetry planes) are not checked.
     ///
@@ -423,10 +444,34 @@ impl ContactSet {
                 face: f.b.1,
             });
         }
-        let threshold = (100.0 * self.tolerance).max(1e-5);
         let n = 5;
+        let deepest_on = |plate: &Plate, bf: BoundaryFace| {
+            let [b, c] = bf.face.tangent_axes();
+            let mut deepest = 0.0f64;
+            for i in 0..n {
+                for j in 0..n {
+                    let mut xi = [0.0; 3];
+                    xi[bf.face.axis] = bf.face.side as f64;
+                    xi[b] = i as f64 / (n - 1) as f64;
+                    xi[c] = j as f64 / (n - 1) as f64;
+                    let p = mesh.eval(x, bf.element, xi);
+                    if plate.covers(&p, lambda) {
+                        deepest = deepest.max(-plate.gap(&p, lambda));
+                    }
+                }
+            }
+            deepest
+        };
         let mut out = Vec::new();
         for plate in &self.plates {
+            // the contact surfaces' own penetration reaches the neighbouring faces through the
+            // shared edges: only what goes deeper than that (plus a margin) is reported
+            let own = self
+                .faces
+                .iter()
+                .map(|&bf| deepest_on(plate, bf))
+                .fold(0.0f64, f64::max);
+            let threshold = (100.0 * self.tolerance).max(1e-5) + own;
             let mut faces = 0usize;
             let mut worst = 0.0f64;
             for e in 0..mesh.n_elements() {
@@ -435,20 +480,7 @@ impl ContactSet {
                     if interior.contains(&bf) || contact.contains(&bf) || skip.contains(&bf) {
                         continue;
                     }
-                    let [b, c] = face.tangent_axes();
-                    let mut deepest = 0.0f64;
-                    for i in 0..n {
-                        for j in 0..n {
-                            let mut xi = [0.0; 3];
-                            xi[face.axis] = face.side as f64;
-                            xi[b] = i as f64 / (n - 1) as f64;
-                            xi[c] = j as f64 / (n - 1) as f64;
-                            let p = mesh.eval(x, e, xi);
-                            if plate.covers(&p, lambda) {
-                                deepest = deepest.max(-plate.gap(&p, lambda));
-                            }
-                        }
-                    }
+                    let deepest = deepest_on(plate, bf);
                     if deepest > threshold {
                         faces += 1;
                         worst = worst.max(deepest);
@@ -748,6 +780,8 @@ impl Contribution for ContactSet {
     fn begin_step(&mut self, ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
         self.saved = self.state.clone();
         self.passes.clear();
+        self.eps_n = self.eps_n0;
+        self.eps_t = self.eps_t0;
         // friction history starts at the first converged state
         if self.plates.iter().any(|p| p.friction > 0.0) {
             let mesh = &ctx.problem.mesh;
@@ -826,6 +860,24 @@ impl Contribution for ContactSet {
         // equal the equilibrium tractions.
         let stalled = self.passes.last().is_some_and(|&prev| worst > 0.7 * prev);
         self.passes.push(worst);
+        // a stall at the last load step: raise the penalty (up to `penalty_growth`) and go on
+        let room = self.eps_n * 10.0 <= self.eps_n0 * self.penalty_growth * (1.0 + 1e-12);
+        if stalled
+            && worst > self.tolerance
+            && room
+            && lambda >= 1.0 - 1e-12
+            && self.passes.len() <= self.max_augmentations
+        {
+            self.eps_n *= 10.0;
+            self.eps_t *= 10.0;
+            if std::env::var("MAMMA_DEBUG_UZAWA").is_ok() {
+                eprintln!("uzawa: stalled, penalty raised to {:.3e} Pa/m", self.eps_n);
+            }
+            for (st, new) in self.state.iter_mut().zip(updated) {
+                st.multipliers = new;
+            }
+            return Ok(true);
+        }
         if worst <= self.tolerance || stalled || self.passes.len() > self.max_augmentations {
             self.met = worst <= self.tolerance;
             Ok(false)
@@ -893,6 +945,8 @@ impl Contribution for ContactSet {
     fn reject_step(&mut self) {
         self.state = self.saved.clone();
         self.passes.clear();
+        self.eps_n = self.eps_n0;
+        self.eps_t = self.eps_t0;
     }
 
     fn as_any(&self) -> Option<&dyn std::any::Any> {

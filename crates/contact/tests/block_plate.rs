@@ -167,40 +167,40 @@ fn plate_that_never_reaches_adds_nothing_and_plate_inside_is_an_error() {
 /// through a plate unnoticed; `uncovered_penetrations` names it.
 #[test]
 fn faces_that_are_not_contact_surfaces_behind_a_plate_are_reported() {
-    let p = problem([1, 1, 1], ElementKind::Hermite);
+    let p = problem([2, 2, 2], ElementKind::Hermite);
     let plate = plate(); // normal -x at x = 80 mm, the body's x_max face
-    // the body moved 5 mm into the plate (node values only: a rigid translation)
+    let settings = |surfaces: &[&str]| ContactSettings {
+        surfaces: surfaces.iter().map(|s| s.to_string()).collect(),
+        ..Default::default()
+    };
+    // the y_max face bulges 50 mm along x at its middle line x = 40 mm (node values only), 10 mm
+    // through the plate, while the contact surface x_max stays on it
     let mut x = p.mesh.geometry().to_vec();
-    for &d in p.mesh.node_value_dofs() {
-        x[d].x += 0.005;
+    let nodes = p.mesh.node_positions();
+    let mut moved = 0;
+    for (k, &d) in p.mesh.node_value_dofs().iter().enumerate() {
+        if (nodes[k].x - 0.04).abs() < 1e-9 && (nodes[k].y - 0.12).abs() < 1e-9 {
+            x[d].x += 0.05;
+            moved += 1;
+        }
     }
-    // contact surface x_max: the faces without a boundary condition are y_max and z_max, both
-    // reach x = 85 mm under the plate
-    let only_x_max = ContactSet::new(
-        &p,
-        std::slice::from_ref(&plate),
-        &ContactSettings {
-            surfaces: vec!["x_max".into()],
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    assert_eq!(moved, 3);
+    let only_x_max =
+        ContactSet::new(&p, std::slice::from_ref(&plate), &settings(&["x_max"])).unwrap();
     let found = only_x_max.uncovered_penetrations(&p, &x, 0.0);
     println!("{found:?}");
     assert_eq!(found.len(), 1);
     assert_eq!(found[0].0, "plate");
-    assert_eq!(found[0].1, 2);
-    assert!((found[0].2 - 0.005).abs() < 1e-12, "{}", found[0].2);
+    assert!(found[0].1 >= 1);
+    // at least the 10 mm of the moved nodes (sampled), a little more between them (the cubic
+    // overshoots with the nodal derivatives unchanged)
+    assert!(
+        found[0].2 >= 0.010 - 1e-12 && found[0].2 < 0.02,
+        "{}",
+        found[0].2
+    );
     // every free face a contact surface: nothing to report
-    let all = ContactSet::new(
-        &p,
-        &[plate],
-        &ContactSettings {
-            surfaces: vec!["x_max".into(), "y_max".into(), "z_max".into()],
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let all = ContactSet::new(&p, &[plate], &settings(&["x_max", "y_max", "z_max"])).unwrap();
     assert!(all.uncovered_penetrations(&p, &x, 0.0).is_empty());
     // the reference geometry: nothing behind the plate
     assert!(
@@ -208,4 +208,65 @@ fn faces_that_are_not_contact_surfaces_behind_a_plate_are_reported() {
             .uncovered_penetrations(&p, p.mesh.geometry(), 0.0)
             .is_empty()
     );
+    // a rigid shift into the plate: the contact surface penetrates as deep as its neighbours
+    // (through the shared edges), which is the contact's own error, not an uncovered face
+    let mut shifted = p.mesh.geometry().to_vec();
+    for &d in p.mesh.node_value_dofs() {
+        shifted[d].x += 0.005;
+    }
+    assert!(
+        only_x_max
+            .uncovered_penetrations(&p, &shifted, 0.0)
+            .is_empty()
+    );
+}
+
+/// docs/stability.md, failure 4: at 90 % compression the fixed penalty stalls the augmentation
+/// (0.81 mm penetration, force 18 % low on one Hermite element); `penalty_growth` raises the
+/// penalty at the last step until the tolerance is met.
+#[test]
+fn penalty_growth_meets_the_tolerance_at_90_percent() {
+    let p = problem([1, 1, 1], ElementKind::Hermite);
+    let mut plate = plate();
+    plate.travel = 0.072; // x_max from 80 mm to 8 mm
+    let l = 0.1f64;
+    let exact = 2.0 * 426.0 * (l.powi(-2) - l) * 0.120 * 0.160;
+    let mut results = Vec::new();
+    for growth in [1.0, 100.0] {
+        let settings = ContactSettings {
+            surfaces: vec!["x_max".into()],
+            tolerance: 1e-8,
+            penalty_growth: growth,
+            ..Default::default()
+        };
+        let contact = ContactSet::new(&p, std::slice::from_ref(&plate), &settings).unwrap();
+        let mut solver = Solver::new(&p, vec![Box::new(contact)]).unwrap();
+        let sol = solver.solve(&mut |_| {}).map_err(|f| f.error).unwrap();
+        let u = sol.state.displacement.clone();
+        let x = sol.state.geometry(&p);
+        let layout = DofLayout::new(&p).unwrap();
+        let ctx = ContributionContext {
+            problem: &p,
+            layout: &layout,
+            displacement: &u,
+            geometry: &x,
+            load_factor: 1.0,
+            tangent: false,
+        };
+        let rep = &solver.contributions()[0].report(&ctx);
+        let force = rep[0]["normal_force"].as_f64().unwrap();
+        let pen = rep[0]["max_penetration"].as_f64().unwrap();
+        let met = rep[0]["tolerance_met"].as_bool().unwrap();
+        let rel = (force - exact) / exact;
+        println!(
+            "penalty_growth {growth}: {} iterations, force {force:.4} N (exact {exact:.4}, rel {rel:.2e}), penetration {pen:.2e} m, tolerance met {met}",
+            sol.report.newton_iterations
+        );
+        results.push((rel, pen, met));
+    }
+    // without growth the augmentation stalls far above the tolerance
+    assert!(!results[0].2 && results[0].1 > 1e-5 && results[0].0 < -0.1);
+    // with it the tolerance is met and the force is the homogeneous one
+    assert!(results[1].2 && results[1].1 <= 1e-8, "{:?}", results[1]);
+    assert!(results[1].0.abs() < 1e-5, "{:?}", results[1]);
 }
