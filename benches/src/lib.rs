@@ -308,103 +308,16 @@ pub fn displacement_and_geometry(
     (state.displacement.clone(), state.geometry(problem))
 }
 
-/// An experimental elimination order of the free unknowns with the same node-block structure as
-/// `mamma_mechanics::solver::node_block_ordering` (each node's displacement unknowns, then its
-/// pressure) but a geometric **nested dissection** of the node graph instead of AMD: the nodes
-/// are split at the median of a coordinate (of the three axes and two sides, the smallest
-/// one-sided separator: the nodes of one half with a neighbour in the other), the separator is
-/// ordered last and both halves are dissected recursively down to 16 nodes. Used by `benches/mechanics.rs` to measure what a
-/// fill-reducing ordering would gain; the mechanics crate does not use it.
+/// The solver's node-block elimination order with the geometric **nested dissection** of the
+/// node graph (`ordering = "nested-dissection"`) instead of the default AMD, for
+/// `benches/mechanics.rs` to measure what that ordering gains or loses on the same problem.
 pub fn nested_dissection_ordering(problem: &Problem, layout: &DofLayout) -> Vec<usize> {
-    let mesh = &problem.mesh;
-    let nn = mesh.n_nodes();
-    let pos = mesh.node_positions();
-    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nn];
-    for el in mesh.elements() {
-        for &a in el {
-            for &b in el {
-                if a != b {
-                    adj[a].push(b);
-                }
-            }
-        }
-    }
-    for a in adj.iter_mut() {
-        a.sort_unstable();
-        a.dedup();
-    }
-    fn dissect(
-        mut nodes: Vec<usize>,
-        pos: &[Vector3<f64>],
-        adj: &[Vec<usize>],
-        side: &mut [u8],
-        out: &mut Vec<usize>,
-    ) {
-        if nodes.len() <= 16 {
-            out.extend(nodes);
-            return;
-        }
-        // the median split (of the three axes) with the smallest one-sided separator
-        let mut best: Option<(usize, Vec<usize>, Vec<usize>)> = None;
-        for axis in 0..3 {
-            nodes.sort_by(|&a, &b| pos[a][axis].total_cmp(&pos[b][axis]).then(a.cmp(&b)));
-            let (first, second) = nodes.split_at(nodes.len() / 2);
-            for (mine, other) in [(first, second), (second, first)] {
-                for &v in other {
-                    side[v] = 2;
-                }
-                let (sep, rest): (Vec<usize>, Vec<usize>) = mine
-                    .iter()
-                    .partition(|&&v| adj[v].iter().any(|&w| side[w] == 2));
-                for &v in other {
-                    side[v] = 0;
-                }
-                if best.as_ref().is_none_or(|b| sep.len() < b.1.len()) {
-                    let mut parts = rest;
-                    parts.push(usize::MAX);
-                    parts.extend_from_slice(other);
-                    best = Some((axis, sep, parts));
-                }
-            }
-        }
-        let (_, sep, parts) = best.expect("a split");
-        let cut = parts.iter().position(|&v| v == usize::MAX).expect("marker");
-        let left = parts[..cut].to_vec();
-        let right = parts[cut + 1..].to_vec();
-        dissect(left, pos, adj, side, out);
-        dissect(right, pos, adj, side, out);
-        out.extend(sep);
-    }
-    let mut order = Vec::with_capacity(nn);
-    let mut side = vec![0u8; nn];
-    dissect((0..nn).collect(), &pos, &adj, &mut side, &mut order);
-    let mut rank = vec![0usize; nn];
-    for (k, &n) in order.iter().enumerate() {
-        rank[n] = k;
-    }
-    let mut keyed: Vec<(usize, u8, usize)> = Vec::with_capacity(layout.n_free);
-    for (k, &f) in layout.free_index.iter().enumerate() {
-        if f == CONSTRAINED {
-            continue;
-        }
-        let key = if k < layout.n_u {
-            (rank[mesh.dofs()[k / 3].node], 0u8)
-        } else {
-            let i = k - layout.n_u;
-            let r = match layout.pressure {
-                PressureLayout::Nodal => rank[i],
-                _ => mesh.elements()[i]
-                    .iter()
-                    .map(|&n| rank[n])
-                    .max()
-                    .unwrap_or(0),
-            };
-            (r, 1u8)
-        };
-        keyed.push((key.0, key.1, f as usize));
-    }
-    keyed.sort_unstable();
-    keyed.into_iter().map(|(_, _, f)| f).collect()
+    mamma_mechanics::solver::node_block_ordering_with(
+        problem,
+        layout,
+        mamma_mechanics::Ordering::NestedDissection,
+    )
+    .expect("nested-dissection ordering")
 }
 
 /// Size of the sparse `LDL^T` factor of `a` under `ordering` (the symbolic analysis that

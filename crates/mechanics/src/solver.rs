@@ -143,9 +143,22 @@ pub struct SolveFailure {
 /// then its pressure unknown (an element pressure goes after the element's last node). A
 /// pressure is thus never eliminated before the displacements it constrains, so its pivot is a
 /// (non-zero) Schur complement instead of the zero diagonal of the saddle point.
+///
+/// The node graph is ordered by `problem.settings.ordering`; [`node_block_ordering_with`] takes
+/// it explicitly.
 pub fn node_block_ordering(
     problem: &Problem,
     layout: &crate::dofs::DofLayout,
+) -> Result<Vec<usize>, MechanicsError> {
+    node_block_ordering_with(problem, layout, problem.settings.ordering)
+}
+
+/// [`node_block_ordering`] with the node-graph ordering given (to compare orderings on one
+/// problem, e.g. in the benchmarks).
+pub fn node_block_ordering_with(
+    problem: &Problem,
+    layout: &crate::dofs::DofLayout,
+    ordering: crate::problem::Ordering,
 ) -> Result<Vec<usize>, MechanicsError> {
     let mesh = &problem.mesh;
     let nn = mesh.n_nodes();
@@ -163,7 +176,7 @@ pub fn node_block_ordering(
         a.sort_unstable();
         a.dedup();
     }
-    let order = match problem.settings.ordering {
+    let order = match ordering {
         crate::problem::Ordering::Amd => crate::linsolve::amd_order(&adj)?,
         crate::problem::Ordering::NestedDissection => {
             let pos: Vec<[f64; 3]> = mesh
