@@ -83,18 +83,7 @@ fn main() {
             return;
         }
     };
-    let u = sol.state.displacement.clone();
-    let x = sol.state.geometry(&p);
-    let layout = DofLayout::new(&p).unwrap();
-    let ctx = ContributionContext {
-        problem: &p,
-        layout: &layout,
-        displacement: &u,
-        geometry: &x,
-        load_factor: 1.0,
-        tangent: false,
-    };
-    let rep = solver.contributions()[0].report(&ctx);
+    let rep = solver.reports_at(&sol.state).swap_remove(0);
     let augs: usize = sol.report.steps.iter().map(|s| s.augmentations).sum();
     println!(
         "{view} level {level} factor {factor}: {} unknowns, {} steps, {} its, {augs} augs, {} cut-backs, {:.1} s (assembly {:.1} s, solve {:.1} s); force {:.4} N; pen {:.2e}; V/V0-1 {:.1e}",

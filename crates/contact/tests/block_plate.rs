@@ -78,18 +78,7 @@ fn frictionless_plate_gives_the_homogeneous_block_solution() {
             }
         }
         // the plate report at the converged state
-        let u = sol.state.displacement.clone();
-        let x = sol.state.geometry(&p);
-        let layout = DofLayout::new(&p).unwrap();
-        let ctx = ContributionContext {
-            problem: &p,
-            layout: &layout,
-            displacement: &u,
-            geometry: &x,
-            load_factor: 1.0,
-            tangent: false,
-        };
-        let rep = &solver.contributions()[0].report(&ctx);
+        let rep = &solver.reports_at(&sol.state)[0];
         let force = rep[0]["normal_force"].as_f64().unwrap();
         let pen = rep[0]["max_penetration"].as_f64().unwrap();
         let exact = 2.0 * 426.0 * (lx.powi(-2) - lx) * 0.120 * 0.160;
@@ -242,18 +231,7 @@ fn penalty_growth_meets_the_tolerance_at_90_percent() {
         let contact = ContactSet::new(&p, std::slice::from_ref(&plate), &settings).unwrap();
         let mut solver = Solver::new(&p, vec![Box::new(contact)]).unwrap();
         let sol = solver.solve(&mut |_| {}).map_err(|f| f.error).unwrap();
-        let u = sol.state.displacement.clone();
-        let x = sol.state.geometry(&p);
-        let layout = DofLayout::new(&p).unwrap();
-        let ctx = ContributionContext {
-            problem: &p,
-            layout: &layout,
-            displacement: &u,
-            geometry: &x,
-            load_factor: 1.0,
-            tangent: false,
-        };
-        let rep = &solver.contributions()[0].report(&ctx);
+        let rep = &solver.reports_at(&sol.state)[0];
         let force = rep[0]["normal_force"].as_f64().unwrap();
         let pen = rep[0]["max_penetration"].as_f64().unwrap();
         let met = rep[0]["tolerance_met"].as_bool().unwrap();

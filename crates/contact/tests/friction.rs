@@ -79,18 +79,7 @@ fn compress(mu: f64) -> Outcome {
         Ok(s) => s,
         Err(f) => panic!("mu = {mu}: {}", f.error),
     };
-    let u = sol.state.displacement.clone();
-    let x = sol.state.geometry(&p);
-    let layout = DofLayout::new(&p).unwrap();
-    let ctx = ContributionContext {
-        problem: &p,
-        layout: &layout,
-        displacement: &u,
-        geometry: &x,
-        load_factor: 1.0,
-        tangent: false,
-    };
-    let rep = solver.contributions()[0].report(&ctx);
+    let rep = solver.reports_at(&sol.state).swap_remove(0);
     let force = rep[1]["normal_force"].as_f64().unwrap();
     // tangential motion of points of the right contact face, and the lateral bulge
     let mut face_slip: f64 = 0.0;

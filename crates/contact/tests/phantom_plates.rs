@@ -64,18 +64,7 @@ fn phantom_ml_and_cc_converge_at_the_coarse_level() {
             Ok(s) => s,
             Err(f) => panic!("{view}: {}", f.error),
         };
-        let u = sol.state.displacement.clone();
-        let x = sol.state.geometry(&p);
-        let layout = DofLayout::new(&p).unwrap();
-        let ctx = ContributionContext {
-            problem: &p,
-            layout: &layout,
-            displacement: &u,
-            geometry: &x,
-            load_factor: 1.0,
-            tangent: false,
-        };
-        let rep = solver.contributions()[0].report(&ctx);
+        let rep = solver.reports_at(&sol.state).swap_remove(0);
         let force = rep[0]["normal_force"].as_f64().unwrap();
         let pen = rep[0]["max_penetration"].as_f64().unwrap();
         let vr = sol.state.volume_ratio(&p).unwrap();

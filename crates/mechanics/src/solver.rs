@@ -440,6 +440,21 @@ impl<'p> Solver<'p> {
             .collect()
     }
 
+    /// The contributions' [`Contribution::report`]s (plate forces, areas, ...) at `state`, in
+    /// the order of [`Solver::contributions`].
+    pub fn reports_at(&self, state: &State) -> Vec<serde_json::Value> {
+        let x = state.geometry(self.problem);
+        let ctx = ContributionContext {
+            problem: self.problem,
+            layout: &self.assembler.layout,
+            displacement: &state.displacement,
+            geometry: &x,
+            load_factor: state.load_factor,
+            tangent: false,
+        };
+        self.contributions.iter().map(|c| c.report(&ctx)).collect()
+    }
+
     /// Assemble the residual at a state (for reactions and tests).
     pub fn residual_at(&mut self, state: &State) -> Result<Assembled, MechanicsError> {
         let z = self.unknowns_of(state);
