@@ -22,8 +22,10 @@
 //!
 //! If the error behaves as `e(h) = C h^p`, each difference `d` is `e_c - e_f` and the error of the
 //! finer solution is (Richardson) `e_f = d / (r^p - 1)`. The order `p` is **assumed** (`order`,
-//! default 2: the contact boundary limits the plate force of the Hermite phantom to about second
-//! order, docs/trade.md) for the first pair. From the third level on the order is also
+//! default 1) for the first pair: on the phantom scenes the plate force converges at order 2 but
+//! the skin at an observed 1.3-1.7 and the nipple not monotonically, and with an assumed order 2
+//! the estimate of the ML nipple at level 2 was 2.1x too small (docs/trade.md); order 1 makes the
+//! estimate the last difference itself. From the third level on the order is also
 //! **observed** from the two consecutive differences of each ingredient,
 //! `d_01 / d_12 = (h_0^p - h_1^p) / (h_1^p - h_2^p)`, and the smaller of the assumed and the
 //! observed order is used (a smaller order gives a larger, more cautious estimate; an observed
@@ -46,7 +48,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Assumed convergence order of the estimate when the scene gives none.
-pub const DEFAULT_ORDER: f64 = 2.0;
+pub const DEFAULT_ORDER: f64 = 1.0;
 /// Highest phantom `level` tried when the scene gives no `max_level`.
 pub const DEFAULT_MAX_LEVEL: usize = 4;
 /// Highest `refine` tried when the scene gives no `max_level`.
@@ -66,7 +68,7 @@ pub struct AccuracySpec {
     /// Highest level (phantom `level`, or `refine`) to try. Default 4 (level) or 3 (refine).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_level: Option<usize>,
-    /// Assumed convergence order `p` of the Richardson estimate. Default 2.
+    /// Assumed convergence order `p` of the Richardson estimate. Default 1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub order: Option<f64>,
 }

@@ -75,7 +75,7 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         max_level: usize,
         /// Targets of the accuracy-mode demonstration [m] (comma separated; e.g. 1e-3,2e-4).
-        #[arg(long, value_delimiter = ',', default_values_t = [1e-3, 2e-4])]
+        #[arg(long, value_delimiter = ',', default_values_t = [1e-3, 5e-4, 2e-4])]
         targets: Vec<f64>,
         /// Rerun every configuration even when the cache holds it.
         #[arg(long)]
