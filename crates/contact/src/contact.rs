@@ -98,7 +98,7 @@ pub struct ContactSettings {
     /// normal stiffness, which grows with the compression; raising `eps_N` restores it. Earlier
     /// load steps, and a retried last step, use the initial penalty. Default 1 (never raised);
     /// 100 brings the level-1 ML phantom from 1.5e-5 m to 1.1e-6 m (docs/contact.md).
-    #[serde(default = "one")]
+    #[serde(default = "one", skip_serializing_if = "is_one")]
     pub penalty_growth: f64,
 }
 
@@ -108,6 +108,10 @@ fn default_max_aug() -> usize {
 
 fn one() -> f64 {
     1.0
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 impl Default for ContactSettings {
