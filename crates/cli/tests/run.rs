@@ -513,3 +513,58 @@ fn a_closed_stdout_ends_quietly() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(o.status.code(), Some(0), "{stderr}");
 }
+
+/// A prescribed displacement with free components (`"free"` in TOML): the x_max face of the seed
+/// block pushed 30 mm in x and free to slide in y and z gives the homogeneous solution.
+#[test]
+fn a_displacement_with_free_components_gives_the_homogeneous_block() {
+    let tmp = Scratch::new("free-components");
+    let scene = tmp.join("block-free.toml");
+    fs::write(
+        &scene,
+        r#"[mesh]
+generator = "box"
+size = [0.080, 0.120, 0.160]
+elements = [1, 1, 1]
+element = "hermite"
+
+[material]
+law = "neo-hookean"
+c1 = 426.0
+
+[[boundary]]
+type = "symmetry"
+faces = "x_min"
+
+[[boundary]]
+type = "symmetry"
+faces = "y_min"
+
+[[boundary]]
+type = "symmetry"
+faces = "z_min"
+
+[[boundary]]
+type = "displacement"
+faces = "x_max"
+value = [-0.030, "free", "free"]
+"#,
+    )
+    .unwrap();
+    let out = tmp.join("out");
+    mamma(&["--quiet", "run", s(&scene), "--out", s(&out)]).success();
+    let summary = json(&out.join("summary.json"));
+    let reactions = summary["reactions"].as_array().unwrap();
+    let x_max = reactions
+        .iter()
+        .find(|r| r["faces"] == "x_max")
+        .expect("x_max reaction");
+    let f = vec3(&x_max["force"]);
+    println!("x_max reaction {f:?} N (exact -{})", force_exact());
+    assert!((f[0] + force_exact()).abs() < 1e-6 * force_exact(), "{f:?}");
+    assert!(f[1].abs() < 1e-9 && f[2].abs() < 1e-9, "{f:?}");
+    // the state file keeps the free components
+    let st = json(&out.join("state.json"));
+    let bc = &st["scene"]["boundary"][3]["value"];
+    assert_eq!(bc[1], "free", "{bc}");
+}

@@ -70,9 +70,100 @@ pub enum BoundaryCondition {
     Displacement {
         /// Face set name.
         faces: String,
-        /// Final displacement per component \[m\].
+        /// Final displacement per component \[m\]; in a scene file a free component is the
+        /// string `"free"` (TOML has no null), e.g. `value = [-0.03, "free", "free"]`.
+        #[serde(with = "free_components")]
         value: [Option<f64>; 3],
     },
+}
+
+/// Serde form of `[Option<f64>; 3]` for scene files: a number, or `"free"` (also `null` in JSON)
+/// for a component that is not prescribed. Serialised with `"free"`, which TOML and JSON both hold.
+mod free_components {
+    use serde::de::{self, Deserializer, SeqAccess, Visitor};
+    use serde::ser::{SerializeSeq, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[Option<f64>; 3], s: S) -> Result<S::Ok, S::Error> {
+        let mut seq = s.serialize_seq(Some(3))?;
+        for c in v {
+            match c {
+                Some(x) => seq.serialize_element(x)?,
+                None => seq.serialize_element("free")?,
+            }
+        }
+        seq.end()
+    }
+
+    /// One component: a number, a word (only `"free"` is valid), or null.
+    enum Component {
+        Number(f64),
+        Word(String),
+        Null,
+    }
+
+    impl<'de> serde::Deserialize<'de> for Component {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V;
+            impl Visitor<'_> for V {
+                type Value = Component;
+                fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                    f.write_str("a number [m] or \"free\"")
+                }
+                fn visit_f64<E: de::Error>(self, v: f64) -> Result<Component, E> {
+                    Ok(Component::Number(v))
+                }
+                fn visit_i64<E: de::Error>(self, v: i64) -> Result<Component, E> {
+                    Ok(Component::Number(v as f64))
+                }
+                fn visit_u64<E: de::Error>(self, v: u64) -> Result<Component, E> {
+                    Ok(Component::Number(v as f64))
+                }
+                fn visit_str<E: de::Error>(self, v: &str) -> Result<Component, E> {
+                    Ok(Component::Word(v.to_string()))
+                }
+                fn visit_unit<E: de::Error>(self) -> Result<Component, E> {
+                    Ok(Component::Null)
+                }
+                fn visit_none<E: de::Error>(self) -> Result<Component, E> {
+                    Ok(Component::Null)
+                }
+            }
+            d.deserialize_any(V)
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<[Option<f64>; 3], D::Error> {
+        struct Three;
+        impl<'de> Visitor<'de> for Three {
+            type Value = [Option<f64>; 3];
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an array of 3 components, each a number [m] or \"free\"")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+                let mut out = [None; 3];
+                for (i, slot) in out.iter_mut().enumerate() {
+                    let c: Component = seq
+                        .next_element()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                    *slot = match c {
+                        Component::Number(x) => Some(x),
+                        Component::Word(w) if w == "free" => None,
+                        Component::Word(w) => {
+                            return Err(de::Error::custom(format!(
+                                "component {i} is \"{w}\": expected a number [m] or \"free\""
+                            )));
+                        }
+                        Component::Null => None,
+                    };
+                }
+                if seq.next_element::<de::IgnoredAny>()?.is_some() {
+                    return Err(de::Error::invalid_length(4, &self));
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_seq(Three)
+    }
 }
 
 impl BoundaryCondition {
