@@ -606,14 +606,7 @@ pub fn run_accuracy(
             Err(f) => (f.last_converged, f.report, Some(f.error.to_string())),
         };
         let mut summary = summarise(&prepared, &mut solver, &state, scene_path)?;
-        summary.load_steps = report.steps.len();
-        summary.newton_iterations = report.newton_iterations;
-        summary.cutbacks = report.cutbacks;
-        summary
-            .warnings
-            .extend(crate::run::stagnation_warning(&report));
-        summary.wall_time_s = wall;
-        summary.iterations = report.iterations.clone();
+        crate::run::add_solve_report(&mut summary, &report, wall);
         if let Some(e) = &failure {
             summary.status = "failed".into();
             summary.error = Some(format!("{} {level}: {e}", parameter.name()));

@@ -308,10 +308,10 @@ pub fn summarise(
             force: [f.x, f.y, f.z],
         })
         .collect();
-    let layout = DofLayout::new(problem).map_err(|e| CliError::Output(e.to_string()))?;
+    let layout = &solver.assembler().layout;
     let ctx = ContributionContext {
         problem,
-        layout: &layout,
+        layout,
         displacement: &state.displacement,
         geometry: &x,
         load_factor: state.load_factor,
@@ -388,14 +388,21 @@ pub fn summarise(
     })
 }
 
-/// The warning for load steps accepted on stagnation (residual small but no longer halving).
-pub fn stagnation_warning(report: &mamma_mechanics::SolveReport) -> Option<String> {
-    (report.stagnated_steps > 0).then(|| {
-        format!(
+/// Fill a [`summarise`]d summary with the solve's history: load steps, Newton iterations,
+/// cut-backs, the iteration report, the wall time \[s\], and the warning for load steps accepted
+/// on stagnation (residual small but no longer halving).
+pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveReport, wall: f64) {
+    summary.load_steps = report.steps.len();
+    summary.newton_iterations = report.newton_iterations;
+    summary.cutbacks = report.cutbacks;
+    summary.wall_time_s = wall;
+    summary.iterations = report.iterations.clone();
+    if report.stagnated_steps > 0 {
+        summary.warnings.push(format!(
             "{} load step(s) accepted on stagnation: the residual stopped decreasing below the stall tolerance but above the tolerance",
             report.stagnated_steps
-        )
-    })
+        ));
+    }
 }
 
 /// Write a JSON file atomically.
@@ -612,12 +619,7 @@ pub fn run_with_accuracy(
         Err(f) => (f.last_converged, f.report, Some(f.error.to_string())),
     };
     let mut summary = summarise(&prepared, &mut solver, &state, scene_path)?;
-    summary.load_steps = report.steps.len();
-    summary.newton_iterations = report.newton_iterations;
-    summary.cutbacks = report.cutbacks;
-    summary.warnings.extend(stagnation_warning(&report));
-    summary.wall_time_s = wall;
-    summary.iterations = report.iterations.clone();
+    add_solve_report(&mut summary, &report, wall);
     if let Some(e) = &failure {
         summary.status = "failed".into();
         summary.error = Some(e.clone());
