@@ -6,39 +6,18 @@ use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 use std::time::Instant;
 
+mod common;
+
 fn gravity(tangent: TangentKind) -> Problem {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let bcs = vec![
-        BoundaryCondition::Fixed {
-            faces: "chest_wall".into(),
-        },
-        BoundaryCondition::Symmetry {
-            faces: "symmetry_x".into(),
-            component: None,
-        },
-        BoundaryCondition::Symmetry {
-            faces: "symmetry_z".into(),
-            component: None,
-        },
-    ];
-    Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(426.0).unwrap()),
+    common::gravity_phantom(
+        1,
+        9.81,
         Incompressibility::Mixed,
-        bcs,
-        Some(Gravity {
-            density: 1000.0,
-            acceleration: [0.0, 9.81, 0.0],
-        }),
-        vec![],
         SolverSettings {
             tangent,
             ..Default::default()
         },
     )
-    .unwrap()
 }
 
 #[test]

@@ -2,47 +2,25 @@
 //! Newton solution; the counts of iterations, factorisations and the wall times are printed (the
 //! speed/accuracy trade in docs/trade.md measures it on the benchmark scenes).
 use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
-use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 use std::time::Instant;
+
+mod common;
 
 #[test]
 fn modified_newton_reaches_the_full_newton_solution() {
     let mut out = Vec::new();
     for newton in [NewtonKind::Full, NewtonKind::Modified] {
-        let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-            .build(ElementKind::Hermite)
-            .unwrap();
-        let bcs = vec![
-            BoundaryCondition::Fixed {
-                faces: "chest_wall".into(),
-            },
-            BoundaryCondition::Symmetry {
-                faces: "symmetry_x".into(),
-                component: None,
-            },
-            BoundaryCondition::Symmetry {
-                faces: "symmetry_z".into(),
-                component: None,
-            },
-        ];
-        let p = Problem::new(
-            mesh,
-            Box::new(NeoHookean::new(426.0).unwrap()),
+        let p = common::gravity_phantom(
+            1,
+            -9.81,
             Incompressibility::Mixed,
-            bcs,
-            Some(Gravity {
-                density: 1000.0,
-                acceleration: [0.0, -9.81, 0.0],
-            }),
-            vec![],
             SolverSettings {
                 newton,
                 max_iterations: 60,
                 ..Default::default()
             },
-        )
-        .unwrap();
+        );
         let t = Instant::now();
         let sol = Solver::new(&p, vec![]).unwrap().solve(&mut |_| {}).unwrap();
         println!(

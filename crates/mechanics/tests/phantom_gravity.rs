@@ -1,43 +1,19 @@
 //! The quarter phantom under gravity (prone and supine): convergence, exact incompressibility
 //! of the mixed formulation (V/V0 = 1), quadratic Newton convergence, determinism across threads.
-use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
-use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 
+mod common;
+
 fn gravity_problem(level: usize, g: f64, inc: Incompressibility, threads: usize) -> Problem {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, level)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let bcs = vec![
-        BoundaryCondition::Fixed {
-            faces: "chest_wall".into(),
-        },
-        BoundaryCondition::Symmetry {
-            faces: "symmetry_x".into(),
-            component: None,
-        },
-        BoundaryCondition::Symmetry {
-            faces: "symmetry_z".into(),
-            component: None,
-        },
-    ];
-    let settings = SolverSettings {
-        threads,
-        ..Default::default()
-    };
-    Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(426.0).unwrap()),
+    common::gravity_phantom(
+        level,
+        g,
         inc,
-        bcs,
-        Some(Gravity {
-            density: 1000.0,
-            acceleration: [0.0, g, 0.0],
-        }),
-        vec![],
-        settings,
+        SolverSettings {
+            threads,
+            ..Default::default()
+        },
     )
-    .unwrap()
 }
 
 fn solve(p: &Problem) -> (Solution, Vec<f64>) {

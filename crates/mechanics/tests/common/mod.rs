@@ -1,0 +1,44 @@
+//! Shared fixture of the mechanics integration tests.
+use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
+use mamma_material::NeoHookean;
+use mamma_mechanics::*;
+
+/// The quarter phantom (Hermite, `level`) under gravity `[0, g, 0]` m/s^2 (`g > 0`: prone,
+/// hanging along +y; `g < 0`: supine), neo-Hookean `c1 = 426 Pa`, density 1000 kg/m^3, chest
+/// wall fixed, symmetry planes x = 0 and z = 0.
+pub fn gravity_phantom(
+    level: usize,
+    g: f64,
+    inc: Incompressibility,
+    settings: SolverSettings,
+) -> Problem {
+    let mesh = PhantomSpec::level(PhantomPart::Quarter, level)
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let bcs = vec![
+        BoundaryCondition::Fixed {
+            faces: "chest_wall".into(),
+        },
+        BoundaryCondition::Symmetry {
+            faces: "symmetry_x".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "symmetry_z".into(),
+            component: None,
+        },
+    ];
+    Problem::new(
+        mesh,
+        Box::new(NeoHookean::new(426.0).unwrap()),
+        inc,
+        bcs,
+        Some(Gravity {
+            density: 1000.0,
+            acceleration: [0.0, g, 0.0],
+        }),
+        vec![],
+        settings,
+    )
+    .unwrap()
+}
