@@ -331,51 +331,34 @@ impl LdltSolver {
                 "solve before factorisation".into(),
             ));
         }
-        let n = self.scaled.n;
-        for i in 0..n {
-            b[i] *= self.scale[i];
-        }
-        let bnorm = norm(b).max(f64::MIN_POSITIVE);
-        let rhs = b.to_vec();
-        self.apply_inverse(b);
-        let mut r = vec![0.0; n];
         let mut info = SolveInfo {
             regularised_pivots: self.last_regularised,
             ..Default::default()
         };
-        for step in 0..=max_refinement {
-            self.scaled.mul_vec(b, &mut r);
-            for i in 0..n {
-                r[i] = rhs[i] - r[i];
-            }
-            let rel = norm(&r) / bnorm;
-            info.relative_residual = rel;
-            info.refinement_steps = step;
-            if rel < 1e-14 || step == max_refinement {
-                break;
-            }
-            self.apply_inverse(&mut r);
-            for i in 0..n {
-                b[i] += r[i];
-            }
-        }
-        for i in 0..n {
-            b[i] *= self.scale[i];
-        }
-        if !info.relative_residual.is_finite() {
-            return Err(MechanicsError::LinearSolver(
-                "linear solve produced a non-finite result".into(),
-            ));
-        }
+        let Self {
+            symbolic,
+            scaled,
+            scale,
+            l_values,
+            par,
+            solve_mem,
+            ..
+        } = self;
+        scaled_refined_solve(
+            scale,
+            b,
+            max_refinement,
+            &mut info,
+            |x, y| scaled.mul_vec(x, y),
+            |x| {
+                let n = x.len();
+                let ldlt = faer::sparse::linalg::cholesky::LdltRef::new(symbolic, l_values);
+                let stack = MemStack::new(solve_mem);
+                let m = MatMut::from_column_major_slice_mut(x, n, 1);
+                ldlt.solve_in_place_with_conj(Conj::No, m, *par, stack);
+            },
+        )?;
         Ok(info)
-    }
-
-    fn apply_inverse(&mut self, x: &mut [f64]) {
-        let n = x.len();
-        let ldlt = faer::sparse::linalg::cholesky::LdltRef::new(&self.symbolic, &self.l_values);
-        let stack = MemStack::new(&mut self.solve_mem);
-        let m = MatMut::from_column_major_slice_mut(x, n, 1);
-        ldlt.solve_in_place_with_conj(Conj::No, m, self.par, stack);
     }
 }
 
@@ -515,40 +498,65 @@ impl LuSolver {
                 "solve before factorisation".into(),
             ));
         };
-        let n = self.n;
-        for i in 0..n {
-            b[i] *= self.scale[i];
-        }
-        let bnorm = norm(b).max(f64::MIN_POSITIVE);
-        let rhs = b.to_vec();
-        lu.solve_in_place(MatMut::from_column_major_slice_mut(b, n, 1));
-        let mut r = vec![0.0; n];
         let mut info = SolveInfo::default();
-        for step in 0..=max_refinement {
-            self.mul(b, &mut r);
-            for i in 0..n {
-                r[i] = rhs[i] - r[i];
-            }
-            info.relative_residual = norm(&r) / bnorm;
-            info.refinement_steps = step;
-            if info.relative_residual < 1e-14 || step == max_refinement {
-                break;
-            }
-            lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut r, n, 1));
-            for i in 0..n {
-                b[i] += r[i];
-            }
-        }
-        for i in 0..n {
-            b[i] *= self.scale[i];
-        }
-        if !info.relative_residual.is_finite() {
-            return Err(MechanicsError::LinearSolver(
-                "linear solve produced a non-finite result".into(),
-            ));
-        }
+        let n = self.n;
+        scaled_refined_solve(
+            &self.scale,
+            b,
+            max_refinement,
+            &mut info,
+            |x, y| self.mul(x, y),
+            |x| lu.solve_in_place(MatMut::from_column_major_slice_mut(x, n, 1)),
+        )?;
         Ok(info)
     }
+}
+
+/// The scaled solve with iterative refinement shared by [`LdltSolver`] and [`LuSolver`]: with
+/// `A_s = D A D` (`D = diag(scale)`), `b <- D b`, `y = A_s^-1 b` by `inverse`, then up to
+/// `max_refinement` refinement steps `y += A_s^-1 (b - A_s y)` (`mul`: `out = A_s x`), stopping
+/// at a relative residual of 1e-14; finally `b <- D y`. Fills `info.relative_residual` and
+/// `info.refinement_steps`; a non-finite residual is an error.
+fn scaled_refined_solve(
+    scale: &[f64],
+    b: &mut [f64],
+    max_refinement: usize,
+    info: &mut SolveInfo,
+    mul: impl Fn(&[f64], &mut [f64]),
+    mut inverse: impl FnMut(&mut [f64]),
+) -> Result<(), MechanicsError> {
+    let n = b.len();
+    for i in 0..n {
+        b[i] *= scale[i];
+    }
+    let bnorm = norm(b).max(f64::MIN_POSITIVE);
+    let rhs = b.to_vec();
+    inverse(b);
+    let mut r = vec![0.0; n];
+    for step in 0..=max_refinement {
+        mul(b, &mut r);
+        for i in 0..n {
+            r[i] = rhs[i] - r[i];
+        }
+        info.relative_residual = norm(&r) / bnorm;
+        info.refinement_steps = step;
+        if info.relative_residual < 1e-14 || step == max_refinement {
+            break;
+        }
+        inverse(&mut r);
+        for i in 0..n {
+            b[i] += r[i];
+        }
+    }
+    for i in 0..n {
+        b[i] *= scale[i];
+    }
+    if !info.relative_residual.is_finite() {
+        return Err(MechanicsError::LinearSolver(
+            "linear solve produced a non-finite result".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// Approximate-minimum-degree ordering of a graph given by its adjacency lists (faer's AMD);
