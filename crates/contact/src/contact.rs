@@ -866,31 +866,25 @@ impl Contribution for ContactSet {
         self.passes.push(worst);
         // a stall at the last load step: raise the penalty (up to `penalty_growth`) and go on
         let room = self.eps_n * 10.0 <= self.eps_n0 * self.penalty_growth * (1.0 + 1e-12);
-        if stalled
+        let raise = stalled
             && worst > self.tolerance
             && room
             && lambda >= 1.0 - 1e-12
-            && self.passes.len() <= self.max_augmentations
-        {
+            && self.passes.len() <= self.max_augmentations;
+        if raise {
             self.eps_n *= 10.0;
             self.eps_t *= 10.0;
             if std::env::var("MAMMA_DEBUG_UZAWA").is_ok() {
                 eprintln!("uzawa: stalled, penalty raised to {:.3e} Pa/m", self.eps_n);
             }
-            for (st, new) in self.state.iter_mut().zip(updated) {
-                st.multipliers = new;
-            }
-            return Ok(true);
-        }
-        if worst <= self.tolerance || stalled || self.passes.len() > self.max_augmentations {
+        } else if worst <= self.tolerance || stalled || self.passes.len() > self.max_augmentations {
             self.met = worst <= self.tolerance;
-            Ok(false)
-        } else {
-            for (st, new) in self.state.iter_mut().zip(updated) {
-                st.multipliers = new;
-            }
-            Ok(true)
+            return Ok(false);
         }
+        for (st, new) in self.state.iter_mut().zip(updated) {
+            st.multipliers = new;
+        }
+        Ok(true)
     }
 
     fn end_step(&mut self, ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
