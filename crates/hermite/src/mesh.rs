@@ -183,6 +183,35 @@ impl Mesh {
         &self.geometry
     }
 
+    /// The same mesh (topology, dofs, scale factors, face sets) with other geometry
+    /// coefficients, one per dof \[m, or m per m of arc length\]: e.g. a deformed or an unloaded
+    /// configuration taken as a new reference. Errors when the length does not match
+    /// [`Mesh::n_dofs`] or a coefficient is not finite; the orientation is not checked here (see
+    /// [`Mesh::check_orientation`]).
+    pub fn with_geometry(&self, geometry: Vec<Vector3<f64>>) -> Result<Mesh, MeshError> {
+        if geometry.len() != self.n_dofs() {
+            return Err(MeshError::Topology(format!(
+                "{} geometry coefficients given for a mesh with {} dofs",
+                geometry.len(),
+                self.n_dofs()
+            )));
+        }
+        if let Some(bad) = geometry.iter().find(|x| !x.iter().all(|v| v.is_finite())) {
+            return Err(MeshError::InvalidParameter {
+                name: "geometry coefficient",
+                value: bad
+                    .iter()
+                    .copied()
+                    .find(|v| !v.is_finite())
+                    .unwrap_or(f64::NAN),
+                reason: "must be finite",
+            });
+        }
+        let mut mesh = self.clone();
+        mesh.geometry = geometry;
+        Ok(mesh)
+    }
+
     /// Reference node positions \[m\].
     pub fn node_positions(&self) -> Vec<Vector3<f64>> {
         self.node_value_dof
@@ -544,4 +573,42 @@ pub(crate) fn bernstein_net(c: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
         t = out;
     }
     t.to_vec()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BoxSpec, VolumeQuadrature};
+
+    #[test]
+    fn with_geometry_of_an_affine_image_scales_the_volume_by_det_a() {
+        let q = VolumeQuadrature::gauss(3).unwrap();
+        for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
+            let mesh = BoxSpec::seed_block([2, 1, 1]).build(kind).unwrap();
+            let a = Matrix3::new(1.2, 0.1, 0.0, 0.0, 0.9, 0.05, 0.0, 0.0, 1.1);
+            let moved = mesh
+                .with_geometry(mesh.affine_image(&a, &Vector3::new(0.01, 0.0, -0.02)))
+                .unwrap();
+            let ratio = moved.volume(&q) / mesh.volume(&q);
+            assert!((ratio - a.determinant()).abs() < 1e-12, "{kind:?}: {ratio}");
+            assert_eq!(moved.face_sets(), mesh.face_sets());
+        }
+    }
+
+    #[test]
+    fn with_geometry_rejects_a_wrong_length_and_non_finite_coefficients() {
+        let mesh = BoxSpec::seed_block([1, 1, 1])
+            .build(ElementKind::Lagrange)
+            .unwrap();
+        assert!(matches!(
+            mesh.with_geometry(vec![Vector3::zeros(); 3]),
+            Err(MeshError::Topology(_))
+        ));
+        let mut g = mesh.geometry().to_vec();
+        g[2].y = f64::NAN;
+        assert!(matches!(
+            mesh.with_geometry(g),
+            Err(MeshError::InvalidParameter { .. })
+        ));
+    }
 }
