@@ -371,25 +371,72 @@ const FD_HALVINGS: usize = 10;
 /// previous one (an estimate of the truncation plus roundoff error) is smallest. This
 /// makes the check robust for laws whose scale of variation is unknown (stiff
 /// exponentials) without hand-tuned steps.
-fn adaptive_derivative<T: Copy>(
+fn adaptive_derivative<T: Clone>(
     g: impl Fn(f64) -> T,
     h0: f64,
     five: impl Fn(&dyn Fn(f64) -> T, f64) -> T,
     dist: impl Fn(&T, &T) -> f64,
 ) -> T {
     let mut prev = five(&g, h0);
-    let mut best = (f64::INFINITY, prev);
+    let mut best = (f64::INFINITY, prev.clone());
     let mut h = h0;
     for _ in 0..FD_HALVINGS {
         h *= 0.5;
         let cur = five(&g, h);
         let e = dist(&prev, &cur);
         if e < best.0 {
-            best = (e, cur);
+            best = (e, cur.clone());
         }
         prev = cur;
     }
     best.1
+}
+
+/// `x` with `t * steps[j]` added to component `j`.
+fn shifted(x: &[f64], j: usize, t: f64) -> Vec<f64> {
+    let mut y = x.to_vec();
+    y[j] += t;
+    y
+}
+
+/// Finite-difference gradient of a scalar function of a vector (e.g. an element energy of its
+/// local coefficients): component `j` is the adaptive five-point derivative along `x_j`,
+/// starting from step `steps[j]` and halving as [`fd_stress`] does. For checking residuals of
+/// discretised problems against their energies.
+pub fn fd_gradient(f: impl Fn(&[f64]) -> f64, x: &[f64], steps: &[f64]) -> Vec<f64> {
+    (0..x.len())
+        .map(|j| {
+            adaptive_derivative(
+                |t| f(&shifted(x, j, t)),
+                steps[j],
+                |g, h| five_point(g, h),
+                |a, b| (a - b).abs(),
+            )
+        })
+        .collect()
+}
+
+/// Finite-difference Jacobian of a vector function of a vector (e.g. an element residual of its
+/// local coefficients): column `j` is the adaptive five-point derivative of `g` along `x_j`,
+/// starting from step `steps[j]`. No symmetry is assumed. For checking tangents of discretised
+/// problems against their residuals.
+pub fn fd_jacobian(
+    g: impl Fn(&[f64]) -> Vec<f64>,
+    x: &[f64],
+    steps: &[f64],
+) -> nalgebra::DMatrix<f64> {
+    let m = g(x).len();
+    let mut jac = nalgebra::DMatrix::zeros(m, x.len());
+    for j in 0..x.len() {
+        let col = adaptive_derivative(
+            |t| nalgebra::DVector::from_vec(g(&shifted(x, j, t))),
+            steps[j],
+            |g, h| five_point(g, h),
+            |a, b| (a - b).amax(),
+        );
+        jac.set_column(j, &col);
+    }
+    jac
 }
 
 /// Finite-difference derivative of a scalar function of the state with respect to the
@@ -797,4 +844,27 @@ pub fn evaluate_pressure(p: f64, cfg: &HarnessConfig) -> Report {
         }
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{fd_gradient, fd_jacobian};
+
+    #[test]
+    fn fd_gradient_and_jacobian_match_closed_forms() {
+        let x = [0.3, -1.2, 0.7];
+        let steps = [1e-2; 3];
+        let g = fd_gradient(|y| y[0].powi(3) + y[0] * y[1] + y[2].exp(), &x, &steps);
+        let exact = [3.0 * x[0] * x[0] + x[1], x[0], x[2].exp()];
+        for (a, b) in g.iter().zip(exact) {
+            assert!((a - b).abs() < 1e-10, "{a} vs {b}");
+        }
+        let jac = fd_jacobian(|y| vec![y[0] * y[1], y[2].sin(), y[0]], &x, &steps);
+        let exact = nalgebra::DMatrix::from_row_slice(
+            3,
+            3,
+            &[x[1], x[0], 0.0, 0.0, 0.0, x[2].cos(), 1.0, 0.0, 0.0],
+        );
+        assert!((jac - exact).amax() < 1e-10);
+    }
 }
