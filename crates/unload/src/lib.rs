@@ -1,0 +1,3 @@
+//! # mamma-unload
+//!
+//! The unloaded reference state of a body imaged under load (issue 15).
