@@ -1,0 +1,82 @@
+//! The backward-displacement fixed point on the quarter phantom: solve prone gravity forward,
+//! unload that shape with the same loads, compare with the original phantom.
+use mamma_unload::{Acceleration, FixedPoint, UnloadError};
+
+mod common;
+
+/// Unload the prone level-1 phantom with each acceleration and check the round trip.
+fn round_trip(accelerations: &[Acceleration]) {
+    let (original, body) = common::loaded_phantom(1, common::G, common::DENSITY);
+    let sag = common::round_trip_error(&original, &body.problem().mesh);
+    println!(
+        "prone sag: max node distance {:.3e} m, skin RMS {:.3e} m",
+        sag.max_node_distance,
+        sag.skin_rms.unwrap()
+    );
+    for &acc in accelerations {
+        let un = FixedPoint::default()
+            .acceleration(acc)
+            .unload(&body)
+            .unwrap_or_else(|f| panic!("{acc:?}: {}", f.error));
+        let err = common::round_trip_error(&original, &un.reference);
+        let hist: Vec<String> = un
+            .report
+            .fixed_point
+            .iter()
+            .map(|i| format!("{:.2e}", i.distance))
+            .collect();
+        println!(
+            "{acc:?}: {} iterations ({} forward Newton iterations), {:.2} s; max node distance {:.3e} m, max point distance {:.3e} m, skin RMS {:.3e} m, V/V0 - 1 = {:.2e}; distances {hist:?}",
+            un.report.iterations,
+            un.report.forward_newton_iterations,
+            un.report.wall_time_s,
+            err.max_node_distance,
+            err.max_point_distance,
+            err.skin_rms.unwrap(),
+            err.relative_volume_change()
+        );
+        assert!(err.max_point_distance <= 1e-6, "{err:?}");
+        assert!(err.skin_rms.unwrap() <= 1e-6, "{err:?}");
+        // a 1e-6 m surface error moves the volume by at most 1e-6 m x skin area / V ~ 1e-4
+        assert!(err.relative_volume_change().abs() <= 1e-6, "{err:?}");
+        // the sag itself is millimetres: the test can fail
+        assert!(sag.max_node_distance > 1e3 * err.max_node_distance);
+    }
+}
+
+#[test]
+fn prone_level_1_round_trip_recovers_the_phantom_to_the_solver_tolerance() {
+    round_trip(&[Acceleration::default()]);
+}
+
+/// The other accelerations (about 15-30 forward solves each):
+/// `cargo test --release -p mamma-unload --test fixed_point -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn aitken_and_plain_round_trips() {
+    round_trip(&[Acceleration::Aitken, Acceleration::None]);
+}
+
+#[test]
+fn too_few_iterations_is_a_typed_error_that_says_how_far_it_got() {
+    let (_, body) = common::loaded_phantom(1, common::G, common::DENSITY);
+    let f = FixedPoint::default()
+        .acceleration(Acceleration::None)
+        .max_iterations(2)
+        .unload(&body)
+        .unwrap_err();
+    match f.error {
+        UnloadError::NotConverged {
+            iterations,
+            residual,
+            tolerance,
+            ..
+        } => {
+            assert_eq!(iterations, 2);
+            assert!(residual > tolerance);
+            assert_eq!(f.report.fixed_point.len(), 2);
+            assert_eq!(f.report.fixed_point[1].distance, residual);
+        }
+        e => panic!("{e}"),
+    }
+}
