@@ -9,18 +9,24 @@
 //!   supports;
 //! * [`FixedPoint`]: the backward-displacement fixed point `X <- X + (x - x(X))` with the forward
 //!   solver as a black box, Aitken or Anderson accelerated;
+//! * [`InverseSolver`] (primary): the inverse formulation, equilibrium on the loaded
+//!   configuration with the reference as the unknown ([`kernel`]), Newton with load stepping;
 //! * [`compare`]: distances between two geometries of a mesh (round-trip errors).
 //!
 //! Units: SI. See `docs/unload.md`.
 
+pub mod assembly;
 pub mod body;
 pub mod compare;
 pub mod error;
 pub mod fixed_point;
+pub mod kernel;
+pub mod newton;
 pub mod report;
 
 pub use body::{LoadedBody, SharedLaw};
 pub use compare::{GeometryDifference, compare_geometries};
 pub use error::{Method, UnloadError};
 pub use fixed_point::{Acceleration, FixedPoint};
+pub use newton::InverseSolver;
 pub use report::{FixedPointIteration, UnloadFailure, UnloadReport, Unloaded};

@@ -26,19 +26,13 @@ fn round_trip(accelerations: &[Acceleration]) {
             .map(|i| format!("{:.2e}", i.distance))
             .collect();
         println!(
-            "{acc:?}: {} iterations ({} forward Newton iterations), {:.2} s; max node distance {:.3e} m, max point distance {:.3e} m, skin RMS {:.3e} m, V/V0 - 1 = {:.2e}; distances {hist:?}",
+            "{acc:?}: {} iterations ({} forward Newton iterations), {:.2} s; {}; distances {hist:?}",
             un.report.iterations,
             un.report.forward_newton_iterations,
             un.report.wall_time_s,
-            err.max_node_distance,
-            err.max_point_distance,
-            err.skin_rms.unwrap(),
-            err.relative_volume_change()
+            common::describe(&err)
         );
-        assert!(err.max_point_distance <= 1e-6, "{err:?}");
-        assert!(err.skin_rms.unwrap() <= 1e-6, "{err:?}");
-        // a 1e-6 m surface error moves the volume by at most 1e-6 m x skin area / V ~ 1e-4
-        assert!(err.relative_volume_change().abs() <= 1e-6, "{err:?}");
+        common::assert_round_trip(&format!("{acc:?}"), &err);
         // the sag itself is millimetres: the test can fail
         assert!(sag.max_node_distance > 1e3 * err.max_node_distance);
     }

@@ -86,3 +86,25 @@ pub fn round_trip_error(original: &Mesh, recovered: &Mesh) -> GeometryDifference
     )
     .unwrap()
 }
+
+/// The round-trip error in words.
+pub fn describe(err: &GeometryDifference) -> String {
+    format!(
+        "max node distance {:.3e} m, max point distance {:.3e} m, skin RMS {:.3e} m, V/V0 - 1 = {:.2e}",
+        err.max_node_distance,
+        err.max_point_distance,
+        err.skin_rms.unwrap_or(f64::NAN),
+        err.relative_volume_change()
+    )
+}
+
+/// Assert the round trip is at the solver tolerance: points within 1e-6 m, and the volume
+/// within what a 1e-6 m surface error can move it.
+pub fn assert_round_trip(name: &str, err: &GeometryDifference) {
+    assert!(err.max_point_distance <= 1e-6, "{name}: {err:?}");
+    assert!(err.skin_rms.unwrap() <= 1e-6, "{name}: {err:?}");
+    assert!(
+        err.relative_volume_change().abs() <= 1e-6,
+        "{name}: {err:?}"
+    );
+}
