@@ -7,10 +7,10 @@ use mamma_contact::Plate;
 use nalgebra::Vector3;
 
 /// Default opacity of a plate.
-pub const DEFAULT_PLATE_OPACITY: f64 = 0.35;
+pub const DEFAULT_PLATE_OPACITY: f64 = 0.25;
 
 /// An unbounded plate is drawn over the body's extent in its plane plus this fraction.
-pub const UNBOUNDED_PLATE_OVERHANG: f64 = 0.15;
+pub const UNBOUNDED_PLATE_OVERHANG: f64 = 0.05;
 
 /// Default dot radius of a point cloud \[pixels\].
 pub const DEFAULT_DOT_RADIUS_PX: f64 = 2.0;

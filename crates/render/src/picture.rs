@@ -61,7 +61,9 @@ pub struct Style {
     pub background: Colour,
     /// Skin colour without a field.
     pub body_colour: Colour,
-    /// Body opacity in `[0, 1]` (1 = opaque; lower shows markers and points inside).
+    /// Body opacity in `[0, 1]` against what is behind it (markers and points inside): 1 hides
+    /// them, lower shows them through the skin with `1 - body_opacity` of their colour. The body
+    /// is always opaque against the background.
     pub body_opacity: f64,
     /// Ambient light in `[0, 1]`.
     pub ambient: f64,
@@ -485,24 +487,27 @@ impl<'a> Picture<'a> {
     }
 
     /// Compose the content into the body layer (in place): content in front of the body as it
-    /// is, behind it through the body's opacity; the on-top layer over everything. The depth
-    /// kept is the nearest of body and content.
+    /// is, behind it seen through the body (`1 - body_opacity` of its colour); the on-top layer
+    /// over everything. The body itself is opaque against the background. The depth kept is
+    /// the nearest of body and content.
     fn composite(&self, body: &mut Layer, content: Option<&Layer>, on_top: Option<&Layer>) {
         let alpha = self.style.body_opacity as f32;
-        let bg = self.style.background.rgb();
-        for k in 0..body.colour.len() {
-            let bd = body.depth[k];
-            let cd = content.map_or(f64::INFINITY, |c| c.depth[k]);
-            if cd < bd {
-                body.colour[k] = content.map_or(bg, |c| c.colour[k]);
-                body.depth[k] = cd;
-            } else if cd.is_finite() {
-                body.colour[k] = blend(content.map_or(bg, |c| c.colour[k]), body.colour[k], alpha);
-            } else if bd.is_finite() {
-                body.colour[k] = blend(bg, body.colour[k], alpha);
+        if let Some(content) = content {
+            for k in 0..body.colour.len() {
+                let (bd, cd) = (body.depth[k], content.depth[k]);
+                if cd < bd {
+                    body.colour[k] = content.colour[k];
+                    body.depth[k] = cd;
+                } else if cd.is_finite() {
+                    body.colour[k] = blend(content.colour[k], body.colour[k], alpha);
+                }
             }
-            if let Some(top) = on_top.filter(|t| t.depth[k].is_finite()) {
-                body.colour[k] = top.colour[k];
+        }
+        if let Some(top) = on_top {
+            for k in 0..body.colour.len() {
+                if top.depth[k].is_finite() {
+                    body.colour[k] = top.colour[k];
+                }
             }
         }
     }
