@@ -67,7 +67,7 @@ pub enum UnloadError {
     },
     /// The iteration did not reach its tolerance.
     #[error(
-        "{method} did not converge: {iterations} iterations, residual {residual:e} against the tolerance {tolerance:e} ({unit}); last converged load factor {load_factor:.6}"
+        "{method} did not converge: {iterations} iterations, residual {residual:e} against the tolerance {tolerance:e} ({unit}); last converged load factor {load_factor:.6} ({reason})"
     )]
     NotConverged {
         /// The method.
@@ -85,6 +85,8 @@ pub enum UnloadError {
         /// Largest load factor at which the loaded shape was matched (1 for the fixed point,
         /// which always applies the full load).
         load_factor: f64,
+        /// The last failure (the reason of the last cut-back, or the iteration limit).
+        reason: String,
     },
     /// A forward solve inside the fixed point failed.
     #[error("fixed point iteration {iteration}: the forward solve failed: {source}")]

@@ -285,6 +285,7 @@ impl FixedPoint {
             tolerance: self.tolerance,
             unit: "m, largest distance of the forward image to the loaded shape",
             load_factor: 1.0,
+            reason: format!("iteration limit {}", self.max_iterations),
         };
         Err(fail(err, &unflatten(&x_ref), report))
     }

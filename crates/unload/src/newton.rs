@@ -10,7 +10,10 @@
 //! `load_steps`, `min_step`, `max_step`.
 //!
 //! Converged when `|R_u| <= tol mu0 V^(2/3)` \[N\] and `|R_p| <= tol V` \[m^3\] over the free
-//! unknowns, `V` the loaded volume (the reference volume of an incompressible body).
+//! unknowns, `V` the loaded volume (the reference volume of an incompressible body). A step
+//! whose residual stagnates below `stall_tolerance` of the scales (no halving over three
+//! iterations: the round-off floor of a nearly singular tangent) is accepted before the full
+//! load (counted in [`UnloadReport::stagnated_steps`]) and is an error at the full load.
 
 use crate::assembly::InverseAssembler;
 use crate::{LoadedBody, Method, UnloadError, UnloadFailure, UnloadReport, Unloaded};
@@ -206,6 +209,7 @@ impl<'b> InverseSolver<'b> {
                     tolerance: self.body.problem().settings.tolerance,
                     unit: "|R_u| / (mu0 V^(2/3)) of the last iteration",
                     load_factor: last,
+                    reason: e.to_string(),
                 }
             }
             e => e.into(),
@@ -241,6 +245,7 @@ impl<'b> InverseSolver<'b> {
             it = 1;
         }
         let (mut energy_norm, mut alpha) = (0.0, 1.0);
+        let mut history = Vec::new();
         loop {
             let a = self.assembler.assemble(problem, z, lambda, true, None)?;
             let (ru, rp) = self.norms(&a.residual);
@@ -256,6 +261,18 @@ impl<'b> InverseSolver<'b> {
             report.iterations = report.newton.len();
             if self.converged(ru, rp) {
                 return Ok(StepOutcome { iterations: it });
+            }
+            history.push(ru);
+            if self.stalled(&history, ru, rp) {
+                if lambda < 1.0 {
+                    report.stagnated_steps += 1;
+                    return Ok(StepOutcome { iterations: it });
+                }
+                return Err(MechanicsError::Diverged {
+                    load_factor: lambda,
+                    iterations: it,
+                    reason: format!("stagnated at {ru:.3e} N / {rp:.3e} m^3 at the full load"),
+                });
             }
             if it >= settings.max_iterations {
                 return Err(MechanicsError::Diverged {
@@ -363,6 +380,19 @@ impl<'b> InverseSolver<'b> {
 
     fn merit(&self, ru: f64, rp: f64) -> f64 {
         (ru / self.force_scale).powi(2) + (rp / self.volume_scale).powi(2)
+    }
+
+    /// No halving of `|R_u|` over the last three iterations, below the stagnation tolerance
+    /// (`SolverSettings::stall_tolerance`) of the scales: the round-off floor of an
+    /// ill-conditioned tangent.
+    fn stalled(&self, history: &[f64], ru: f64, rp: f64) -> bool {
+        let st = self.body.problem().settings.stall_tolerance;
+        let n = history.len();
+        st > 0.0
+            && n >= 4
+            && ru > 0.5 * history[n - 4]
+            && ru <= st * self.force_scale
+            && rp <= st * self.volume_scale
     }
 
     fn converged(&self, ru: f64, rp: f64) -> bool {

@@ -32,6 +32,9 @@ pub struct UnloadReport {
     pub load_steps: usize,
     /// Cut-backs of the load step (inverse formulation).
     pub cutbacks: usize,
+    /// Load steps before the full load accepted on stagnation below `stall_tolerance`
+    /// (inverse formulation).
+    pub stagnated_steps: usize,
     /// Free unknowns of one linear system.
     pub free_unknowns: usize,
     /// The fixed-point iterations (empty for the inverse formulation).
@@ -51,6 +54,7 @@ impl UnloadReport {
             forward_newton_iterations: 0,
             load_steps: 0,
             cutbacks: 0,
+            stagnated_steps: 0,
             free_unknowns: 0,
             fixed_point: Vec::new(),
             newton: Vec::new(),

@@ -1,0 +1,98 @@
+//! Bad input gets a typed error before any solve: a loaded mesh with no support, supports that
+//! leave the loads unbalanced, a body-force field, invalid settings.
+use mamma_material::NeoHookean;
+use mamma_mechanics::{
+    BodyForce, BoundaryCondition, Gravity, Incompressibility, Problem, SolverSettings,
+};
+use mamma_unload::{FixedPoint, LoadedBody, UnloadError};
+use std::sync::Arc;
+
+mod common;
+
+fn phantom_with(bcs: Vec<BoundaryCondition>) -> Problem {
+    Problem::new(
+        common::phantom(1),
+        Box::new(NeoHookean::new(common::C1).unwrap()),
+        Incompressibility::Mixed,
+        bcs,
+        Some(Gravity {
+            density: common::DENSITY,
+            acceleration: [0.0, common::G, 0.0],
+        }),
+        vec![],
+        SolverSettings::default(),
+    )
+    .unwrap()
+}
+
+/// The weight of the level-1 quarter phantom \[N\].
+fn weight(p: &Problem) -> f64 {
+    common::DENSITY * common::G * p.mesh.volume(p.quadrature())
+}
+
+#[test]
+fn a_loaded_mesh_without_support_is_rejected_with_its_load_resultant() {
+    let p = phantom_with(vec![]);
+    let w = weight(&p);
+    match LoadedBody::new(p).unwrap_err() {
+        UnloadError::NoSupport { load_resultant } => {
+            assert!(
+                (load_resultant[1] - w).abs() < 1e-12 * w,
+                "{load_resultant:?}"
+            );
+            assert!(load_resultant[0].abs() + load_resultant[2].abs() < 1e-12 * w);
+        }
+        e => panic!("{e}"),
+    }
+}
+
+#[test]
+fn supports_that_leave_the_load_direction_free_are_rejected() {
+    let sym = |faces: &str| BoundaryCondition::Symmetry {
+        faces: faces.into(),
+        component: None,
+    };
+    let p = phantom_with(vec![sym("symmetry_x"), sym("symmetry_z")]);
+    let w = weight(&p);
+    match LoadedBody::new(p).unwrap_err() {
+        UnloadError::UnderConstrained {
+            free,
+            load_resultant,
+        } => {
+            // the free translation is along y (either sign)
+            assert!(
+                free.contains("translation along") && free.contains("1.00, 0.00)"),
+                "{free}"
+            );
+            assert!((load_resultant[1] - w).abs() < 1e-12 * w);
+        }
+        e => panic!("{e}"),
+    }
+}
+
+#[test]
+fn body_force_fields_are_not_supported() {
+    let p = phantom_with(common::phantom_supports())
+        .with_body_force(BodyForce(Arc::new(|_| [0.0, 1.0, 0.0])));
+    assert!(matches!(
+        LoadedBody::new(p).unwrap_err(),
+        UnloadError::Unsupported { .. }
+    ));
+}
+
+#[test]
+fn invalid_fixed_point_settings_are_typed_errors() {
+    let body = LoadedBody::new(phantom_with(common::phantom_supports())).unwrap();
+    let f = FixedPoint::default()
+        .tolerance(0.0)
+        .unload(&body)
+        .unwrap_err();
+    assert!(matches!(
+        f.error,
+        UnloadError::InvalidParameter {
+            name: "tolerance",
+            ..
+        }
+    ));
+    assert_eq!(f.last.geometry(), body.problem().mesh.geometry());
+}
