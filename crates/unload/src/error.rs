@@ -49,7 +49,7 @@ pub enum UnloadError {
     /// shape cannot be reached from an admissible reference with these loads (or the step was too
     /// long and cutting back did not help).
     #[error(
-        "{method}: the reference element {element} is inverted at Gauss point {gauss_point} (det dX/dxi = {det:e}) at load factor {load_factor:.6}, iteration {iteration}"
+        "{method}: the reference element {element} is inverted at Gauss point {gauss_point} (det dX/dxi = {det:e}) at load factor {load_factor:.6}, iteration {iteration}; last converged load factor {last_converged:.6}"
     )]
     InvertedReference {
         /// The method.
@@ -64,6 +64,8 @@ pub enum UnloadError {
         load_factor: f64,
         /// Iteration at which it happened.
         iteration: usize,
+        /// Largest load factor at which a reference was found (1 for the fixed point).
+        last_converged: f64,
     },
     /// The iteration did not reach its tolerance.
     #[error(

@@ -330,6 +330,7 @@ fn inverted(element: usize, det: f64, iteration: usize) -> UnloadError {
         det,
         load_factor: 1.0,
         iteration,
+        last_converged: 1.0,
     }
 }
 

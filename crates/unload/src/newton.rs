@@ -92,6 +92,9 @@ impl<'b> InverseSolver<'b> {
             (1.0 / settings.load_steps as f64).min(settings.max_step),
         );
         let mut dlam = dlam0;
+        // the first inverted reference since the last accepted step: the most telling failure
+        // of a cut-back cascade (smaller steps then fail for the nearly degenerate reference)
+        let mut inverted: Option<(MechanicsError, f64)> = None;
         while lam < 1.0 - 1e-12 {
             let lam_new = (lam + dlam).min(1.0);
             let (mut z_new, lift) = self.with_prescribed(&z, lam_new);
@@ -99,6 +102,7 @@ impl<'b> InverseSolver<'b> {
                 Ok(out) => {
                     z = z_new;
                     lam = lam_new;
+                    inverted = None;
                     report.load_steps += 1;
                     if out.iterations <= FAST_STEP_ITERATIONS {
                         dlam = (dlam * STEP_GROWTH).min(settings.max_step);
@@ -107,8 +111,12 @@ impl<'b> InverseSolver<'b> {
                 Err(e) if e.is_recoverable() => {
                     report.cutbacks += 1;
                     dlam *= 0.5;
+                    if inverted.is_none() && matches!(e, MechanicsError::InvertedElement { .. }) {
+                        inverted = Some((e.clone(), lam_new));
+                    }
                     if dlam < settings.min_step {
-                        let err = self.final_error(e, lam, lam_new, &report);
+                        let (e, at) = inverted.take().unwrap_or((e, lam_new));
+                        let err = self.final_error(e, lam, at, &report);
                         return Err(self.failure(err, &z, report, t0));
                     }
                 }
@@ -195,6 +203,7 @@ impl<'b> InverseSolver<'b> {
                 det: det_f,
                 load_factor: attempted,
                 iteration,
+                last_converged: last,
             },
             e if e.is_recoverable() => {
                 let residual = report

@@ -96,3 +96,70 @@ fn invalid_fixed_point_settings_are_typed_errors() {
     ));
     assert_eq!(f.last.geometry(), body.problem().mesh.geometry());
 }
+
+/// A loaded block of length `L` whose `x_max` support says it was displaced by `1.5 L`: its
+/// reference would have length `-L/2`. The continuation follows the reference until it
+/// degenerates (length `L (1 - 1.5 lambda)`, zero at `lambda = 2/3`) and reports the inverted
+/// reference element with the last converged reference.
+#[test]
+fn a_reference_that_would_be_inverted_is_a_typed_error_with_the_last_converged_reference() {
+    use mamma_hermite::{BoxSpec, ElementKind};
+    let length = 0.05;
+    let mesh = BoxSpec {
+        size: [length; 3],
+        elements: [1, 1, 1],
+        origin: [0.0; 3],
+    }
+    .build(ElementKind::Lagrange)
+    .unwrap();
+    let sym = |faces: &str| BoundaryCondition::Symmetry {
+        faces: faces.into(),
+        component: None,
+    };
+    let p = Problem::new(
+        mesh,
+        Box::new(NeoHookean::new(common::C1).unwrap()),
+        Incompressibility::Mixed,
+        vec![
+            sym("x_min"),
+            sym("y_min"),
+            sym("z_min"),
+            BoundaryCondition::Displacement {
+                faces: "x_max".into(),
+                value: [Some(1.5 * length), None, None],
+            },
+        ],
+        None,
+        vec![],
+        SolverSettings::default(),
+    )
+    .unwrap();
+    let body = LoadedBody::new(p).unwrap();
+    let f = mamma_unload::InverseSolver::new(&body)
+        .unwrap()
+        .unload()
+        .unwrap_err();
+    println!("{}", f.error);
+    match f.error {
+        UnloadError::InvertedReference {
+            load_factor,
+            last_converged,
+            ..
+        } => {
+            assert!(load_factor > 2.0 / 3.0, "{load_factor}");
+            assert!(
+                (0.6..2.0 / 3.0).contains(&last_converged),
+                "{last_converged}"
+            );
+        }
+        e => panic!("{e}"),
+    }
+    // the last converged reference is admissible and shorter than the loaded block
+    let x_max = f
+        .last
+        .node_positions()
+        .iter()
+        .map(|p| p.x)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(x_max > 0.0 && x_max < length, "{x_max}");
+}

@@ -1,0 +1,161 @@
+//! The unloading study of docs/unload.md: round trips of the quarter phantom (solve gravity
+//! forward, unload that shape with the same loads, compare with the phantom) with the inverse
+//! formulation and the fixed point, prone and supine, at several levels and load ratios
+//! `rho g L / mu` (`L` = 0.12 m, the phantom's depth from the chest wall; `mu = 2 c1`), varied by
+//! the density.
+//!
+//! `cargo run --release -p mamma-unload --example round_trips -- LEVEL... [--sweep]`
+//! prints one markdown row per case and method.
+use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
+use mamma_material::NeoHookean;
+use mamma_mechanics::{
+    BoundaryCondition, Gravity, Incompressibility, Problem, Solver, SolverSettings,
+};
+use mamma_unload::{
+    Acceleration, FixedPoint, InverseSolver, LoadedBody, UnloadFailure, Unloaded,
+    compare_geometries,
+};
+use std::time::Instant;
+
+const C1: f64 = 426.0;
+const G: f64 = 9.81;
+/// Depth of the phantom from the chest wall \[m\].
+const DEPTH: f64 = 0.12;
+
+fn problem(mesh: Mesh, g: f64, density: f64) -> Problem {
+    let sym = |faces: &str| BoundaryCondition::Symmetry {
+        faces: faces.into(),
+        component: None,
+    };
+    Problem::new(
+        mesh,
+        Box::new(NeoHookean::new(C1).unwrap()),
+        Incompressibility::Mixed,
+        vec![
+            BoundaryCondition::Fixed {
+                faces: "chest_wall".into(),
+            },
+            sym("symmetry_x"),
+            sym("symmetry_z"),
+        ],
+        Some(Gravity {
+            density,
+            acceleration: [0.0, g, 0.0],
+        }),
+        vec![],
+        SolverSettings::default(),
+    )
+    .unwrap()
+}
+
+fn row(
+    case: &str,
+    method: &str,
+    original: &Mesh,
+    forward_s: f64,
+    out: Result<Unloaded, Box<UnloadFailure>>,
+) {
+    match out {
+        Ok(un) => {
+            let e = compare_geometries(
+                original,
+                original.geometry(),
+                un.reference.geometry(),
+                Some("skin"),
+                &VolumeQuadrature::gauss(4).unwrap(),
+            )
+            .unwrap();
+            let its = if un.report.forward_newton_iterations > 0 {
+                format!(
+                    "{} ({} forward Newton)",
+                    un.report.iterations, un.report.forward_newton_iterations
+                )
+            } else {
+                format!("{} ({} steps)", un.report.iterations, un.report.load_steps)
+            };
+            println!(
+                "| {case} | {method} | {its} | {:.2} | {:.1} | {:.1e} | {:.1e} | {:.1e} |",
+                un.report.wall_time_s,
+                un.report.wall_time_s / forward_s,
+                e.max_node_distance,
+                e.skin_rms.unwrap(),
+                e.relative_volume_change()
+            );
+        }
+        Err(f) => println!(
+            "| {case} | {method} | failed after {} ({:.2} s): {} | | | | | |",
+            f.report.iterations, f.report.wall_time_s, f.error
+        ),
+    }
+}
+
+fn run_case(level: usize, g: f64, ratio: Option<f64>, plain: bool) {
+    let density = ratio.map_or(1000.0, |r| r * 2.0 * C1 / (G * DEPTH));
+    let ratio = density * G * DEPTH / (2.0 * C1);
+    let name = if g > 0.0 { "prone" } else { "supine" };
+    let original = PhantomSpec::level(PhantomPart::Quarter, level)
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let fwd = problem(original.clone(), g, density);
+    let t = Instant::now();
+    let sol = match Solver::new(&fwd, vec![]).unwrap().solve(&mut |_| {}) {
+        Ok(s) => s,
+        Err(f) => {
+            println!(
+                "| L{level} {name} {ratio:.2} | forward | failed: {} |",
+                f.error
+            );
+            return;
+        }
+    };
+    let forward_s = t.elapsed().as_secs_f64();
+    let case = format!("L{level} {name} {ratio:.2}");
+    println!(
+        "| {case} | forward | {} ({} steps) | {forward_s:.2} | 1 | | | |",
+        sol.report.newton_iterations,
+        sol.report.steps.len()
+    );
+    let loaded = original.with_geometry(sol.state.geometry(&fwd)).unwrap();
+    let body = LoadedBody::new(problem(loaded, g, density)).unwrap();
+    let inverse = InverseSolver::new(&body).and_then(|mut s| Ok(s.unload()));
+    match inverse {
+        Ok(out) => row(&case, "inverse", &original, forward_s, out),
+        Err(e) => println!("| {case} | inverse | setup failed: {e} |"),
+    }
+    let anderson = FixedPoint::default().unload(&body);
+    row(
+        &case,
+        "fixed point (Anderson 5)",
+        &original,
+        forward_s,
+        anderson,
+    );
+    if plain {
+        let p = FixedPoint::default()
+            .acceleration(Acceleration::None)
+            .unload(&body);
+        row(&case, "fixed point (plain)", &original, forward_s, p);
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let sweep = args.iter().any(|a| a == "--sweep");
+    let levels: Vec<usize> = args.iter().filter_map(|a| a.parse().ok()).collect();
+    println!(
+        "| case (level, position, rho g L / mu) | method | iterations | time [s] | / forward | max node distance [m] | skin RMS [m] | V/V0 - 1 |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for &level in &levels {
+        for g in [G, -G] {
+            run_case(level, g, None, false);
+        }
+    }
+    if sweep {
+        for ratio in [0.3, 1.0, 3.0, 6.0] {
+            for g in [G, -G] {
+                run_case(1, g, Some(ratio), true);
+            }
+        }
+    }
+}
