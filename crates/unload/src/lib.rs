@@ -14,6 +14,41 @@
 //! * [`compare`]: distances between two geometries of a mesh (round-trip errors).
 //!
 //! Units: SI. See `docs/unload.md`.
+//!
+//! A block imaged stretched to 1.25 times its length by a dead traction on `x_max` (per
+//! reference area: the exact value `t0 = 2 c1 (l - l^-2)` of an incompressible neo-Hookean block)
+//! is unloaded to its 80 mm reference:
+//!
+//! ```
+//! use mamma_hermite::{BoxSpec, ElementKind};
+//! use mamma_material::NeoHookean;
+//! use mamma_mechanics::{BoundaryCondition, Incompressibility, Problem, SolverSettings, Traction};
+//! use mamma_unload::{InverseSolver, LoadedBody};
+//!
+//! let (stretch, c1) = (1.25, 426.0);
+//! let t0 = 2.0 * c1 * (stretch - 1.0 / (stretch * stretch));
+//! let imaged = BoxSpec {
+//!     size: [0.08 * stretch, 0.12 / stretch.sqrt(), 0.16 / stretch.sqrt()],
+//!     elements: [1, 1, 1],
+//!     origin: [0.0; 3],
+//! }
+//! .build(ElementKind::Lagrange)?;
+//! let symmetry = |faces: &str| BoundaryCondition::Symmetry { faces: faces.into(), component: None };
+//! let loaded = Problem::new(
+//!     imaged,
+//!     Box::new(NeoHookean::new(c1)?),
+//!     Incompressibility::Mixed,
+//!     vec![symmetry("x_min"), symmetry("y_min"), symmetry("z_min")],
+//!     None,
+//!     vec![Traction { faces: "x_max".into(), traction: [t0, 0.0, 0.0], pressure: None }],
+//!     SolverSettings::default(),
+//! )?;
+//! let body = LoadedBody::new(loaded)?;
+//! let unloaded = InverseSolver::new(&body)?.unload().map_err(|f| f.error)?;
+//! let length = unloaded.reference.node_positions().iter().map(|p| p.x).fold(0.0, f64::max);
+//! assert!((length - 0.08).abs() < 1e-9, "{length}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod assembly;
 pub mod body;
