@@ -4,8 +4,11 @@
 //! `rho g L / mu` (`L` = 0.12 m, the phantom's depth from the chest wall; `mu = 2 c1`), varied by
 //! the density.
 //!
-//! `cargo run --release -p mamma-unload --example round_trips -- LEVEL... [--sweep]`
-//! prints one markdown row per case and method.
+//! `cargo run --release -p mamma-unload --example round_trips -- LEVEL... [--sweep RATIO,...]
+//! [--plain]` prints one markdown row per case and method (the sweep at level 1, prone and
+//! supine; `--plain` adds the unaccelerated fixed point to the sweep); `-- LEVEL... --timing` times one forward solve
+//! and one inverse unloading of the prone phantom, alternately, `TIMING_REPEATS` times each, and
+//! prints the fastest of each and their ratio.
 use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
 use mamma_material::NeoHookean;
 use mamma_mechanics::{
@@ -138,10 +141,64 @@ fn run_case(level: usize, g: f64, ratio: Option<f64>, plain: bool) {
     }
 }
 
+/// Repetitions of each timed solve (the fastest counts: the machine is shared).
+const TIMING_REPEATS: usize = 3;
+
+fn time_case(level: usize) {
+    let original = PhantomSpec::level(PhantomPart::Quarter, level)
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let fwd = problem(original.clone(), G, 1000.0);
+    let (mut t_fwd, mut t_inv) = (f64::INFINITY, f64::INFINITY);
+    let mut loaded = None;
+    let mut its = (0, 0);
+    for _ in 0..TIMING_REPEATS {
+        let t = Instant::now();
+        let sol = Solver::new(&fwd, vec![])
+            .unwrap()
+            .solve(&mut |_| {})
+            .unwrap();
+        t_fwd = t_fwd.min(t.elapsed().as_secs_f64());
+        its.0 = sol.report.newton_iterations;
+        let mesh =
+            loaded.get_or_insert_with(|| original.with_geometry(sol.state.geometry(&fwd)).unwrap());
+        let body = LoadedBody::new(problem(mesh.clone(), G, 1000.0)).unwrap();
+        let t = Instant::now();
+        let un = InverseSolver::new(&body).unwrap().unload().unwrap();
+        t_inv = t_inv.min(t.elapsed().as_secs_f64());
+        its.1 = un.report.iterations;
+    }
+    println!(
+        "| {level} | {} | {t_fwd:.2} ({} its) | {t_inv:.2} ({} its) | {:.2} |",
+        fwd.mesh.n_elements(),
+        its.0,
+        its.1,
+        t_inv / t_fwd
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let sweep = args.iter().any(|a| a == "--sweep");
-    let levels: Vec<usize> = args.iter().filter_map(|a| a.parse().ok()).collect();
+    let at = args.iter().position(|a| a == "--sweep");
+    let sweep: Vec<f64> = at
+        .and_then(|i| args.get(i + 1))
+        .map(|r| r.split(',').filter_map(|v| v.parse().ok()).collect())
+        .unwrap_or_default();
+    let plain = args.iter().any(|a| a == "--plain");
+    let levels: Vec<usize> = args
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| at.is_none_or(|s| *i != s + 1))
+        .filter_map(|(_, a)| a.parse().ok())
+        .collect();
+    if args.iter().any(|a| a == "--timing") {
+        println!("| level | elements | forward [s] | inverse [s] | inverse / forward |");
+        println!("|---|---|---|---|---|");
+        for &level in &levels {
+            time_case(level);
+        }
+        return;
+    }
     println!(
         "| case (level, position, rho g L / mu) | method | iterations | time [s] | / forward | max node distance [m] | skin RMS [m] | V/V0 - 1 |"
     );
@@ -151,11 +208,9 @@ fn main() {
             run_case(level, g, None, false);
         }
     }
-    if sweep {
-        for ratio in [0.3, 1.0, 3.0, 6.0] {
-            for g in [G, -G] {
-                run_case(1, g, Some(ratio), true);
-            }
+    for &ratio in &sweep {
+        for g in [G, -G] {
+            run_case(1, g, Some(ratio), plain);
         }
     }
 }

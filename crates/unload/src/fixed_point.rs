@@ -54,6 +54,7 @@ impl Default for Acceleration {
 
 /// The fixed-point unloader: settings with defaults, set by the builder methods.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FixedPoint {
     /// Largest allowed distance of the forward image to the loaded shape \[m\]
     /// (default [`DEFAULT_TOLERANCE_M`]).

@@ -11,6 +11,7 @@
 //!   solver as a black box, Aitken or Anderson accelerated;
 //! * [`InverseSolver`] (primary): the inverse formulation, equilibrium on the loaded
 //!   configuration with the reference as the unknown ([`kernel`]), Newton with load stepping;
+//! * [`UnloadSettings`]: the method and its settings as a scene embeds them;
 //! * [`compare`]: distances between two geometries of a mesh (round-trip errors).
 //!
 //! Units: SI. See `docs/unload.md`.
@@ -58,6 +59,7 @@ pub mod fixed_point;
 pub mod kernel;
 pub mod newton;
 pub mod report;
+pub mod settings;
 
 pub use body::{LoadedBody, SharedLaw};
 pub use compare::{GeometryDifference, compare_geometries};
@@ -65,3 +67,4 @@ pub use error::{Method, UnloadError};
 pub use fixed_point::{Acceleration, FixedPoint};
 pub use newton::InverseSolver;
 pub use report::{FixedPointIteration, UnloadFailure, UnloadReport, Unloaded};
+pub use settings::UnloadSettings;
