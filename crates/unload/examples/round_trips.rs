@@ -5,8 +5,9 @@
 //! the density.
 //!
 //! `cargo run --release -p mamma-unload --example round_trips -- LEVEL... [--sweep RATIO,...]
-//! [--plain]` prints one markdown row per case and method (the sweep at level 1, prone and
-//! supine; `--plain` adds the unaccelerated fixed point to the sweep); `-- LEVEL... --timing` times one forward solve
+//! [--plain] [--inverse-only]` prints one markdown row per case and method (the sweep at level 1,
+//! prone and supine; `--plain` adds the unaccelerated fixed point to the sweep, `--inverse-only`
+//! leaves the fixed point out); `-- LEVEL... --timing` times one forward solve
 //! and one inverse unloading of the prone phantom, alternately, `TIMING_REPEATS` times each, and
 //! prints the fastest of each and their ratio.
 use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
@@ -92,7 +93,7 @@ fn row(
     }
 }
 
-fn run_case(level: usize, g: f64, ratio: Option<f64>, plain: bool) {
+fn run_case(level: usize, g: f64, ratio: Option<f64>, fixed_point: bool, plain: bool) {
     let density = ratio.map_or(1000.0, |r| r * 2.0 * C1 / (G * DEPTH));
     let ratio = density * G * DEPTH / (2.0 * C1);
     let name = if g > 0.0 { "prone" } else { "supine" };
@@ -125,6 +126,9 @@ fn run_case(level: usize, g: f64, ratio: Option<f64>, plain: bool) {
         Ok(out) => row(&case, "inverse", &original, forward_s, out),
         Err(e) => println!("| {case} | inverse | setup failed: {e} |"),
     }
+    if !fixed_point {
+        return;
+    }
     let anderson = FixedPoint::default().unload(&body);
     row(
         &case,
@@ -152,6 +156,7 @@ fn time_case(level: usize) {
     let (mut t_fwd, mut t_inv) = (f64::INFINITY, f64::INFINITY);
     let mut loaded = None;
     let mut its = (0, 0);
+    let (mut error, mut free) = (None, 0);
     for _ in 0..TIMING_REPEATS {
         let t = Instant::now();
         let sol = Solver::new(&fwd, vec![])
@@ -167,13 +172,26 @@ fn time_case(level: usize) {
         let un = InverseSolver::new(&body).unwrap().unload().unwrap();
         t_inv = t_inv.min(t.elapsed().as_secs_f64());
         its.1 = un.report.iterations;
+        error = compare_geometries(
+            &original,
+            original.geometry(),
+            un.reference.geometry(),
+            Some("skin"),
+            &VolumeQuadrature::gauss(4).unwrap(),
+        )
+        .ok();
+        free = un.report.free_unknowns;
     }
+    let e = error.expect("compared");
     println!(
-        "| {level} | {} | {t_fwd:.2} ({} its) | {t_inv:.2} ({} its) | {:.2} |",
+        "| {level} | {} | {free} | {t_fwd:.2} ({} its) | {t_inv:.2} ({} its) | {:.2} | {:.1e} | {:.1e} | {:.1e} |",
         fwd.mesh.n_elements(),
         its.0,
         its.1,
-        t_inv / t_fwd
+        t_inv / t_fwd,
+        e.max_node_distance,
+        e.skin_rms.unwrap(),
+        e.relative_volume_change()
     );
 }
 
@@ -185,6 +203,7 @@ fn main() {
         .map(|r| r.split(',').filter_map(|v| v.parse().ok()).collect())
         .unwrap_or_default();
     let plain = args.iter().any(|a| a == "--plain");
+    let fixed_point = !args.iter().any(|a| a == "--inverse-only");
     let levels: Vec<usize> = args
         .iter()
         .enumerate()
@@ -192,8 +211,10 @@ fn main() {
         .filter_map(|(_, a)| a.parse().ok())
         .collect();
     if args.iter().any(|a| a == "--timing") {
-        println!("| level | elements | forward [s] | inverse [s] | inverse / forward |");
-        println!("|---|---|---|---|---|");
+        println!(
+            "| level | elements | free unknowns | forward [s] | inverse [s] | inverse / forward | max node distance [m] | skin RMS [m] | V/V0 - 1 |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|");
         for &level in &levels {
             time_case(level);
         }
@@ -205,12 +226,12 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|");
     for &level in &levels {
         for g in [G, -G] {
-            run_case(level, g, None, false);
+            run_case(level, g, None, fixed_point, false);
         }
     }
     for &ratio in &sweep {
         for g in [G, -G] {
-            run_case(1, g, Some(ratio), plain);
+            run_case(1, g, Some(ratio), fixed_point, plain);
         }
     }
 }
