@@ -10,7 +10,7 @@
 use mamma_hermite::{BoxSpec, ElementKind, VolumeQuadrature};
 use mamma_material::NeoHookean;
 use mamma_mechanics::{BoundaryCondition, Incompressibility, Problem, SolverSettings, Traction};
-use mamma_unload::{InverseSolver, LoadedBody, compare_geometries};
+use mamma_unload::{FixedPoint, InverseSolver, LoadedBody, UnloadError, compare_geometries};
 use nalgebra::{Matrix3, Vector3};
 
 const C1: f64 = 426.0;
@@ -48,6 +48,58 @@ fn loaded_block(kind: ElementKind, stretch: f64) -> LoadedBody {
     LoadedBody::new(problem).unwrap()
 }
 
+/// The exact reference of the loaded block.
+fn exact_reference(body: &LoadedBody, stretch: f64) -> Vec<Vector3<f64>> {
+    let inv = Matrix3::from_diagonal(&Vector3::new(1.0 / stretch, stretch.sqrt(), stretch.sqrt()));
+    body.problem().mesh.affine_image(&inv, &Vector3::zeros())
+}
+
+#[test]
+fn the_fixed_point_recovers_the_exact_reference_too() {
+    let stretch = 1.25;
+    let body = loaded_block(ElementKind::Lagrange, stretch);
+    let un = FixedPoint::default()
+        .unload(&body)
+        .unwrap_or_else(|f| panic!("{}", f.error));
+    let err = compare_geometries(
+        &body.problem().mesh,
+        &exact_reference(&body, stretch),
+        un.reference.geometry(),
+        None,
+        &VolumeQuadrature::gauss(2).unwrap(),
+    )
+    .unwrap();
+    println!(
+        "fixed point: {} forward solves; max point distance {:.2e} m",
+        un.report.iterations, err.max_point_distance
+    );
+    assert!(err.max_point_distance < 1e-8, "{err:?}");
+}
+
+#[test]
+fn too_few_fixed_point_iterations_is_a_typed_error_that_says_how_far_it_got() {
+    let body = loaded_block(ElementKind::Lagrange, 1.25);
+    let f = FixedPoint::default()
+        .acceleration(mamma_unload::Acceleration::None)
+        .max_iterations(2)
+        .unload(&body)
+        .unwrap_err();
+    match f.error {
+        UnloadError::NotConverged {
+            iterations,
+            residual,
+            tolerance,
+            ..
+        } => {
+            assert_eq!(iterations, 2);
+            assert!(residual > tolerance);
+            assert_eq!(f.report.fixed_point.len(), 2);
+            assert_eq!(f.report.fixed_point[1].distance, residual);
+        }
+        e => panic!("{e}"),
+    }
+}
+
 #[test]
 fn block_under_a_dead_traction_is_unloaded_to_its_exact_reference() {
     for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
@@ -58,12 +110,7 @@ fn block_under_a_dead_traction_is_unloaded_to_its_exact_reference() {
                 .unload()
                 .unwrap_or_else(|f| panic!("{kind:?} {stretch}: {}", f.error));
             let loaded = &body.problem().mesh;
-            let inv = Matrix3::from_diagonal(&Vector3::new(
-                1.0 / stretch,
-                stretch.sqrt(),
-                stretch.sqrt(),
-            ));
-            let exact = loaded.affine_image(&inv, &Vector3::zeros());
+            let exact = exact_reference(&body, stretch);
             let err = compare_geometries(
                 loaded,
                 &exact,

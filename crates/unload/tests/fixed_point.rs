@@ -1,6 +1,6 @@
 //! The backward-displacement fixed point on the quarter phantom: solve prone gravity forward,
 //! unload that shape with the same loads, compare with the original phantom.
-use mamma_unload::{Acceleration, FixedPoint, UnloadError};
+use mamma_unload::{Acceleration, FixedPoint};
 
 mod common;
 
@@ -49,28 +49,4 @@ fn prone_level_1_round_trip_recovers_the_phantom_to_the_solver_tolerance() {
 #[ignore]
 fn aitken_and_plain_round_trips() {
     round_trip(&[Acceleration::Aitken, Acceleration::None]);
-}
-
-#[test]
-fn too_few_iterations_is_a_typed_error_that_says_how_far_it_got() {
-    let (_, body) = common::loaded_phantom(1, common::G, common::DENSITY);
-    let f = FixedPoint::default()
-        .acceleration(Acceleration::None)
-        .max_iterations(2)
-        .unload(&body)
-        .unwrap_err();
-    match f.error {
-        UnloadError::NotConverged {
-            iterations,
-            residual,
-            tolerance,
-            ..
-        } => {
-            assert_eq!(iterations, 2);
-            assert!(residual > tolerance);
-            assert_eq!(f.report.fixed_point.len(), 2);
-            assert_eq!(f.report.fixed_point[1].distance, residual);
-        }
-        e => panic!("{e}"),
-    }
 }
