@@ -17,7 +17,7 @@ use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
 use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec};
 use mamma_material::NeoHookean;
 use mamma_mechanics::{
-    BoundaryCondition, Contribution, Gravity, Incompressibility, Problem, Solver, SolverSettings,
+    BoundaryCondition, Contribution, Incompressibility, Problem, Solver, SolverSettings,
 };
 use mamma_tracking::{
     CandidateSet, Configuration, Inclusion, InverseMap, Mirror, RenderOptions, Shape, View,
@@ -43,26 +43,12 @@ fn sym(faces: &str, component: Option<usize>) -> BoundaryCondition {
     }
 }
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+/// The prone problem of the demo (chest wall fixed, density 1000 kg/m^3) on `mesh`.
 fn prone(mesh: Mesh) -> Problem {
-    Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(C1).unwrap()),
-        Incompressibility::Mixed,
-        vec![
-            BoundaryCondition::Fixed {
-                faces: "chest_wall".into(),
-            },
-            sym("symmetry_x", None),
-            sym("symmetry_z", None),
-        ],
-        Some(Gravity {
-            density: 1000.0,
-            acceleration: [0.0, 9.81, 0.0],
-        }),
-        vec![],
-        SolverSettings::default(),
-    )
-    .unwrap()
+    common::gravity_problem(mesh, common::G, common::DENSITY)
 }
 
 /// A compression from `reference` along `axis` (0: ML, 2: CC) by [`COMPRESSION`] of the extent.

@@ -11,10 +11,7 @@
 //! and one inverse unloading of the prone phantom, alternately, `TIMING_REPEATS` times each, and
 //! prints the fastest of each and their ratio.
 use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
-use mamma_material::NeoHookean;
-use mamma_mechanics::{
-    BoundaryCondition, Gravity, Incompressibility, Problem, Solver, SolverSettings,
-};
+use mamma_mechanics::Solver;
 use mamma_unload::{
     Acceleration, FixedPoint, InverseSolver, LoadedBody, UnloadFailure, Unloaded,
     compare_geometries,
@@ -26,31 +23,9 @@ const G: f64 = 9.81;
 /// Depth of the phantom from the chest wall \[m\].
 const DEPTH: f64 = 0.12;
 
-fn problem(mesh: Mesh, g: f64, density: f64) -> Problem {
-    let sym = |faces: &str| BoundaryCondition::Symmetry {
-        faces: faces.into(),
-        component: None,
-    };
-    Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(C1).unwrap()),
-        Incompressibility::Mixed,
-        vec![
-            BoundaryCondition::Fixed {
-                faces: "chest_wall".into(),
-            },
-            sym("symmetry_x"),
-            sym("symmetry_z"),
-        ],
-        Some(Gravity {
-            density,
-            acceleration: [0.0, g, 0.0],
-        }),
-        vec![],
-        SolverSettings::default(),
-    )
-    .unwrap()
-}
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::gravity_problem as problem;
 
 fn row(
     case: &str,
