@@ -131,7 +131,7 @@ fn time_case(level: usize) {
     let (mut t_fwd, mut t_inv) = (f64::INFINITY, f64::INFINITY);
     let mut loaded = None;
     let mut its = (0, 0);
-    let (mut error, mut free) = (None, 0);
+    let (mut error, mut free, mut split) = (None, 0, (0.0, 0.0));
     for _ in 0..TIMING_REPEATS {
         let t = Instant::now();
         let sol = Solver::new(&fwd, vec![])
@@ -156,13 +156,16 @@ fn time_case(level: usize) {
         )
         .ok();
         free = un.report.free_unknowns;
+        split = (un.report.assembly_time_s, un.report.solve_time_s);
     }
     let e = error.expect("compared");
     println!(
-        "| {level} | {} | {free} | {t_fwd:.2} ({} its) | {t_inv:.2} ({} its) | {:.2} | {:.1e} | {:.1e} | {:.1e} |",
+        "| {level} | {} | {free} | {t_fwd:.2} ({} its) | {t_inv:.2} ({} its) | {:.2} / {:.2} | {:.2} | {:.1e} | {:.1e} | {:.1e} |",
         fwd.mesh.n_elements(),
         its.0,
         its.1,
+        split.0,
+        split.1,
         t_inv / t_fwd,
         e.max_node_distance,
         e.skin_rms.unwrap(),
@@ -187,9 +190,9 @@ fn main() {
         .collect();
     if args.iter().any(|a| a == "--timing") {
         println!(
-            "| level | elements | free unknowns | forward [s] | inverse [s] | inverse / forward | max node distance [m] | skin RMS [m] | V/V0 - 1 |"
+            "| level | elements | free unknowns | forward [s] | inverse [s] | inverse assembly / LU [s] | inverse / forward | max node distance [m] | skin RMS [m] | V/V0 - 1 |"
         );
-        println!("|---|---|---|---|---|---|---|---|---|");
+        println!("|---|---|---|---|---|---|---|---|---|---|");
         for &level in &levels {
             time_case(level);
         }

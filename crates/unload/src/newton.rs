@@ -241,11 +241,13 @@ impl<'b> InverseSolver<'b> {
         if let Some(lift) = lift {
             // consistent predictor: linearise about the converged state with the increments
             let mut z_pred = z_old.to_vec();
+            let t = Instant::now();
             let a = self
                 .assembler
                 .assemble(problem, &z_pred, lambda, true, Some(&lift))?;
+            report.assembly_time_s += t.elapsed().as_secs_f64();
             let mut dz = self.assembler.free_part(&a.residual);
-            self.factor_and_solve(&mut dz)?;
+            self.factor_and_solve(&mut dz, report)?;
             self.apply(&mut z_pred, &dz, 1.0);
             for (k, d) in lift.iter().enumerate() {
                 z_pred[k] += d;
@@ -256,7 +258,9 @@ impl<'b> InverseSolver<'b> {
         let (mut energy_norm, mut alpha) = (0.0, 1.0);
         let mut history = Vec::new();
         loop {
+            let t = Instant::now();
             let a = self.assembler.assemble(problem, z, lambda, true, None)?;
+            report.assembly_time_s += t.elapsed().as_secs_f64();
             let (ru, rp) = self.norms(&a.residual);
             report.newton.push(IterationReport {
                 step,
@@ -292,9 +296,12 @@ impl<'b> InverseSolver<'b> {
             }
             let r0 = self.assembler.free_part(&a.residual);
             let mut dz = r0.clone();
-            self.factor_and_solve(&mut dz)?;
+            self.factor_and_solve(&mut dz, report)?;
             energy_norm = dz.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
-            alpha = self.line_search(z, &dz, lambda, self.merit(ru, rp))?;
+            let t = Instant::now();
+            let searched = self.line_search(z, &dz, lambda, self.merit(ru, rp));
+            report.assembly_time_s += t.elapsed().as_secs_f64();
+            alpha = searched?;
             it += 1;
         }
     }
@@ -351,7 +358,12 @@ impl<'b> InverseSolver<'b> {
     }
 
     /// Solve `K dz = rhs` in place for the current tangent, then negate (Newton: `K dz = -R`).
-    fn factor_and_solve(&mut self, rhs: &mut [f64]) -> Result<(), MechanicsError> {
+    fn factor_and_solve(
+        &mut self,
+        rhs: &mut [f64],
+        report: &mut UnloadReport,
+    ) -> Result<(), MechanicsError> {
+        let t = Instant::now();
         if self.lu.is_none() {
             self.lu = Some(LuSolver::analyse(&self.assembler.lower)?);
         }
@@ -359,6 +371,7 @@ impl<'b> InverseSolver<'b> {
         lu.factorize(&self.assembler.lower, &self.assembler.upper)?;
         lu.solve(rhs, REFINEMENT_STEPS)?;
         rhs.iter_mut().for_each(|v| *v = -*v);
+        report.solve_time_s += t.elapsed().as_secs_f64();
         Ok(())
     }
 

@@ -44,6 +44,10 @@ pub struct UnloadReport {
     pub newton: Vec<IterationReport>,
     /// Wall time \[s\].
     pub wall_time_s: f64,
+    /// Time in the inverse assembly (residuals and tangents) \[s\] (inverse formulation).
+    pub assembly_time_s: f64,
+    /// Time in the LU factorisations and solves \[s\] (inverse formulation).
+    pub solve_time_s: f64,
 }
 
 impl UnloadReport {
@@ -59,6 +63,8 @@ impl UnloadReport {
             fixed_point: Vec::new(),
             newton: Vec::new(),
             wall_time_s: 0.0,
+            assembly_time_s: 0.0,
+            solve_time_s: 0.0,
         }
     }
 }
