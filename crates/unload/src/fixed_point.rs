@@ -54,6 +54,7 @@ impl Default for Acceleration {
 
 /// The fixed-point unloader: settings with defaults, set by the builder methods.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FixedPoint {
     /// Largest allowed distance of the forward image to the loaded shape \[m\]
     /// (default [`DEFAULT_TOLERANCE_M`]).
@@ -285,6 +286,7 @@ impl FixedPoint {
             tolerance: self.tolerance,
             unit: "m, largest distance of the forward image to the loaded shape",
             load_factor: 1.0,
+            reason: format!("iteration limit {}", self.max_iterations),
         };
         Err(fail(err, &unflatten(&x_ref), report))
     }
@@ -329,6 +331,7 @@ fn inverted(element: usize, det: f64, iteration: usize) -> UnloadError {
         det,
         load_factor: 1.0,
         iteration,
+        last_converged: 1.0,
     }
 }
 

@@ -10,7 +10,10 @@
 //! `load_steps`, `min_step`, `max_step`.
 //!
 //! Converged when `|R_u| <= tol mu0 V^(2/3)` \[N\] and `|R_p| <= tol V` \[m^3\] over the free
-//! unknowns, `V` the loaded volume (the reference volume of an incompressible body).
+//! unknowns, `V` the loaded volume (the reference volume of an incompressible body). A step
+//! whose residual stagnates below `stall_tolerance` of the scales (no halving over three
+//! iterations: the round-off floor of a nearly singular tangent) is accepted before the full
+//! load (counted in [`UnloadReport::stagnated_steps`]) and is an error at the full load.
 
 use crate::assembly::InverseAssembler;
 use crate::{LoadedBody, Method, UnloadError, UnloadFailure, UnloadReport, Unloaded};
@@ -89,6 +92,9 @@ impl<'b> InverseSolver<'b> {
             (1.0 / settings.load_steps as f64).min(settings.max_step),
         );
         let mut dlam = dlam0;
+        // the first inverted reference since the last accepted step: the most telling failure
+        // of a cut-back cascade (smaller steps then fail for the nearly degenerate reference)
+        let mut inverted: Option<(MechanicsError, f64)> = None;
         while lam < 1.0 - 1e-12 {
             let lam_new = (lam + dlam).min(1.0);
             let (mut z_new, lift) = self.with_prescribed(&z, lam_new);
@@ -96,6 +102,7 @@ impl<'b> InverseSolver<'b> {
                 Ok(out) => {
                     z = z_new;
                     lam = lam_new;
+                    inverted = None;
                     report.load_steps += 1;
                     if out.iterations <= FAST_STEP_ITERATIONS {
                         dlam = (dlam * STEP_GROWTH).min(settings.max_step);
@@ -104,8 +111,12 @@ impl<'b> InverseSolver<'b> {
                 Err(e) if e.is_recoverable() => {
                     report.cutbacks += 1;
                     dlam *= 0.5;
+                    if inverted.is_none() && matches!(e, MechanicsError::InvertedElement { .. }) {
+                        inverted = Some((e.clone(), lam_new));
+                    }
                     if dlam < settings.min_step {
-                        let err = self.final_error(e, lam, lam_new, &report);
+                        let (e, at) = inverted.take().unwrap_or((e, lam_new));
+                        let err = self.final_error(e, lam, at, &report);
                         return Err(self.failure(err, &z, report, t0));
                     }
                 }
@@ -192,6 +203,7 @@ impl<'b> InverseSolver<'b> {
                 det: det_f,
                 load_factor: attempted,
                 iteration,
+                last_converged: last,
             },
             e if e.is_recoverable() => {
                 let residual = report
@@ -206,6 +218,7 @@ impl<'b> InverseSolver<'b> {
                     tolerance: self.body.problem().settings.tolerance,
                     unit: "|R_u| / (mu0 V^(2/3)) of the last iteration",
                     load_factor: last,
+                    reason: e.to_string(),
                 }
             }
             e => e.into(),
@@ -228,11 +241,13 @@ impl<'b> InverseSolver<'b> {
         if let Some(lift) = lift {
             // consistent predictor: linearise about the converged state with the increments
             let mut z_pred = z_old.to_vec();
+            let t = Instant::now();
             let a = self
                 .assembler
                 .assemble(problem, &z_pred, lambda, true, Some(&lift))?;
+            report.assembly_time_s += t.elapsed().as_secs_f64();
             let mut dz = self.assembler.free_part(&a.residual);
-            self.factor_and_solve(&mut dz)?;
+            self.factor_and_solve(&mut dz, report)?;
             self.apply(&mut z_pred, &dz, 1.0);
             for (k, d) in lift.iter().enumerate() {
                 z_pred[k] += d;
@@ -241,8 +256,11 @@ impl<'b> InverseSolver<'b> {
             it = 1;
         }
         let (mut energy_norm, mut alpha) = (0.0, 1.0);
+        let mut history = Vec::new();
         loop {
+            let t = Instant::now();
             let a = self.assembler.assemble(problem, z, lambda, true, None)?;
+            report.assembly_time_s += t.elapsed().as_secs_f64();
             let (ru, rp) = self.norms(&a.residual);
             report.newton.push(IterationReport {
                 step,
@@ -257,6 +275,18 @@ impl<'b> InverseSolver<'b> {
             if self.converged(ru, rp) {
                 return Ok(StepOutcome { iterations: it });
             }
+            history.push(ru);
+            if self.stalled(&history, ru, rp) {
+                if lambda < 1.0 {
+                    report.stagnated_steps += 1;
+                    return Ok(StepOutcome { iterations: it });
+                }
+                return Err(MechanicsError::Diverged {
+                    load_factor: lambda,
+                    iterations: it,
+                    reason: format!("stagnated at {ru:.3e} N / {rp:.3e} m^3 at the full load"),
+                });
+            }
             if it >= settings.max_iterations {
                 return Err(MechanicsError::Diverged {
                     load_factor: lambda,
@@ -266,9 +296,12 @@ impl<'b> InverseSolver<'b> {
             }
             let r0 = self.assembler.free_part(&a.residual);
             let mut dz = r0.clone();
-            self.factor_and_solve(&mut dz)?;
+            self.factor_and_solve(&mut dz, report)?;
             energy_norm = dz.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
-            alpha = self.line_search(z, &dz, lambda, self.merit(ru, rp))?;
+            let t = Instant::now();
+            let searched = self.line_search(z, &dz, lambda, self.merit(ru, rp));
+            report.assembly_time_s += t.elapsed().as_secs_f64();
+            alpha = searched?;
             it += 1;
         }
     }
@@ -325,7 +358,12 @@ impl<'b> InverseSolver<'b> {
     }
 
     /// Solve `K dz = rhs` in place for the current tangent, then negate (Newton: `K dz = -R`).
-    fn factor_and_solve(&mut self, rhs: &mut [f64]) -> Result<(), MechanicsError> {
+    fn factor_and_solve(
+        &mut self,
+        rhs: &mut [f64],
+        report: &mut UnloadReport,
+    ) -> Result<(), MechanicsError> {
+        let t = Instant::now();
         if self.lu.is_none() {
             self.lu = Some(LuSolver::analyse(&self.assembler.lower)?);
         }
@@ -333,6 +371,7 @@ impl<'b> InverseSolver<'b> {
         lu.factorize(&self.assembler.lower, &self.assembler.upper)?;
         lu.solve(rhs, REFINEMENT_STEPS)?;
         rhs.iter_mut().for_each(|v| *v = -*v);
+        report.solve_time_s += t.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -363,6 +402,19 @@ impl<'b> InverseSolver<'b> {
 
     fn merit(&self, ru: f64, rp: f64) -> f64 {
         (ru / self.force_scale).powi(2) + (rp / self.volume_scale).powi(2)
+    }
+
+    /// No halving of `|R_u|` over the last three iterations, below the stagnation tolerance
+    /// (`SolverSettings::stall_tolerance`) of the scales: the round-off floor of an
+    /// ill-conditioned tangent.
+    fn stalled(&self, history: &[f64], ru: f64, rp: f64) -> bool {
+        let st = self.body.problem().settings.stall_tolerance;
+        let n = history.len();
+        st > 0.0
+            && n >= 4
+            && ru > 0.5 * history[n - 4]
+            && ru <= st * self.force_scale
+            && rp <= st * self.volume_scale
     }
 
     fn converged(&self, ru: f64, rp: f64) -> bool {

@@ -32,6 +32,9 @@ pub struct UnloadReport {
     pub load_steps: usize,
     /// Cut-backs of the load step (inverse formulation).
     pub cutbacks: usize,
+    /// Load steps before the full load accepted on stagnation below `stall_tolerance`
+    /// (inverse formulation).
+    pub stagnated_steps: usize,
     /// Free unknowns of one linear system.
     pub free_unknowns: usize,
     /// The fixed-point iterations (empty for the inverse formulation).
@@ -41,6 +44,10 @@ pub struct UnloadReport {
     pub newton: Vec<IterationReport>,
     /// Wall time \[s\].
     pub wall_time_s: f64,
+    /// Time in the inverse assembly (residuals and tangents) \[s\] (inverse formulation).
+    pub assembly_time_s: f64,
+    /// Time in the LU factorisations and solves \[s\] (inverse formulation).
+    pub solve_time_s: f64,
 }
 
 impl UnloadReport {
@@ -51,10 +58,13 @@ impl UnloadReport {
             forward_newton_iterations: 0,
             load_steps: 0,
             cutbacks: 0,
+            stagnated_steps: 0,
             free_unknowns: 0,
             fixed_point: Vec::new(),
             newton: Vec::new(),
             wall_time_s: 0.0,
+            assembly_time_s: 0.0,
+            solve_time_s: 0.0,
         }
     }
 }
