@@ -29,8 +29,8 @@ use mamma_mechanics::{
     State,
 };
 use mamma_render::{
-    Body, BodyOptions, Camera, Colour, ColourScale, LineStyle, Marker, Picture, PointCloud,
-    Quantity, Rendered, Style, Visibility,
+    Body, BodyOptions, Camera, Colour, ColourScale, LineStyle, Marker, Picture, PlateQuad,
+    PointCloud, Quantity, Rendered, Style, Visibility,
 };
 use mamma_tracking::{
     CandidateSet, Configuration, Inclusion, InverseMap, Localisation, Mirror, RenderOptions, Shape,
@@ -52,9 +52,9 @@ const COMPRESSED: f64 = 0.625;
 const G: f64 = 9.81;
 const DENSITY: f64 = 1000.0;
 /// Picture size \[pixels\].
-const SIZE: [u32; 2] = [560, 440];
+const SIZE: [u32; 2] = [480, 380];
 /// Synthetic scan: points and the standard deviation of their normal noise \[m\].
-const SCAN_POINTS: usize = 3000;
+const SCAN_POINTS: usize = 2000;
 const SCAN_NOISE: f64 = 0.5e-3;
 
 /// One solved state.
@@ -313,13 +313,15 @@ fn state_picture(
     }
     let r = picture.render()?;
     let mut probes = vec![("tumour", centre), ("nipple", nipple)];
-    let plate_points: Vec<Vector3<f64>> = s
+    // the corners of the drawn plate rectangles nearest to the eye
+    let corners: Vec<Vector3<f64>> = s
         .plates
         .iter()
-        .map(|p| p.position(s.state.load_factor))
+        .flat_map(|p| PlateQuad::from_plate(p, s.state.load_factor, &body))
+        .flat_map(|q| q.corners())
         .collect();
-    for p in &plate_points {
-        probes.push(("plate centre", *p));
+    for c in &corners {
+        probes.push(("plate corner", *c));
     }
     save(&r, out, s.kind, &probes)
 }
@@ -364,7 +366,7 @@ fn scan_picture(
             scale,
         )?)
         .caption(format!(
-            "ML compressed, {} scanned points (synthetic, 0.5 mm noise)",
+            "ML: {} synthetic scan points (0.5 mm noise)",
             points.len()
         ));
     for p in &s.plates {

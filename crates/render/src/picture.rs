@@ -75,7 +75,8 @@ pub struct Style {
     pub mesh_lines: Option<LineStyle>,
     /// Samples per pixel along each axis (1 = no antialiasing).
     pub supersampling: u32,
-    /// Depth bias of the mesh lines, as a fraction of the body's size.
+    /// Depth bias of the mesh lines and plates towards the eye, as a fraction of the body's size
+    /// (its bounding-box diagonal).
     pub line_depth_bias: f64,
 }
 
@@ -124,9 +125,13 @@ pub struct Rendered {
 impl Rendered {
     /// The PNG encoding of the image.
     pub fn png_bytes(&self) -> Result<Vec<u8>> {
-        let mut out = std::io::Cursor::new(Vec::new());
-        self.image.write_to(&mut out, image::ImageFormat::Png)?;
-        Ok(out.into_inner())
+        use image::ImageEncoder;
+        use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+        let mut out = Vec::new();
+        let (w, h) = self.image.dimensions();
+        PngEncoder::new_with_quality(&mut out, CompressionType::Best, FilterType::Adaptive)
+            .write_image(self.image.as_raw(), w, h, image::ExtendedColorType::Rgb8)?;
+        Ok(out)
     }
 
     /// Write the PNG atomically: to a temporary file beside `path`, then renamed over it, so a
@@ -295,6 +300,12 @@ impl<'a> Picture<'a> {
             k: k as f64,
             w: (w * k) as usize,
             h: (h * k) as usize,
+            area: [
+                0.0,
+                (h - area[1] as u32) as f64 * k as f64,
+                area[0] * k as f64,
+                (h * k) as f64,
+            ],
         };
         let light = projection
             .camera_vector(self.style.light)
@@ -307,9 +318,10 @@ impl<'a> Picture<'a> {
         self.composite(&mut body, content.as_ref(), on_top.as_ref());
         let mut out = body;
         self.draw_plates(&sampler, &mut out);
-        self.draw_arrows(&sampler, &mut out);
+        let gravity = self.gravity.map(|g| (g, gravity_arrow(&sampler, &g, &out)));
+        self.draw_arrows(&sampler, &mut out, gravity);
         let mut image = resolve(&out, w, h, k);
-        self.draw_labels(&sampler, &mut image);
+        self.draw_labels(&sampler, &mut image, gravity.map(|(_, a)| a));
         let colour_bar = match (bar, bar_labels) {
             (Some((_, scale)), Some(labels)) => Some(draw_colour_bar(&mut image, scale, &labels)),
             _ => None,
@@ -431,12 +443,17 @@ impl<'a> Picture<'a> {
         }
     }
 
+    /// The depth bias of lines and plates \[m\].
+    fn depth_bias(&self) -> f64 {
+        let (lo, hi) = self.body.bounds();
+        self.style.line_depth_bias * (hi - lo).norm()
+    }
+
     fn draw_mesh_lines(&self, s: &Sampler, layer: &mut Layer) {
         let Some(style) = self.style.mesh_lines else {
             return;
         };
-        let (lo, hi) = self.body.bounds();
-        let bias = self.style.line_depth_bias * (hi - lo).norm();
+        let bias = self.depth_bias();
         let colour = style.colour.rgb();
         let hw = 0.5 * style.width_px * s.k;
         for copy in 0..self.body.n_copies() {
@@ -512,12 +529,19 @@ impl<'a> Picture<'a> {
         }
     }
 
+    /// Plates far to near. A plate counts as in front of a surface up to the line depth bias
+    /// behind it, so that the skin in contact (penetrating by the contact tolerance) is tinted
+    /// evenly instead of z-fighting with the plate.
     fn draw_plates(&self, s: &Sampler, out: &mut Layer) {
         let mut order: Vec<&PlateQuad> = self.plates.iter().collect();
         let depth = |p: &PlateQuad| s.to_samples(&p.centre)[2];
         order.sort_by(|a, b| depth(b).total_cmp(&depth(a)));
+        let bias = self.depth_bias();
         for plate in order {
-            let c = plate.corners().map(|p| s.to_samples(&p));
+            let c = plate.corners().map(|p| {
+                let [x, y, z] = s.to_samples(&p);
+                [x, y, z - bias]
+            });
             let fill = plate.colour.rgb();
             let alpha = plate.opacity.clamp(0.0, 1.0) as f32;
             for tri in [[c[0], c[1], c[2]], [c[0], c[2], c[3]]] {
@@ -549,7 +573,7 @@ impl<'a> Picture<'a> {
         }
     }
 
-    fn draw_arrows(&self, s: &Sampler, out: &mut Layer) {
+    fn draw_arrows(&self, s: &Sampler, out: &mut Layer, gravity: Option<(Vector3<f64>, Segment)>) {
         for a in &self.arrows {
             let p = s.to_samples(&a.from);
             let q = s.to_samples(&(a.from + a.vector));
@@ -564,40 +588,26 @@ impl<'a> Picture<'a> {
                 towards,
             );
         }
-        if let Some(g) = self.gravity {
-            let (tail, head) = self.gravity_arrow(s, &g);
+        if let Some((g, (tail, head))) = gravity {
             let towards = g.dot(&s.p.direction) < 0.0;
             draw_arrow_2d(s, out, tail, head, 3.0, [0.0; 3], towards);
         }
     }
 
-    /// Tail and head of the gravity indicator in sample coordinates.
-    fn gravity_arrow(&self, s: &Sampler, g: &Vector3<f64>) -> ([f64; 2], [f64; 2]) {
-        let d = [g.dot(&s.p.right), -g.dot(&s.p.up)];
-        let len = d[0].hypot(d[1]);
-        let d = if len > 1e-9 * g.norm() {
-            [d[0] / len, d[1] / len]
-        } else {
-            [0.0, 0.0]
-        };
-        let l = GRAVITY_ARROW_PX * s.k;
-        let c = [0.12 * l + 0.5 * l, s.h as f64 - 0.12 * l - 0.5 * l];
-        (
-            [c[0] - 0.5 * l * d[0], c[1] - 0.5 * l * d[1]],
-            [c[0] + 0.5 * l * d[0], c[1] + 0.5 * l * d[1]],
-        )
-    }
-
-    fn draw_labels(&self, s: &Sampler, image: &mut RgbImage) {
+    /// Arrow labels above the tail; the gravity indicator's `g` beside its middle.
+    fn draw_labels(&self, s: &Sampler, image: &mut RgbImage, gravity: Option<Segment>) {
         let mut labels: Vec<([f64; 2], &str)> = self
             .arrows
             .iter()
             .filter_map(|a| a.label.as_deref().map(|t| (s.to_samples(&a.from), t)))
             .map(|(p, t)| ([p[0], p[1]], t))
             .collect();
-        let g = self.gravity.map(|g| self.gravity_arrow(s, &g).0);
-        if let Some(tail) = g {
-            labels.push((tail, "g"));
+        if let Some((tail, head)) = gravity {
+            let beside = [
+                0.5 * (tail[0] + head[0]) + 6.0 * s.k,
+                0.5 * (tail[1] + head[1]) + (0.5 * LINE_HEIGHT as f64 + 2.0) * s.k,
+            ];
+            labels.push((beside, "g"));
         }
         for (p, text) in labels {
             let (x, y) = (p[0] / s.k, p[1] / s.k);
@@ -612,12 +622,62 @@ impl<'a> Picture<'a> {
     }
 }
 
-/// The projection in sample coordinates (`k` samples per pixel).
+/// The projection in sample coordinates (`k` samples per pixel), with the drawing area
+/// `[x0, y0, x1, y1]` (the image less the caption and the colour bar) in samples.
 struct Sampler {
     p: Projection,
     k: f64,
     w: usize,
     h: usize,
+    area: [f64; 4],
+}
+
+/// Tail and head of an arrow in sample coordinates.
+type Segment = ([f64; 2], [f64; 2]);
+
+/// The gravity indicator: an arrow of [`GRAVITY_ARROW_PX`] along the acceleration's projection
+/// on the screen, in the corner of the drawing area where the picture so far (`occupied`) has
+/// the fewest drawn samples (lower left, upper left, lower right, upper right on ties).
+fn gravity_arrow(s: &Sampler, g: &Vector3<f64>, occupied: &Layer) -> Segment {
+    let d = [g.dot(&s.p.right), -g.dot(&s.p.up)];
+    let len = d[0].hypot(d[1]);
+    let d = if len > 1e-9 * g.norm() {
+        [d[0] / len, d[1] / len]
+    } else {
+        [0.0, 0.0]
+    };
+    let l = GRAVITY_ARROW_PX * s.k;
+    let inset = 0.62 * l;
+    let [x0, y0, x1, y1] = s.area;
+    let corners = [
+        [x0 + inset, y1 - inset],
+        [x0 + inset, y0 + inset],
+        [x1 - inset, y1 - inset],
+        [x1 - inset, y0 + inset],
+    ];
+    let drawn = |c: &[f64; 2]| {
+        let (i0, j0) = (
+            (c[0] - 0.5 * l).max(0.0) as usize,
+            (c[1] - 0.5 * l).max(0.0) as usize,
+        );
+        let (i1, j1) = (
+            ((c[0] + 0.5 * l) as usize).min(s.w),
+            ((c[1] + 0.5 * l) as usize).min(s.h),
+        );
+        (j0..j1)
+            .flat_map(|j| (i0..i1).map(move |i| j * s.w + i))
+            .filter(|&k| occupied.depth[k].is_finite())
+            .count()
+    };
+    let c = corners
+        .iter()
+        .min_by_key(|c| drawn(c))
+        .copied()
+        .unwrap_or(corners[0]);
+    (
+        [c[0] - 0.5 * l * d[0], c[1] - 0.5 * l * d[1]],
+        [c[0] + 0.5 * l * d[0], c[1] + 0.5 * l * d[1]],
+    )
 }
 
 impl Sampler {

@@ -71,6 +71,20 @@ fn expected(x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(u32, u32)> {
     v
 }
 
+/// The level-1 quarter phantom and its mirrored body.
+fn phantom() -> (Mesh, Body) {
+    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let body = Body::new(
+        &mesh,
+        mesh.geometry(),
+        &BodyOptions::mirrored(Mirror::quarter_phantom()),
+    )
+    .unwrap();
+    (mesh, body)
+}
+
 #[test]
 fn box_seen_along_an_axis_covers_exactly_the_pixels_whose_centres_it_contains() {
     for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
@@ -161,15 +175,7 @@ fn a_dot_in_front_of_the_body_is_drawn_and_one_behind_it_is_not() {
 
 #[test]
 fn markers_are_drawn_where_the_projection_puts_them() {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let body = Body::new(
-        &mesh,
-        mesh.geometry(),
-        &BodyOptions::mirrored(Mirror::quarter_phantom()),
-    )
-    .unwrap();
+    let (_, body) = phantom();
     let p = Vector3::new(0.012, 0.06, 0.025);
     let marker = Marker::sphere(p, 2e-3)
         .colour(Colour::BLUE)
@@ -306,15 +312,7 @@ fn mesh_lines_follow_the_element_edges() {
 
 #[test]
 fn rendering_is_deterministic() {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let body = Body::new(
-        &mesh,
-        mesh.geometry(),
-        &BodyOptions::mirrored(Mirror::quarter_phantom()),
-    )
-    .unwrap();
+    let (mesh, body) = phantom();
     let values = body.sample(|sp| mesh.point(sp.element, sp.xi).y);
     let render = || {
         Picture::new(&body)
@@ -376,15 +374,7 @@ fn bad_input_is_a_typed_error() {
 
 #[test]
 fn unbounded_plates_get_their_mirror_partner_once() {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let body = Body::new(
-        &mesh,
-        mesh.geometry(),
-        &BodyOptions::mirrored(Mirror::quarter_phantom()),
-    )
-    .unwrap();
+    let (_, body) = phantom();
     for (axis, normal) in [(0, [-1.0, 0.0, 0.0]), (2, [0.0, 0.0, -1.0])] {
         let mut point = [0.02, 0.06, 0.04];
         point[axis] = 0.025;
