@@ -139,6 +139,43 @@ impl ColourScale {
     }
 }
 
+/// Entries of the colour table a scale is sampled into for drawing: the colour of a value is
+/// that of the nearest of `LUT_SIZE` equally spaced values of the range (a change of at most
+/// 1/2046 of the range, below one 8-bit step for the maps here), so that a picture evaluates the
+/// colour map 1024 times instead of once per sample.
+pub const LUT_SIZE: usize = 1024;
+
+/// A colour scale sampled over a resolved range.
+#[derive(Clone, Debug)]
+pub(crate) struct Lut {
+    lo: f64,
+    per_value: f64,
+    table: Vec<Rgb>,
+}
+
+impl Lut {
+    pub fn new(scale: &ColourScale, range: [f64; 2]) -> Self {
+        let n = LUT_SIZE - 1;
+        Self {
+            lo: range[0],
+            per_value: n as f64 / (range[1] - range[0]),
+            table: (0..=n)
+                .map(|k| scale.map.at(k as f64 / n as f64).rgb())
+                .collect(),
+        }
+    }
+
+    /// The colour of `v` (clamped to the range; NaN: [`Colour::NO_DATA`]).
+    #[inline]
+    pub fn rgb(&self, v: f64) -> Rgb {
+        if v.is_nan() {
+            return Colour::NO_DATA.rgb();
+        }
+        let k = ((v - self.lo) * self.per_value).round();
+        self.table[k.clamp(0.0, (LUT_SIZE - 1) as f64) as usize]
+    }
+}
+
 /// Tick values for a colour bar over `[lo, hi]` (display units): multiples of a step of 1, 2 or 5
 /// times a power of ten giving 3 to about 6 ticks, with the number of decimals to print them.
 pub fn ticks(lo: f64, hi: f64) -> (Vec<f64>, usize) {
@@ -174,6 +211,11 @@ mod tests {
         assert_eq!(s.colour(r, f64::NAN), Colour::NO_DATA);
         // outside the range: clamped
         assert_eq!(s.colour(r, 10.0), ColourMap::Viridis.at(1.0));
+        // the drawing table has the same ends and NaN colour
+        let lut = Lut::new(&s, r);
+        assert_eq!(lut.rgb(-1.0), ColourMap::Viridis.at(0.0).rgb());
+        assert_eq!(lut.rgb(3.0), ColourMap::Viridis.at(1.0).rgb());
+        assert_eq!(lut.rgb(f64::NAN), Colour::NO_DATA.rgb());
     }
 
     #[test]

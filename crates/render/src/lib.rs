@@ -10,7 +10,29 @@
 //!
 //! The pixel convention (pixel `(i, j)` covers `[i, i + 1) x [j, j + 1)`, rows top to bottom,
 //! centres at `+1/2`, the top-left rule on edges) and the projection formulas are in
-//! [`camera`]; the pipeline in [`picture`].
+//! [`camera`]; the pipeline in [`picture`]; measured speed, tests and example pictures in
+//! `docs/render.md`.
+//!
+//! ```
+//! use mamma_hermite::{BoxSpec, ElementKind};
+//! use mamma_render::{Body, BodyOptions, Camera, Colour, Marker, Picture, Visibility};
+//! use nalgebra::Vector3;
+//!
+//! let mesh = BoxSpec { size: [0.08, 0.12, 0.16], elements: [2, 2, 2], origin: [0.0; 3] }
+//!     .build(ElementKind::Hermite)?;
+//! let body = Body::new(&mesh, mesh.geometry(), &BodyOptions::default())?;
+//! let centre = Vector3::new(0.04, 0.06, 0.08);
+//! let picture = Picture::new(&body)
+//!     .camera(Camera::new(Vector3::new(-1.0, -1.0, -1.0), Vector3::z()))
+//!     .size(201, 151)
+//!     .marker(Marker::sphere(centre, 0.005).visibility(Visibility::OnTop))
+//!     .render()?;
+//! // the fitted view puts the box's centre, and the marker, at the centre of the picture
+//! assert_eq!(picture.projection.pixel_of(&centre, 201, 151), Some((100, 75)));
+//! let [r, g, b] = picture.image.get_pixel(100, 75).0;
+//! assert!(r > 150 && g < 60 && b < 60); // the red marker, shaded
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod body;
 pub mod camera;

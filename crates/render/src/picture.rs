@@ -15,7 +15,7 @@
 
 use crate::body::Body;
 use crate::camera::{Camera, Projection};
-use crate::colour::{Colour, ColourScale, ticks};
+use crate::colour::{Colour, ColourScale, Lut, ticks};
 use crate::error::{RenderError, Result, positive};
 use crate::overlay::{Arrow, DotColour, Marker, PlateQuad, PointCloud, Visibility};
 use crate::raster::{Layer, Rgb, blend, cover_disc, cover_segment, cover_triangle};
@@ -409,7 +409,7 @@ impl<'a> Picture<'a> {
         let field = self
             .field
             .as_ref()
-            .map(|(v, scale)| (v, scale, scale.resolve(v)));
+            .map(|(v, scale)| (v, Lut::new(scale, scale.resolve(v))));
         let base = self.style.body_colour.rgb();
         for copy in 0..self.body.n_copies() {
             let verts: Vec<[f64; 3]> = surface
@@ -423,16 +423,15 @@ impl<'a> Picture<'a> {
                     let n = self.body.reflect_vector(&n, copy);
                     self.style.ambient + self.style.diffuse * n.dot(light).abs()
                 });
-                let values = tri.map(|i| field.map_or(0.0, |(f, _, _)| f[i as usize]));
+                let values = tri.map(|i| field.as_ref().map_or(0.0, |(f, _)| f[i as usize]));
                 cover_triangle(s.w, s.h, v.map(|p| [p[0], p[1]]), |i, j, l| {
                     let z = l[0] * v[0][2] + l[1] * v[1][2] + l[2] * v[2][2];
                     let k = j * s.w + i;
                     if z < layer.depth[k] {
                         let light = (l[0] * shade[0] + l[1] * shade[1] + l[2] * shade[2]) as f32;
-                        let c = match field {
-                            Some((_, scale, range)) => {
-                                let val = l[0] * values[0] + l[1] * values[1] + l[2] * values[2];
-                                scale.colour(range, val).rgb()
+                        let c = match &field {
+                            Some((_, lut)) => {
+                                lut.rgb(l[0] * values[0] + l[1] * values[1] + l[2] * values[2])
                             }
                             None => base,
                         };
