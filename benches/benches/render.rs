@@ -47,7 +47,7 @@ fn render(c: &mut Criterion) {
                 ..Style::default()
             };
             let mut picture = Picture::new(&body)
-                .camera(Camera::new(Vector3::new(-0.55, -0.75, -0.45), Vector3::z()))
+                .camera(Camera::oblique())
                 .size(480, 380)
                 .style(style)
                 .field(values.clone(), q.scale())

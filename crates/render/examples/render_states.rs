@@ -13,6 +13,7 @@
 //! - `render-reference.png`, `render-cc.png`, `render-ml.png`, `render-prone.png`,
 //!   `render-supine.png`: each state with the tumour marked (seen through the skin), plates,
 //!   displacement colour map or gravity arrow;
+//! - `render-cc-j.png`: the CC state coloured by `J = det F` (red-blue, centred on 1);
 //! - `render-scan-ml.png`: the compressed ML phantom with a synthetic scanned point cloud (CSV,
 //!   read back with `mamma_tracking::read_point_cloud`) as dots coloured by their distance to the
 //!   skin (the paper's Figure 1);
@@ -89,8 +90,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     reference_picture(&reference, &tumour, &out)?;
     for s in &states {
-        state_picture(s, &mirrors, &tumour, &out)?;
+        state_picture(s, Quantity::DisplacementMagnitude, &mirrors, &tumour, &out)?;
     }
+    state_picture(&states[0], Quantity::VolumeRatio, &mirrors, &tumour, &out)?;
     scan_picture(&states[1], &mirrors, &out)?;
     let (sets, loc) = candidate_sets(&mesh, &states[..2], &mirrors, &tumour)?;
     candidate_pictures(&reference, &sets, &loc, &tumour, &out)?;
@@ -183,18 +185,12 @@ fn solve(mesh: &Mesh, kind: &'static str) -> Result<Solved, Box<dyn std::error::
     })
 }
 
-/// The 3/4 view of the reference and the compressions: from the front, the side and above,
-/// cranial (`+z`) up.
-fn three_quarter() -> Camera {
-    Camera::new(Vector3::new(-0.55, -0.75, -0.45), Vector3::z())
-}
-
-/// The camera of a state: the 3/4 view, or for a gravity state a view from the side and above
-/// with gravity pointing down the screen (the paper's Figure 6).
+/// The camera of a state: the oblique view, or for a gravity state a view from the side with
+/// gravity pointing down the screen (the paper's Figure 6).
 fn camera_of(s: &Solved) -> Camera {
     match s.gravity {
-        Some(g) => Camera::new(Vector3::new(-1.0, 0.0, -0.35), -g),
-        None => three_quarter(),
+        Some(g) => Camera::gravity_down(g),
+        None => Camera::oblique(),
     }
 }
 
@@ -251,7 +247,7 @@ fn reference_picture(
     out: &Path,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let r = Picture::new(body)
-        .camera(three_quarter())
+        .camera(Camera::oblique())
         .size(SIZE[0], SIZE[1])
         .style(lines())
         .marker(tumour_marker(*tumour))
@@ -282,6 +278,7 @@ fn deformed_point(
 
 fn state_picture(
     s: &Solved,
+    q: Quantity,
     mirrors: &[Mirror],
     tumour: &Vector3<f64>,
     out: &Path,
@@ -293,17 +290,25 @@ fn state_picture(
     )?;
     let centre = deformed_point(s, mirrors, tumour)?;
     let nipple = deformed_point(s, mirrors, &NIPPLE.into())?;
-    let q = Quantity::DisplacementMagnitude;
+    let values = q.sample(&s.problem, &s.state, &body);
+    let finite = values.iter().filter(|v| v.is_finite());
+    println!(
+        "    {} on the skin: {:.4} .. {:.4}",
+        q.name(),
+        finite.clone().fold(f64::INFINITY, |a, b| a.min(*b)),
+        finite.fold(f64::NEG_INFINITY, |a, b| a.max(*b))
+    );
     let mut picture = Picture::new(&body)
         .camera(camera_of(s))
         .size(SIZE[0], SIZE[1])
         .style(lines())
-        .field(q.sample(&s.problem, &s.state, &body), q.scale())?
+        .field(values, q.scale())?
         .marker(tumour_marker(centre))
         .marker(nipple_marker(nipple))
         .caption(format!(
-            "{}: |u| on the skin, tumour red, nipple black",
-            s.kind.to_uppercase()
+            "{}: {} on the skin, tumour red, nipple black",
+            s.kind.to_uppercase(),
+            q.scale().label
         ));
     for p in &s.plates {
         picture = picture.contact_plate(p, s.state.load_factor);
@@ -323,7 +328,11 @@ fn state_picture(
     for c in &corners {
         probes.push(("plate corner", *c));
     }
-    save(&r, out, s.kind, &probes)
+    let name = match q {
+        Quantity::DisplacementMagnitude => s.kind.to_string(),
+        _ => format!("{}-{}", s.kind, q.name()),
+    };
+    save(&r, out, &name, &probes)
 }
 
 /// Figure 1: a synthetic scan of the compressed skin (seeded random skin points moved along the

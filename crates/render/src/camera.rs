@@ -25,6 +25,9 @@ use nalgebra::Vector3;
 /// Fraction of the image left free around a fitted body on each side.
 pub const DEFAULT_FIT_MARGIN: f64 = 0.05;
 
+/// View direction of [`Camera::oblique`].
+pub const OBLIQUE_VIEW: [f64; 3] = [-0.55, -0.75, -0.45];
+
 /// An orthographic camera: a view direction, an up vector and a zoom. By default the view is
 /// fitted to the body (all mirror copies), centred, with [`DEFAULT_FIT_MARGIN`] free on each
 /// side; `zoom = 2` shows it twice as large. [`Camera::centred_on`] and [`Camera::pixel_size`]
@@ -57,6 +60,28 @@ impl Camera {
             pixel_size: None,
             margin: DEFAULT_FIT_MARGIN,
         }
+    }
+
+    /// The oblique view of mamma's pictures of the phantom (axes: `x` medio-lateral, `y`
+    /// anterior with the chest wall at `y = 0`, `z` cranio-caudal): from the front, the side
+    /// (`+x`) and above, cranial (`+z`) up.
+    pub fn oblique() -> Self {
+        Self::new(OBLIQUE_VIEW.into(), Vector3::z())
+    }
+
+    /// A view with `gravity` (any non-zero vector) pointing down the screen: the oblique
+    /// direction made orthogonal to gravity (so the breast is seen from the side; from the
+    /// front when gravity is medio-lateral).
+    pub fn gravity_down(gravity: Vector3<f64>) -> Self {
+        let g = gravity.try_normalize(0.0).unwrap_or_else(Vector3::y);
+        let side = |d: Vector3<f64>| d - g * g.dot(&d);
+        let d = side(OBLIQUE_VIEW.into());
+        let d = if d.norm() > 0.5 {
+            d
+        } else {
+            side(-Vector3::y())
+        };
+        Self::new(d, -g)
     }
 
     /// Set the zoom (1 = fit, 2 = twice as large).
@@ -201,6 +226,21 @@ mod tests {
         let [r, u, _] = cam.frame().unwrap();
         assert_eq!(r, Vector3::x());
         assert_eq!(u, Vector3::y());
+    }
+
+    #[test]
+    fn gravity_down_points_gravity_down_the_screen() {
+        for g in [
+            Vector3::y(),
+            -Vector3::y(),
+            Vector3::x() * 9.81,
+            Vector3::new(0.0, 3.0, -4.0),
+        ] {
+            let [r, u, d] = Camera::gravity_down(g).frame().unwrap();
+            let g = g.normalize();
+            assert!((u.dot(&g) + 1.0).abs() < 1e-12, "up = -g");
+            assert!(d.dot(&g).abs() < 1e-12 && r.dot(&g).abs() < 1e-12);
+        }
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Colours, colour maps (the `colorous` crate's d3 schemes) and the scale a field is mapped with.
 
 use crate::raster::Rgb;
+use serde::{Deserialize, Serialize};
 
 /// An 8-bit sRGB colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,8 +32,10 @@ impl Colour {
     }
 }
 
-/// A colour map: `t` in `[0, 1]` to a colour.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// A colour map: `t` in `[0, 1]` to a colour. Names (serde, [`std::str::FromStr`]): `viridis`,
+/// `cividis`, `inferno`, `plasma`, `turbo`, `red-blue`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum ColourMap {
     /// Perceptually uniform blue-green-yellow (matplotlib's default).
@@ -51,6 +54,28 @@ pub enum ColourMap {
 }
 
 impl ColourMap {
+    /// Every map, in the order of the names above.
+    pub const ALL: [ColourMap; 6] = [
+        ColourMap::Viridis,
+        ColourMap::Cividis,
+        ColourMap::Inferno,
+        ColourMap::Plasma,
+        ColourMap::Turbo,
+        ColourMap::RedBlue,
+    ];
+
+    /// The map's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ColourMap::Viridis => "viridis",
+            ColourMap::Cividis => "cividis",
+            ColourMap::Inferno => "inferno",
+            ColourMap::Plasma => "plasma",
+            ColourMap::Turbo => "turbo",
+            ColourMap::RedBlue => "red-blue",
+        }
+    }
+
     fn gradient(self) -> colorous::Gradient {
         match self {
             ColourMap::Viridis => colorous::VIRIDIS,
@@ -69,15 +94,26 @@ impl ColourMap {
     }
 }
 
+impl std::str::FromStr for ColourMap {
+    type Err = crate::RenderError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::error::by_name("colour map", &Self::ALL, ColourMap::name, s)
+    }
+}
+
 /// How a scalar is coloured and labelled: the map, the value range (default: the data's finite
-/// minimum and maximum) and the colour-bar label with the factor applied to the tick values
-/// (e.g. `1e3` with label `"|u| [mm]"` for a displacement in metres).
+/// minimum and maximum, or the smallest range centred on `centre` that holds them, for a
+/// diverging map) and the colour-bar label with the factor applied to the tick values (e.g.
+/// `1e3` with label `"|u| [mm]"` for a displacement in metres).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ColourScale {
     /// Colour map.
     pub map: ColourMap,
     /// Value range `[low, high]` in the data's unit; `None` = the data's range.
     pub range: Option<[f64; 2]>,
+    /// Value the data's range is centred on (e.g. `J = 1`), when `range` is `None`.
+    pub centre: Option<f64>,
     /// Colour-bar title.
     pub label: String,
     /// Factor from the data's unit to the displayed tick values.
@@ -90,6 +126,7 @@ impl ColourScale {
         Self {
             map: ColourMap::default(),
             range: None,
+            centre: None,
             label: label.into(),
             display_scale: 1.0,
         }
@@ -107,6 +144,12 @@ impl ColourScale {
         self
     }
 
+    /// Centre the data's range on `value`.
+    pub fn centred_on(mut self, value: f64) -> Self {
+        self.centre = Some(value);
+        self
+    }
+
     /// Set the factor applied to the tick values.
     pub fn display_scale(mut self, factor: f64) -> Self {
         self.display_scale = factor;
@@ -114,13 +157,21 @@ impl ColourScale {
     }
 
     /// The range used for `values`: the fixed one, else their finite min and max (`[0, 1]` when
-    /// there is none). A zero-width range is widened so that its value maps to the middle.
+    /// there is none), widened to be centred on `centre` when given. A zero-width range is
+    /// widened so that its value maps to the middle.
     pub fn resolve(&self, values: &[f64]) -> [f64; 2] {
         let [lo, hi] = self.range.unwrap_or_else(|| {
             let finite = values.iter().copied().filter(|v| v.is_finite());
             let lo = finite.clone().fold(f64::INFINITY, f64::min);
             let hi = finite.fold(f64::NEG_INFINITY, f64::max);
-            if lo <= hi { [lo, hi] } else { [0.0, 1.0] }
+            match (lo <= hi, self.centre) {
+                (false, _) => [0.0, 1.0],
+                (true, None) => [lo, hi],
+                (true, Some(c)) => {
+                    let m = (c - lo).max(hi - c);
+                    [c - m, c + m]
+                }
+            }
         });
         if hi > lo {
             [lo, hi]
@@ -216,6 +267,27 @@ mod tests {
         assert_eq!(lut.rgb(-1.0), ColourMap::Viridis.at(0.0).rgb());
         assert_eq!(lut.rgb(3.0), ColourMap::Viridis.at(1.0).rgb());
         assert_eq!(lut.rgb(f64::NAN), Colour::NO_DATA.rgb());
+    }
+
+    #[test]
+    fn centred_range_holds_the_data_symmetrically() {
+        let s = ColourScale::new("J").centred_on(1.0);
+        assert_eq!(s.resolve(&[0.7, 1.1]), [0.7, 1.3]);
+        assert_eq!(s.colour(s.resolve(&[0.7, 1.1]), 1.0), s.map.at(0.5));
+    }
+
+    #[test]
+    fn maps_are_found_by_name() {
+        for m in ColourMap::ALL {
+            assert_eq!(m.name().parse::<ColourMap>().unwrap(), m);
+        }
+        assert!(matches!(
+            "jet".parse::<ColourMap>(),
+            Err(crate::RenderError::UnknownName {
+                what: "colour map",
+                ..
+            })
+        ));
     }
 
     #[test]

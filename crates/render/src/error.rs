@@ -38,6 +38,16 @@ pub enum RenderError {
         /// Values given.
         got: usize,
     },
+    /// A name (of a colour map, a quantity) is not known.
+    #[error("unknown {what} {name:?} (expected one of: {expected})")]
+    UnknownName {
+        /// What was named.
+        what: &'static str,
+        /// The name given.
+        name: String,
+        /// The names known.
+        expected: String,
+    },
     /// The mesh has no boundary face in any face set, so there is no skin to draw.
     #[error("the mesh has no boundary faces in its face sets: nothing to draw")]
     NoSurface,
@@ -99,4 +109,21 @@ pub(crate) fn positive(name: &'static str, v: f64) -> Result<f64> {
         });
     }
     Ok(v)
+}
+
+/// The item of `all` called `s`, else [`RenderError::UnknownName`] listing the names.
+pub(crate) fn by_name<T: Copy>(
+    what: &'static str,
+    all: &[T],
+    name: fn(T) -> &'static str,
+    s: &str,
+) -> Result<T> {
+    all.iter()
+        .copied()
+        .find(|t| name(*t) == s)
+        .ok_or_else(|| RenderError::UnknownName {
+            what,
+            name: s.into(),
+            expected: all.iter().map(|t| name(*t)).collect::<Vec<_>>().join(", "),
+        })
 }

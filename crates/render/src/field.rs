@@ -3,25 +3,49 @@
 use crate::body::Body;
 use crate::colour::{ColourMap, ColourScale};
 use mamma_mechanics::{Problem, State};
+use serde::{Deserialize, Serialize};
 
-/// A scalar of a solved state to colour the skin with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A scalar of a solved state to colour the skin with. Names (serde, [`std::str::FromStr`]):
+/// `displacement`, `j`, `pressure`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum Quantity {
     /// `|u| = |x - X|` \[m\] (shown in mm).
+    #[serde(rename = "displacement")]
     DisplacementMagnitude,
     /// `J = det F` (1 = volume kept).
+    #[serde(rename = "j")]
     VolumeRatio,
     /// Hydrostatic pressure \[Pa\], positive in compression (`PointValues::pressure`).
     Pressure,
 }
 
 impl Quantity {
-    /// The default colour scale: label with unit, display factor and map (diverging for `J`).
+    /// Every quantity.
+    pub const ALL: [Quantity; 3] = [
+        Quantity::DisplacementMagnitude,
+        Quantity::VolumeRatio,
+        Quantity::Pressure,
+    ];
+
+    /// The quantity's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::DisplacementMagnitude => "displacement",
+            Quantity::VolumeRatio => "j",
+            Quantity::Pressure => "pressure",
+        }
+    }
+
+    /// The default colour scale: label with unit, display factor and map (diverging and centred
+    /// on 1 for `J`).
     pub fn scale(self) -> ColourScale {
         match self {
             Quantity::DisplacementMagnitude => ColourScale::new("|u| [mm]").display_scale(1e3),
-            Quantity::VolumeRatio => ColourScale::new("J").map(ColourMap::RedBlue),
+            Quantity::VolumeRatio => ColourScale::new("J")
+                .map(ColourMap::RedBlue)
+                .centred_on(1.0),
             Quantity::Pressure => ColourScale::new("p [Pa]").map(ColourMap::Plasma),
         }
     }
@@ -41,5 +65,13 @@ impl Quantity {
                 .evaluate(problem, sp.element, sp.xi)
                 .map_or(f64::NAN, |v| v.pressure),
         })
+    }
+}
+
+impl std::str::FromStr for Quantity {
+    type Err = crate::RenderError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::error::by_name("quantity", &Self::ALL, Quantity::name, s)
     }
 }
