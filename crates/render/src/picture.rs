@@ -30,6 +30,14 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// Largest supersampling factor.
 pub const MAX_SUPERSAMPLING: u32 = 8;
 
+/// Most samples of a picture (`width x height x supersampling^2`): each costs 20 bytes per
+/// layer, with up to three layers (body, content, on top), so at most 2 GB.
+pub const MAX_SAMPLES: u64 = 1 << 25;
+
+/// Smallest image height that has room for a colour bar \[pixels\] (the bar is 3/5 of it, with
+/// the title line above).
+pub const MIN_COLOUR_BAR_IMAGE_HEIGHT: u32 = 64;
+
 /// Width of the colour bar \[pixels\].
 pub const COLOUR_BAR_WIDTH: u32 = 16;
 
@@ -281,7 +289,10 @@ impl<'a> Picture<'a> {
         let k = self.style.supersampling;
         let bar = self.colour_bar_source();
         let bar_labels = bar.map(|(values, scale)| bar_labels(values, scale));
-        let reserve = bar_labels.as_ref().map_or(0, |l| l.reserve);
+        let reserve = bar_labels
+            .as_ref()
+            .filter(|l| h >= MIN_COLOUR_BAR_IMAGE_HEIGHT && w >= l.reserve)
+            .map_or(0, |l| l.reserve);
         let top = if self.caption.is_some() {
             LINE_HEIGHT + 8
         } else {
@@ -323,7 +334,11 @@ impl<'a> Picture<'a> {
         let mut image = resolve(&out, w, h, k);
         self.draw_labels(&sampler, &mut image, gravity.map(|(_, a)| a));
         let colour_bar = match (bar, bar_labels) {
-            (Some((_, scale)), Some(labels)) => Some(draw_colour_bar(&mut image, scale, &labels)),
+            (Some((_, scale)), Some(labels))
+                if h >= MIN_COLOUR_BAR_IMAGE_HEIGHT && w >= labels.reserve =>
+            {
+                Some(draw_colour_bar(&mut image, scale, &labels))
+            }
             _ => None,
         };
         if let Some(c) = &self.caption {
@@ -355,6 +370,14 @@ impl<'a> Picture<'a> {
                 name: "supersampling",
                 value: k as f64,
                 reason: "must be between 1 and 8",
+            });
+        }
+        let samples = self.size[0] as u64 * self.size[1] as u64 * (k * k) as u64;
+        if samples > MAX_SAMPLES {
+            return Err(RenderError::InvalidParameter {
+                name: "width x height x supersampling^2",
+                value: samples as f64,
+                reason: "must be at most 2^25 samples (2 GB of buffers)",
             });
         }
         let s = &self.style;

@@ -405,3 +405,41 @@ fn unbounded_plates_get_their_mirror_partner_once() {
         assert!(2.0 * quads[0].half_size[0] >= extent);
     }
 }
+
+#[test]
+fn tiny_and_extreme_pictures_render_without_panicking() {
+    let (mesh, body) = phantom();
+    let values = body.sample(|sp| mesh.point(sp.element, sp.xi).y);
+    let cameras = [
+        Camera::oblique(),
+        Camera::oblique().zoom(1e6),
+        Camera::oblique().zoom(1e-9),
+        Camera::oblique().pixel_size(1e-12),
+        Camera::oblique().centred_on(Vector3::repeat(1e9)),
+    ];
+    for (w, h) in [(1, 1), (2, 3), (40, 20), (300, 64)] {
+        for camera in &cameras {
+            let r = Picture::new(&body)
+                .camera(camera.clone())
+                .size(w, h)
+                .style(Style {
+                    mesh_lines: Some(LineStyle::default()),
+                    ..Style::default()
+                })
+                .field(values.clone(), ColourScale::new("a long label [units]"))
+                .unwrap()
+                .points(PointCloud::uniform(vec![Vector3::zeros()], Colour::RED).radius(1e6))
+                .marker(Marker::sphere(Vector3::new(0.0, 0.1, 0.0), 1e3))
+                .gravity(Vector3::y())
+                .caption("\u{3bb} \u{2192} non-ASCII is drawn as ?")
+                .render()
+                .unwrap();
+            assert_eq!(r.image.dimensions(), (w, h));
+            assert_eq!(r.colour_bar.is_some(), h >= 64 && w >= 100);
+        }
+    }
+    assert!(matches!(
+        Picture::new(&body).size(16384, 16384).render(),
+        Err(RenderError::InvalidParameter { name, .. }) if name.starts_with("width x height")
+    ));
+}
