@@ -15,7 +15,7 @@
 
 use crate::body::Body;
 use crate::camera::{Camera, Projection};
-use crate::colour::{Colour, ColourScale, ticks};
+use crate::colour::{Colour, ColourScale, Lut, ticks};
 use crate::error::{RenderError, Result, positive};
 use crate::overlay::{Arrow, DotColour, Marker, PlateQuad, PointCloud, Visibility};
 use crate::raster::{Layer, Rgb, blend, cover_disc, cover_segment, cover_triangle};
@@ -29,6 +29,14 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 
 /// Largest supersampling factor.
 pub const MAX_SUPERSAMPLING: u32 = 8;
+
+/// Most samples of a picture (`width x height x supersampling^2`): each costs 20 bytes per
+/// layer, with up to three layers (body, content, on top), so at most 2 GB.
+pub const MAX_SAMPLES: u64 = 1 << 25;
+
+/// Smallest image height that has room for a colour bar \[pixels\] (the bar is 3/5 of it, with
+/// the title line above).
+pub const MIN_COLOUR_BAR_IMAGE_HEIGHT: u32 = 64;
 
 /// Width of the colour bar \[pixels\].
 pub const COLOUR_BAR_WIDTH: u32 = 16;
@@ -75,7 +83,8 @@ pub struct Style {
     pub mesh_lines: Option<LineStyle>,
     /// Samples per pixel along each axis (1 = no antialiasing).
     pub supersampling: u32,
-    /// Depth bias of the mesh lines, as a fraction of the body's size.
+    /// Depth bias of the mesh lines and plates towards the eye, as a fraction of the body's size
+    /// (its bounding-box diagonal).
     pub line_depth_bias: f64,
 }
 
@@ -124,9 +133,13 @@ pub struct Rendered {
 impl Rendered {
     /// The PNG encoding of the image.
     pub fn png_bytes(&self) -> Result<Vec<u8>> {
-        let mut out = std::io::Cursor::new(Vec::new());
-        self.image.write_to(&mut out, image::ImageFormat::Png)?;
-        Ok(out.into_inner())
+        use image::ImageEncoder;
+        use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+        let mut out = Vec::new();
+        let (w, h) = self.image.dimensions();
+        PngEncoder::new_with_quality(&mut out, CompressionType::Best, FilterType::Adaptive)
+            .write_image(self.image.as_raw(), w, h, image::ExtendedColorType::Rgb8)?;
+        Ok(out)
     }
 
     /// Write the PNG atomically: to a temporary file beside `path`, then renamed over it, so a
@@ -276,7 +289,10 @@ impl<'a> Picture<'a> {
         let k = self.style.supersampling;
         let bar = self.colour_bar_source();
         let bar_labels = bar.map(|(values, scale)| bar_labels(values, scale));
-        let reserve = bar_labels.as_ref().map_or(0, |l| l.reserve);
+        let reserve = bar_labels
+            .as_ref()
+            .filter(|l| h >= MIN_COLOUR_BAR_IMAGE_HEIGHT && w >= l.reserve)
+            .map_or(0, |l| l.reserve);
         let top = if self.caption.is_some() {
             LINE_HEIGHT + 8
         } else {
@@ -295,6 +311,12 @@ impl<'a> Picture<'a> {
             k: k as f64,
             w: (w * k) as usize,
             h: (h * k) as usize,
+            area: [
+                0.0,
+                (h - area[1] as u32) as f64 * k as f64,
+                area[0] * k as f64,
+                (h * k) as f64,
+            ],
         };
         let light = projection
             .camera_vector(self.style.light)
@@ -307,11 +329,16 @@ impl<'a> Picture<'a> {
         self.composite(&mut body, content.as_ref(), on_top.as_ref());
         let mut out = body;
         self.draw_plates(&sampler, &mut out);
-        self.draw_arrows(&sampler, &mut out);
+        let gravity = self.gravity.map(|g| (g, gravity_arrow(&sampler, &g, &out)));
+        self.draw_arrows(&sampler, &mut out, gravity);
         let mut image = resolve(&out, w, h, k);
-        self.draw_labels(&sampler, &mut image);
+        self.draw_labels(&sampler, &mut image, gravity.map(|(_, a)| a));
         let colour_bar = match (bar, bar_labels) {
-            (Some((_, scale)), Some(labels)) => Some(draw_colour_bar(&mut image, scale, &labels)),
+            (Some((_, scale)), Some(labels))
+                if h >= MIN_COLOUR_BAR_IMAGE_HEIGHT && w >= labels.reserve =>
+            {
+                Some(draw_colour_bar(&mut image, scale, &labels))
+            }
             _ => None,
         };
         if let Some(c) = &self.caption {
@@ -343,6 +370,14 @@ impl<'a> Picture<'a> {
                 name: "supersampling",
                 value: k as f64,
                 reason: "must be between 1 and 8",
+            });
+        }
+        let samples = self.size[0] as u64 * self.size[1] as u64 * (k * k) as u64;
+        if samples > MAX_SAMPLES {
+            return Err(RenderError::InvalidParameter {
+                name: "width x height x supersampling^2",
+                value: samples as f64,
+                reason: "must be at most 2^25 samples (2 GB of buffers)",
             });
         }
         let s = &self.style;
@@ -397,7 +432,7 @@ impl<'a> Picture<'a> {
         let field = self
             .field
             .as_ref()
-            .map(|(v, scale)| (v, scale, scale.resolve(v)));
+            .map(|(v, scale)| (v, Lut::new(scale, scale.resolve(v))));
         let base = self.style.body_colour.rgb();
         for copy in 0..self.body.n_copies() {
             let verts: Vec<[f64; 3]> = surface
@@ -411,16 +446,15 @@ impl<'a> Picture<'a> {
                     let n = self.body.reflect_vector(&n, copy);
                     self.style.ambient + self.style.diffuse * n.dot(light).abs()
                 });
-                let values = tri.map(|i| field.map_or(0.0, |(f, _, _)| f[i as usize]));
+                let values = tri.map(|i| field.as_ref().map_or(0.0, |(f, _)| f[i as usize]));
                 cover_triangle(s.w, s.h, v.map(|p| [p[0], p[1]]), |i, j, l| {
                     let z = l[0] * v[0][2] + l[1] * v[1][2] + l[2] * v[2][2];
                     let k = j * s.w + i;
                     if z < layer.depth[k] {
                         let light = (l[0] * shade[0] + l[1] * shade[1] + l[2] * shade[2]) as f32;
-                        let c = match field {
-                            Some((_, scale, range)) => {
-                                let val = l[0] * values[0] + l[1] * values[1] + l[2] * values[2];
-                                scale.colour(range, val).rgb()
+                        let c = match &field {
+                            Some((_, lut)) => {
+                                lut.rgb(l[0] * values[0] + l[1] * values[1] + l[2] * values[2])
                             }
                             None => base,
                         };
@@ -431,12 +465,17 @@ impl<'a> Picture<'a> {
         }
     }
 
+    /// The depth bias of lines and plates \[m\].
+    fn depth_bias(&self) -> f64 {
+        let (lo, hi) = self.body.bounds();
+        self.style.line_depth_bias * (hi - lo).norm()
+    }
+
     fn draw_mesh_lines(&self, s: &Sampler, layer: &mut Layer) {
         let Some(style) = self.style.mesh_lines else {
             return;
         };
-        let (lo, hi) = self.body.bounds();
-        let bias = self.style.line_depth_bias * (hi - lo).norm();
+        let bias = self.depth_bias();
         let colour = style.colour.rgb();
         let hw = 0.5 * style.width_px * s.k;
         for copy in 0..self.body.n_copies() {
@@ -512,12 +551,19 @@ impl<'a> Picture<'a> {
         }
     }
 
+    /// Plates far to near. A plate counts as in front of a surface up to the line depth bias
+    /// behind it, so that the skin in contact (penetrating by the contact tolerance) is tinted
+    /// evenly instead of z-fighting with the plate.
     fn draw_plates(&self, s: &Sampler, out: &mut Layer) {
         let mut order: Vec<&PlateQuad> = self.plates.iter().collect();
         let depth = |p: &PlateQuad| s.to_samples(&p.centre)[2];
         order.sort_by(|a, b| depth(b).total_cmp(&depth(a)));
+        let bias = self.depth_bias();
         for plate in order {
-            let c = plate.corners().map(|p| s.to_samples(&p));
+            let c = plate.corners().map(|p| {
+                let [x, y, z] = s.to_samples(&p);
+                [x, y, z - bias]
+            });
             let fill = plate.colour.rgb();
             let alpha = plate.opacity.clamp(0.0, 1.0) as f32;
             for tri in [[c[0], c[1], c[2]], [c[0], c[2], c[3]]] {
@@ -549,7 +595,7 @@ impl<'a> Picture<'a> {
         }
     }
 
-    fn draw_arrows(&self, s: &Sampler, out: &mut Layer) {
+    fn draw_arrows(&self, s: &Sampler, out: &mut Layer, gravity: Option<(Vector3<f64>, Segment)>) {
         for a in &self.arrows {
             let p = s.to_samples(&a.from);
             let q = s.to_samples(&(a.from + a.vector));
@@ -564,40 +610,26 @@ impl<'a> Picture<'a> {
                 towards,
             );
         }
-        if let Some(g) = self.gravity {
-            let (tail, head) = self.gravity_arrow(s, &g);
+        if let Some((g, (tail, head))) = gravity {
             let towards = g.dot(&s.p.direction) < 0.0;
             draw_arrow_2d(s, out, tail, head, 3.0, [0.0; 3], towards);
         }
     }
 
-    /// Tail and head of the gravity indicator in sample coordinates.
-    fn gravity_arrow(&self, s: &Sampler, g: &Vector3<f64>) -> ([f64; 2], [f64; 2]) {
-        let d = [g.dot(&s.p.right), -g.dot(&s.p.up)];
-        let len = d[0].hypot(d[1]);
-        let d = if len > 1e-9 * g.norm() {
-            [d[0] / len, d[1] / len]
-        } else {
-            [0.0, 0.0]
-        };
-        let l = GRAVITY_ARROW_PX * s.k;
-        let c = [0.12 * l + 0.5 * l, s.h as f64 - 0.12 * l - 0.5 * l];
-        (
-            [c[0] - 0.5 * l * d[0], c[1] - 0.5 * l * d[1]],
-            [c[0] + 0.5 * l * d[0], c[1] + 0.5 * l * d[1]],
-        )
-    }
-
-    fn draw_labels(&self, s: &Sampler, image: &mut RgbImage) {
+    /// Arrow labels above the tail; the gravity indicator's `g` beside its middle.
+    fn draw_labels(&self, s: &Sampler, image: &mut RgbImage, gravity: Option<Segment>) {
         let mut labels: Vec<([f64; 2], &str)> = self
             .arrows
             .iter()
             .filter_map(|a| a.label.as_deref().map(|t| (s.to_samples(&a.from), t)))
             .map(|(p, t)| ([p[0], p[1]], t))
             .collect();
-        let g = self.gravity.map(|g| self.gravity_arrow(s, &g).0);
-        if let Some(tail) = g {
-            labels.push((tail, "g"));
+        if let Some((tail, head)) = gravity {
+            let beside = [
+                0.5 * (tail[0] + head[0]) + 6.0 * s.k,
+                0.5 * (tail[1] + head[1]) + (0.5 * LINE_HEIGHT as f64 + 2.0) * s.k,
+            ];
+            labels.push((beside, "g"));
         }
         for (p, text) in labels {
             let (x, y) = (p[0] / s.k, p[1] / s.k);
@@ -612,12 +644,62 @@ impl<'a> Picture<'a> {
     }
 }
 
-/// The projection in sample coordinates (`k` samples per pixel).
+/// The projection in sample coordinates (`k` samples per pixel), with the drawing area
+/// `[x0, y0, x1, y1]` (the image less the caption and the colour bar) in samples.
 struct Sampler {
     p: Projection,
     k: f64,
     w: usize,
     h: usize,
+    area: [f64; 4],
+}
+
+/// Tail and head of an arrow in sample coordinates.
+type Segment = ([f64; 2], [f64; 2]);
+
+/// The gravity indicator: an arrow of [`GRAVITY_ARROW_PX`] along the acceleration's projection
+/// on the screen, in the corner of the drawing area where the picture so far (`occupied`) has
+/// the fewest drawn samples (lower left, upper left, lower right, upper right on ties).
+fn gravity_arrow(s: &Sampler, g: &Vector3<f64>, occupied: &Layer) -> Segment {
+    let d = [g.dot(&s.p.right), -g.dot(&s.p.up)];
+    let len = d[0].hypot(d[1]);
+    let d = if len > 1e-9 * g.norm() {
+        [d[0] / len, d[1] / len]
+    } else {
+        [0.0, 0.0]
+    };
+    let l = GRAVITY_ARROW_PX * s.k;
+    let inset = 0.62 * l;
+    let [x0, y0, x1, y1] = s.area;
+    let corners = [
+        [x0 + inset, y1 - inset],
+        [x0 + inset, y0 + inset],
+        [x1 - inset, y1 - inset],
+        [x1 - inset, y0 + inset],
+    ];
+    let drawn = |c: &[f64; 2]| {
+        let (i0, j0) = (
+            (c[0] - 0.5 * l).max(0.0) as usize,
+            (c[1] - 0.5 * l).max(0.0) as usize,
+        );
+        let (i1, j1) = (
+            ((c[0] + 0.5 * l) as usize).min(s.w),
+            ((c[1] + 0.5 * l) as usize).min(s.h),
+        );
+        (j0..j1)
+            .flat_map(|j| (i0..i1).map(move |i| j * s.w + i))
+            .filter(|&k| occupied.depth[k].is_finite())
+            .count()
+    };
+    let c = corners
+        .iter()
+        .min_by_key(|c| drawn(c))
+        .copied()
+        .unwrap_or(corners[0]);
+    (
+        [c[0] - 0.5 * l * d[0], c[1] - 0.5 * l * d[1]],
+        [c[0] + 0.5 * l * d[0], c[1] + 0.5 * l * d[1]],
+    )
 }
 
 impl Sampler {

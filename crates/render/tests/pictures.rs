@@ -71,6 +71,20 @@ fn expected(x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(u32, u32)> {
     v
 }
 
+/// The level-1 quarter phantom and its mirrored body.
+fn phantom() -> (Mesh, Body) {
+    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let body = Body::new(
+        &mesh,
+        mesh.geometry(),
+        &BodyOptions::mirrored(Mirror::quarter_phantom()),
+    )
+    .unwrap();
+    (mesh, body)
+}
+
 #[test]
 fn box_seen_along_an_axis_covers_exactly_the_pixels_whose_centres_it_contains() {
     for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
@@ -161,15 +175,7 @@ fn a_dot_in_front_of_the_body_is_drawn_and_one_behind_it_is_not() {
 
 #[test]
 fn markers_are_drawn_where_the_projection_puts_them() {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let body = Body::new(
-        &mesh,
-        mesh.geometry(),
-        &BodyOptions::mirrored(Mirror::quarter_phantom()),
-    )
-    .unwrap();
+    let (_, body) = phantom();
     let p = Vector3::new(0.012, 0.06, 0.025);
     let marker = Marker::sphere(p, 2e-3)
         .colour(Colour::BLUE)
@@ -306,15 +312,7 @@ fn mesh_lines_follow_the_element_edges() {
 
 #[test]
 fn rendering_is_deterministic() {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let body = Body::new(
-        &mesh,
-        mesh.geometry(),
-        &BodyOptions::mirrored(Mirror::quarter_phantom()),
-    )
-    .unwrap();
+    let (mesh, body) = phantom();
     let values = body.sample(|sp| mesh.point(sp.element, sp.xi).y);
     let render = || {
         Picture::new(&body)
@@ -376,15 +374,7 @@ fn bad_input_is_a_typed_error() {
 
 #[test]
 fn unbounded_plates_get_their_mirror_partner_once() {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let body = Body::new(
-        &mesh,
-        mesh.geometry(),
-        &BodyOptions::mirrored(Mirror::quarter_phantom()),
-    )
-    .unwrap();
+    let (_, body) = phantom();
     for (axis, normal) in [(0, [-1.0, 0.0, 0.0]), (2, [0.0, 0.0, -1.0])] {
         let mut point = [0.02, 0.06, 0.04];
         point[axis] = 0.025;
@@ -414,4 +404,42 @@ fn unbounded_plates_get_their_mirror_partner_once() {
         let extent = (0..3).map(|k| t[k].abs() * (hi[k] - lo[k])).sum::<f64>();
         assert!(2.0 * quads[0].half_size[0] >= extent);
     }
+}
+
+#[test]
+fn tiny_and_extreme_pictures_render_without_panicking() {
+    let (mesh, body) = phantom();
+    let values = body.sample(|sp| mesh.point(sp.element, sp.xi).y);
+    let cameras = [
+        Camera::oblique(),
+        Camera::oblique().zoom(1e6),
+        Camera::oblique().zoom(1e-9),
+        Camera::oblique().pixel_size(1e-12),
+        Camera::oblique().centred_on(Vector3::repeat(1e9)),
+    ];
+    for (w, h) in [(1, 1), (2, 3), (40, 20), (300, 64)] {
+        for camera in &cameras {
+            let r = Picture::new(&body)
+                .camera(camera.clone())
+                .size(w, h)
+                .style(Style {
+                    mesh_lines: Some(LineStyle::default()),
+                    ..Style::default()
+                })
+                .field(values.clone(), ColourScale::new("a long label [units]"))
+                .unwrap()
+                .points(PointCloud::uniform(vec![Vector3::zeros()], Colour::RED).radius(1e6))
+                .marker(Marker::sphere(Vector3::new(0.0, 0.1, 0.0), 1e3))
+                .gravity(Vector3::y())
+                .caption("\u{3bb} \u{2192} non-ASCII is drawn as ?")
+                .render()
+                .unwrap();
+            assert_eq!(r.image.dimensions(), (w, h));
+            assert_eq!(r.colour_bar.is_some(), h >= 64 && w >= 100);
+        }
+    }
+    assert!(matches!(
+        Picture::new(&body).size(16384, 16384).render(),
+        Err(RenderError::InvalidParameter { name, .. }) if name.starts_with("width x height")
+    ));
 }
