@@ -24,6 +24,7 @@ use crate::MeshError;
 use crate::blocks::{Block, mesh_blocks};
 use crate::dual::Dual8;
 use crate::error::{TOO_MANY_ELEMENTS, count, positive, too_many_elements};
+use crate::faces;
 use crate::mesh::{ElementKind, Mesh};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -287,13 +288,13 @@ impl PhantomSpec {
         let classify = move |c: &[Vector3<f64>; 4], m: &Vector3<f64>| -> String {
             let on = |a: usize| c.iter().all(|p| p[a].abs() < tol) && m[a].abs() < tol;
             if on(1) {
-                "chest_wall".into()
+                faces::CHEST_WALL.into()
             } else if quarter && on(0) {
-                "symmetry_x".into()
+                faces::SYMMETRY_X.into()
             } else if halfz && on(2) {
-                "symmetry_z".into()
+                faces::SYMMETRY_Z.into()
             } else {
-                "skin".into()
+                faces::SKIN.into()
             }
         };
         mesh_blocks(kind, &blocks, &classify)
@@ -373,7 +374,7 @@ impl BoxSpec {
 /// Mesh one block; boundary faces are named after the parameter face they lie on (`x_min` is
 /// `u = 0`, `x_max` is `u = 1`, and so on).
 pub fn mapped_block_mesh(kind: ElementKind, block: Block) -> Result<Mesh, MeshError> {
-    let names = ["x_min", "x_max", "y_min", "y_max", "z_min", "z_max"];
+    let names = faces::BOX_FACES;
     let mut mesh = mesh_blocks(kind, std::slice::from_ref(&block), &|_, _| {
         "boundary".into()
     })?;

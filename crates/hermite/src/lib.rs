@@ -21,6 +21,7 @@ pub mod blocks;
 pub mod build;
 pub mod dual;
 pub mod error;
+pub mod faces;
 pub mod generate;
 pub mod mesh;
 pub mod quadrature;
