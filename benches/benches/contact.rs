@@ -3,7 +3,7 @@
 //! points under the plate: gaps, tractions, element residuals and, with `tangent`, the 3 x 3
 //! point stiffnesses spread over the element's 192 x 192 block) into a fresh `ElementSink`.
 //!
-//! * `contact/ml/L<level>/<tangent|residual>`: the demo's ML plate (`mamma_cli::demo::demo_scene`,
+//! * `contact/ml/L<level>/<tangent|residual>`: the demo's ML plate (`mamma_scene::Preset::PhantomMl`,
 //!   frictionless, chest wall sliding) at its final position (load factor 1) on the converged
 //!   compressed quarter phantom of that level, with the converged augmented-Lagrangian
 //!   multipliers: the bench solves the scene during setup (about 3 s at level 1 and a minute at

@@ -5,7 +5,7 @@
 //! scene parsing are not timed.
 //!
 //! * `solve/block`: `examples/scenes/block.toml` (one Hermite element, the analytic block).
-//! * `solve/phantom-<ml|cc|prone>/L1`: `mamma_cli::demo::demo_scene(kind, [0.04, 0.12, 0.08], 1)`.
+//! * `solve/phantom-<ml|cc|prone>/L1`: `mamma_scene::Preset` (the example scenes, level 1).
 //! * `solve/phantom-<ml|cc|prone>/L2`: the same at level 2, only with `MAMMA_BENCH_LEVEL2=1`
 //!   (one to two minutes per solve, so about 15-20 minutes per scene for criterion's minimum of
 //!   ten samples plus warm-up).

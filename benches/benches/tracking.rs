@@ -23,10 +23,10 @@ use mamma_benches::{
     MEASUREMENT_TIME, SAMPLE_SIZE, SLOW_SAMPLE_SIZE, WARM_UP_TIME, demo_prepared, pool,
     solved_state,
 };
-use mamma_cli::run::mirrors_of;
 use mamma_tracking::{
     CandidateSet, Configuration, Inclusion, InverseMap, RenderOptions, Shape, View, detect_roi,
 };
+use mamma_workflow::track::mirrors_of;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -7,7 +7,6 @@
 //! compression states with an on-disk cache of their geometry). See `docs/performance.md` for the measured
 //! figures.
 
-use mamma_cli::scene::{Prepared, Scene};
 use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
 use mamma_material::NeoHookean;
 use mamma_mechanics::dofs::{CONSTRAINED, DofLayout, PressureLayout};
@@ -15,6 +14,7 @@ use mamma_mechanics::linsolve::SymmetricMatrix;
 use mamma_mechanics::{
     BoundaryCondition, Contribution, Gravity, Incompressibility, Problem, SolverSettings, State,
 };
+use mamma_scene::{Prepared, Preset, Scene};
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -187,11 +187,17 @@ pub fn pool(n: usize) -> rayon::ThreadPool {
         .expect("thread pool")
 }
 
-/// A demonstration scene (`mamma_cli::demo::demo_scene`: `ml`, `cc`, `prone`, `supine`) of the
+/// A demonstration scene (`mamma_scene::Preset::phantom`: `ml`, `cc`, `prone`, `supine`) of the
 /// default phantom at `level`, prepared (mesh and problem built), with the TOML text and the
 /// pseudo path that `Prepared::contributions` wants.
 pub fn demo_prepared(kind: &str, level: usize) -> (Prepared, String, PathBuf) {
-    let scene = mamma_cli::demo::demo_scene(kind, SEMI_AXES, level);
+    let preset = match kind {
+        "ml" => Preset::PhantomMl,
+        "cc" => Preset::PhantomCc,
+        "prone" => Preset::PhantomProne,
+        _ => Preset::PhantomSupine,
+    };
+    let scene = preset.phantom(SEMI_AXES, level);
     let text = toml::to_string(&scene).expect("scene to TOML");
     let path = PathBuf::from(format!("<built-in phantom-{kind}>"));
     let prepared = scene.prepare(&text, &path).expect("prepare the demo scene");

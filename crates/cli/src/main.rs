@@ -1,13 +1,17 @@
 //! `mamma`: the command-line interface of the mamma breast-biomechanics toolkit.
 //!
-//! A thin layer over [`mamma_cli`]: it parses the command line and prints results; every
-//! command is a library function.
+//! A thin layer over [`mamma_workflow`]: it parses the command line, draws progress bars,
+//! handles Ctrl-C and prints results; every command is a library function.
+
+mod progress;
 
 use clap::{Parser, Subcommand};
-use mamma_cli::demo::{DemoOptions, demo};
-use mamma_cli::run::{CliError, RunOptions, run_with_accuracy};
-use mamma_cli::tools::{self, LocateView, parse_vec3};
-use mamma_cli::trade::{TradeOptions, trade};
+use mamma_scene::accuracy::parse_length;
+use mamma_workflow::demo::{DemoOptions, demo};
+use mamma_workflow::imaging::ViewKind;
+use mamma_workflow::tools::{self, LocateView, MammogramSpec, parse_vec3};
+use mamma_workflow::{RunOptions, WorkflowError, run_scene};
+use progress::Bars;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -49,37 +53,8 @@ enum Command {
         /// Accuracy-targeted mode: solve increasing mesh levels until the estimated error of
         /// the tracked points and the skin is at most this (e.g. 0.1mm, 100um, 1e-4 = metres).
         /// Overrides the scene's `[accuracy] target`. See docs/trade.md.
-        #[arg(long, value_parser = mamma_cli::accuracy::parse_length)]
+        #[arg(long, value_parser = parse_length)]
         accuracy: Option<f64>,
-    },
-    /// Measure the speed/accuracy trade: solve a set of configurations of the block and the
-    /// phantom scenes (each as a child `mamma run`), write a markdown report and an SVG plot.
-    ///
-    /// The full study (mesh levels up to --max-level, default 3) takes about 30-40 minutes on
-    /// two cores; --quick runs a small subset in under a minute. With --cache DIR every run is
-    /// kept and reused while its generated scene is unchanged.
-    Trade {
-        /// The report (markdown); the plot goes next to it as .svg unless --plot is given.
-        #[arg(long, short, default_value = "docs/trade.md")]
-        out: PathBuf,
-        /// The plot (SVG).
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Keep and reuse the runs here (default: a temporary directory, removed afterwards).
-        #[arg(long)]
-        cache: Option<PathBuf>,
-        /// A small subset: a few block configurations and the phantom at level 1.
-        #[arg(long)]
-        quick: bool,
-        /// Finest Hermite phantom level (the reference solution).
-        #[arg(long, default_value_t = 3)]
-        max_level: usize,
-        /// Targets of the accuracy-mode demonstration [m] (comma separated; e.g. 1e-3,2e-4).
-        #[arg(long, value_delimiter = ',', default_values_t = [1e-3, 5e-4, 2e-4])]
-        targets: Vec<f64>,
-        /// Rerun every configuration even when the cache holds it.
-        #[arg(long)]
-        fresh: bool,
     },
     /// The demonstration on the built-in phantom: CC and ML compressions, mammograms with a
     /// tumour, localisation from the two views, forward tracking to prone and supine.
@@ -114,7 +89,7 @@ enum Command {
         state: PathBuf,
         /// View: ml (beam along x), cc (beam along z), or x, y, z.
         #[arg(long)]
-        view: String,
+        view: ViewKind,
         /// Tumour centre (material point) [m]: X,Y,Z.
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         tumour: Option<[f64; 3]>,
@@ -213,6 +188,7 @@ fn main() -> ExitCode {
 }
 
 fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
+    let bars = Bars { quiet: cli.quiet };
     match cli.command {
         Command::Run {
             scene,
@@ -220,17 +196,14 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             force,
             accuracy,
         } => {
-            let s = run_with_accuracy(
-                &scene,
-                &RunOptions {
-                    out: out.clone(),
-                    force,
-                    quiet: cli.quiet,
-                    threads: cli.threads,
-                    interrupt: Some(interrupt),
-                },
+            let opts = RunOptions {
+                out: out.clone(),
+                force,
+                threads: cli.threads,
+                interrupt: Some(interrupt),
                 accuracy,
-            )?;
+            };
+            let s = run_scene(&scene, &opts, &bars)?.summary;
             say!(
                 "{}: converged in {} load steps, {} Newton iterations, {:.2} s; {} dofs; V/V0 = {:.9}",
                 scene.display(),
@@ -252,7 +225,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 say!(
                     "  reaction on {} ({}): [{:.6}, {:.6}, {:.6}] N",
                     r.faces,
-                    r.kind,
+                    r.kind.name(),
                     r.force[0],
                     r.force[1],
                     r.force[2]
@@ -273,7 +246,6 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                     None => say!("  point {}: outside the body", p.name),
                 }
             }
-            // accuracy-targeted mode (mamma_cli::accuracy)
             if let Some(a) = &s.accuracy {
                 let est = a
                     .estimated_error
@@ -301,40 +273,6 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             }
             say!("results in {}", out.display());
         }
-        Command::Trade {
-            out,
-            plot,
-            cache,
-            quick,
-            max_level,
-            targets,
-            fresh,
-        } => {
-            let exe = std::env::current_exe()
-                .map_err(|e| CliError::Output(format!("cannot locate the mamma binary: {e}")))?;
-            let t = trade(&TradeOptions {
-                plot: plot.unwrap_or_else(|| out.with_extension("svg")),
-                out: out.clone(),
-                cache,
-                quick,
-                max_level,
-                targets,
-                fresh,
-                exe,
-                threads: cli.threads,
-                quiet: cli.quiet,
-                command: std::env::args().skip(1).collect::<Vec<_>>().join(" "),
-                interrupt: Some(interrupt),
-            })?;
-            say!(
-                "mamma trade: {} runs ({} from the cache) in {:.1} min; wrote {} and {}",
-                t.runs,
-                t.cached,
-                t.wall_time_s / 60.0,
-                out.display(),
-                t.plot.display()
-            );
-        }
         Command::Demo {
             out,
             force,
@@ -344,16 +282,16 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             level,
             pixel,
         } => {
-            let s = demo(&DemoOptions {
+            let opts = DemoOptions {
                 out: out.clone(),
                 force,
-                quiet: cli.quiet,
                 tumour,
                 tumour_size,
                 phantom,
                 level,
                 pixel,
-            })?;
+            };
+            let s = demo(&opts, &bars)?;
             let l = &s.localisation;
             say!(
                 "mamma demo: tumour at ({:.2}, {:.2}, {:.2}) mm located at ({:.2}, {:.2}, {:.2}) mm: localisation error {:.3} mm ({:.1} s)",
@@ -376,7 +314,13 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             pixel,
             out,
         } => {
-            tools::mammogram(&state, &view, tumour, tumour_size, pixel, &out)?;
+            let spec = MammogramSpec {
+                view,
+                tumour,
+                tumour_size,
+                pixel,
+            };
+            tools::mammogram(&state, &spec, &out)?;
             say!("wrote {}", out.display());
         }
         Command::Track { state, points } => {
@@ -388,7 +332,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             pixel,
             spacing,
         } => {
-            let parsed: Vec<(PathBuf, String, [f64; 4])> = views
+            let parsed: Vec<(PathBuf, ViewKind, [f64; 4])> = views
                 .iter()
                 .map(|v| parse_view(v))
                 .collect::<Result<_, _>>()?;
@@ -396,7 +340,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 .iter()
                 .map(|(s, v, r)| LocateView {
                     state: s,
-                    view: v,
+                    view: *v,
                     roi_mm: *r,
                 })
                 .collect();
@@ -411,11 +355,11 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
     Ok(())
 }
 
-fn parse_view(s: &str) -> Result<(PathBuf, String, [f64; 4]), CliError> {
-    let bad = || CliError::Input(format!("--view `{s}`: expected STATE:VIEW:U0,V0,U1,V1"));
+fn parse_view(s: &str) -> Result<(PathBuf, ViewKind, [f64; 4]), CliError> {
+    let bad = || CliError::View(s.to_string());
     let mut parts = s.rsplitn(3, ':');
     let roi = parts.next().ok_or_else(bad)?;
-    let view = parts.next().ok_or_else(bad)?;
+    let view: ViewKind = parts.next().ok_or_else(bad)?.parse()?;
     let state = parts.next().ok_or_else(bad)?;
     let r: Vec<f64> = roi
         .split(',')
@@ -425,9 +369,19 @@ fn parse_view(s: &str) -> Result<(PathBuf, String, [f64; 4]), CliError> {
     if r.len() != 4 || r.iter().any(|v| !v.is_finite()) {
         return Err(bad());
     }
-    Ok((
-        PathBuf::from(state),
-        view.to_string(),
-        [r[0], r[1], r[2], r[3]],
-    ))
+    Ok((PathBuf::from(state), view, [r[0], r[1], r[2], r[3]]))
+}
+
+/// Errors of the command line: the workflows' and the malformed options clap cannot check.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    /// A workflow failed.
+    #[error(transparent)]
+    Workflow(#[from] WorkflowError),
+    /// A `--view` of `locate` is not STATE:VIEW:U0,V0,U1,V1.
+    #[error("--view `{0}`: expected STATE:VIEW:U0,V0,U1,V1")]
+    View(String),
+    /// An unknown view name.
+    #[error(transparent)]
+    UnknownView(#[from] mamma_workflow::imaging::UnknownView),
 }

@@ -8,7 +8,7 @@
 mod common;
 
 use common::{Scratch, json, mamma, partials, s, vec3};
-use mamma_cli::tools::load_state;
+use mamma_workflow::tools::load_state;
 use nalgebra::Vector3;
 use std::fs;
 use std::path::Path;

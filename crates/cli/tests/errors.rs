@@ -4,7 +4,7 @@
 mod common;
 
 use common::{Scratch, example, mamma, partials, s};
-use mamma_cli::run::{CliError, RunOptions, run};
+use mamma_workflow::{RunOptions, Silent, WorkflowError, run_scene};
 use std::fs;
 
 /// A scene file problem: how to break block.toml, and what the message must name.
@@ -151,20 +151,11 @@ fn bad_scenes_name_the_file_the_line_and_the_field() {
         assert!(!out.exists(), "{}: nothing written", c.name);
 
         // the library: a scene error with the same line
-        let e = run(
-            &path,
-            &RunOptions {
-                out: out.clone(),
-                force: false,
-                quiet: true,
-                threads: 0,
-                interrupt: None,
-            },
-        )
-        .err()
-        .unwrap_or_else(|| panic!("{}: the library accepted the scene", c.name));
+        let e = run_scene(&path, &RunOptions::new(out.clone()), &Silent)
+            .err()
+            .unwrap_or_else(|| panic!("{}: the library accepted the scene", c.name));
         match e {
-            CliError::Scene(se) => {
+            WorkflowError::Scene(se) => {
                 assert_eq!(se.file, path, "{}", c.name);
                 assert_eq!(se.line, Some(c.line), "{}: {}", c.name, se.message);
             }

@@ -6,16 +6,7 @@ use common::mamma;
 
 #[test]
 fn help_of_every_command_states_the_units() {
-    for cmd in [
-        "",
-        "run",
-        "demo",
-        "mammogram",
-        "track",
-        "locate",
-        "compare",
-        "trade",
-    ] {
+    for cmd in ["", "run", "demo", "mammogram", "track", "locate", "compare"] {
         let mut args: Vec<&str> = if cmd.is_empty() { vec![] } else { vec![cmd] };
         args.push("--help");
         let r = mamma(&args);

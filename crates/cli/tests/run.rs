@@ -10,9 +10,9 @@
 mod common;
 
 use common::{Scratch, example, json, mamma, partials, s, vec3};
-use mamma_cli::run::{RunOptions, run};
-use mamma_cli::scene::Scene;
-use mamma_cli::vtu::sample_mesh;
+use mamma_io::vtu::sample_mesh;
+use mamma_scene::Scene;
+use mamma_workflow::{RunOptions, Silent, run_scene};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
 use std::fs;
@@ -49,18 +49,10 @@ fn sigma_xx_exact() -> f64 {
     2.0 * C1 * (LX * LX - i1 / 3.0) - pressure_exact()
 }
 
-fn quiet_run(out: &Path) -> mamma_cli::run::Summary {
-    run(
-        &example("block.toml"),
-        &RunOptions {
-            out: out.to_path_buf(),
-            force: false,
-            quiet: true,
-            threads: 0,
-            interrupt: None,
-        },
-    )
-    .expect("the block solves")
+fn quiet_run(out: &Path) -> mamma_workflow::Summary {
+    run_scene(&example("block.toml"), &RunOptions::new(out), &Silent)
+        .expect("the block solves")
+        .summary
 }
 
 #[test]
@@ -198,7 +190,7 @@ fn vtu_files_read_back_with_vtkio() {
     let tmp = Scratch::new("block-vtu");
     let out = tmp.join("block");
     let summary = quiet_run(&out);
-    assert_eq!(summary.status, "converged");
+    assert_eq!(summary.status, mamma_workflow::RunStatus::Converged);
 
     // the mesh and sampling the scene asks for
     let path = example("block.toml");

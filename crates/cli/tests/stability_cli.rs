@@ -156,7 +156,7 @@ fn a_failing_solve_writes_the_failed_summary_and_the_last_converged_state() {
     // state.json holds that state and loads
     let st = json(&out.join("state.json"));
     assert_eq!(st["state"]["load_factor"].as_f64(), Some(lambda));
-    let loaded = mamma_cli::tools::load_state(&out.join("state.json")).expect("state loads");
+    let loaded = mamma_workflow::tools::load_state(&out.join("state.json")).expect("state loads");
     assert_eq!(loaded.state.load_factor, lambda);
     assert!(
         loaded
@@ -267,7 +267,7 @@ fn ctrl_c_keeps_the_last_converged_state_and_says_where() {
         s["load_steps"]
     );
     assert!(lambda > 0.0 && lambda < 1.0, "{lambda}");
-    let loaded = mamma_cli::tools::load_state(&out.join("state.json")).expect("state loads");
+    let loaded = mamma_workflow::tools::load_state(&out.join("state.json")).expect("state loads");
     assert_eq!(loaded.state.load_factor, lambda);
     // no staging directory left behind
     let leftovers: Vec<_> = std::fs::read_dir(&d)

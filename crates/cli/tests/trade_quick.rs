@@ -1,9 +1,11 @@
-//! `mamma trade --quick`: the small subset of the trade study runs as child processes of the
-//! binary and writes the report's tables and the plot; a second run reads every configuration
-//! from the cache and keeps the hand-written notes of the report.
+//! `mamma-trade --quick` (the development tool in tools/trade, driven through its library): the
+//! small subset of the trade study runs as child processes of this crate's `mamma` binary and
+//! writes the report's tables and the plot; a second run reads every configuration from the
+//! cache and keeps the hand-written notes of the report. (The test lives here because only this
+//! crate's tests know where cargo built `mamma`.)
 
+use mamma_trade::{TradeOptions, TradeSummary, trade as run_trade};
 use std::path::PathBuf;
-use std::process::Command;
 
 fn scratch() -> PathBuf {
     let d = std::env::temp_dir().join(format!("mamma-trade-quick-{}", std::process::id()));
@@ -12,34 +14,36 @@ fn scratch() -> PathBuf {
     d
 }
 
-fn trade(dir: &std::path::Path) -> (String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_mamma"))
-        .args(["--quiet", "trade", "--quick", "--out"])
-        .arg(dir.join("report/trade.md"))
-        .arg("--cache")
-        .arg(dir.join("cache"))
-        .output()
-        .unwrap();
-    let out = String::from_utf8_lossy(&o.stdout).into_owned();
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(o.status.success(), "stdout:\n{out}\nstderr:\n{err}");
-    (out, err)
+const COMMAND: &str = "--quiet --quick";
+
+fn trade(dir: &std::path::Path) -> TradeSummary {
+    let out = dir.join("report/trade.md");
+    run_trade(&TradeOptions {
+        plot: out.with_extension("svg"),
+        out,
+        cache: Some(dir.join("cache")),
+        quick: true,
+        max_level: 3,
+        targets: vec![1e-3, 5e-4, 2e-4],
+        fresh: false,
+        exe: PathBuf::from(env!("CARGO_BIN_EXE_mamma")),
+        threads: 0,
+        quiet: true,
+        command: COMMAND.into(),
+        interrupt: None,
+    })
+    .unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
 fn quick_trade_writes_the_tables_and_the_plot() {
     let dir = scratch();
     let t0 = std::time::Instant::now();
-    let (out, _) = trade(&dir);
+    let t = trade(&dir);
     let first = t0.elapsed().as_secs_f64();
-    assert!(out.contains("(0 from the cache)"), "{out}");
-    let runs: usize = out
-        .split("mamma trade: ")
-        .nth(1)
-        .and_then(|r| r.split(' ').next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no run count in {out}"));
-    assert!(runs >= 10, "{out}");
+    assert_eq!(t.cached, 0, "{t:?}");
+    let runs = t.runs;
+    assert!(runs >= 10, "{t:?}");
     let md = std::fs::read_to_string(dir.join("report/trade.md")).unwrap();
     for heading in [
         "# Speed against accuracy",
@@ -48,7 +52,7 @@ fn quick_trade_writes_the_tables_and_the_plot() {
         "## phantom-cc",
         "## Pareto fronts",
         "## Plot",
-        "cargo run --release -p mamma-cli -- --quiet trade --quick",
+        "cargo run --release -p mamma-trade -- --quiet --quick",
         "**Machine:**",
         "**Load average**",
     ] {
@@ -92,11 +96,8 @@ fn quick_trade_writes_the_tables_and_the_plot() {
     // notes after the marker survive a regeneration, which reads every run from the cache
     let notes = "\nA hand-written note.\n";
     std::fs::write(dir.join("report/trade.md"), format!("{md}{notes}")).unwrap();
-    let (out, _) = trade(&dir);
-    assert!(
-        out.contains(&format!("{runs} runs ({runs} from the cache)")),
-        "{out}"
-    );
+    let t = trade(&dir);
+    assert_eq!((t.runs, t.cached), (runs, runs), "{t:?}");
     let md2 = std::fs::read_to_string(dir.join("report/trade.md")).unwrap();
     assert!(md2.ends_with(notes), "{md2}");
     let _ = std::fs::remove_dir_all(&dir);

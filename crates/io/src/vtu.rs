@@ -53,7 +53,7 @@
 //! `(time, file)`; ParaView opens it as a time series with the step times on its time axis.
 //!
 //! ```no_run
-//! use mamma_cli::vtu::{sample_mesh, write_pvd, write_vtu};
+//! use mamma_io::vtu::{sample_mesh, write_pvd, write_vtu};
 //! use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
 //!
 //! let mesh = PhantomSpec::level(PhantomPart::Quarter, 1).build(ElementKind::Hermite)?;
@@ -70,10 +70,9 @@ use mamma_hermite::Mesh;
 use nalgebra::Vector3;
 use std::collections::HashMap;
 use std::fmt;
-use std::fs::{self, File, OpenOptions};
+use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The VTK cell type of a linear hexahedron.
 pub const VTK_HEXAHEDRON: u8 = 12;
@@ -890,58 +889,18 @@ pub fn write_pvd<P: AsRef<Path>>(
     })
 }
 
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// Write a file atomically: a hidden temporary file in the destination's directory, `fsync`,
-/// rename over the destination, then (Unix) `fsync` the directory. The temporary file is removed
-/// on error.
+/// Write a file atomically through [`crate::atomic::write_with`], as a [`VtuError`].
 fn write_atomically(
     path: &Path,
     body: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
 ) -> Result<(), VtuError> {
-    let file_name = path.file_name().ok_or_else(|| VtuError::InvalidPath {
-        path: path.to_path_buf(),
-        reason: "names no file",
-    })?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let tmp = dir.join(format!(
-        ".{}.{}-{}.tmp",
-        file_name.to_string_lossy(),
-        std::process::id(),
-        TEMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let file = OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&tmp)
-        .map_err(|source| VtuError::Io {
-            path: tmp.clone(),
-            source,
-        })?;
-    let result = (|| {
-        let mut w = BufWriter::new(file);
-        body(&mut w)?;
-        let file = w.into_inner().map_err(io::IntoInnerError::into_error)?;
-        file.sync_all()?;
-        drop(file);
-        fs::rename(&tmp, path)
-    })();
-    if let Err(source) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(VtuError::Io {
-            path: path.to_path_buf(),
-            source,
-        });
-    }
-    #[cfg(unix)]
-    if let Ok(d) = File::open(dir) {
-        // Makes the rename durable; failure here does not undo a completed write.
-        let _ = d.sync_all();
-    }
-    Ok(())
+    crate::atomic::write_with(path, body).map_err(|e| match e {
+        crate::atomic::AtomicError::NoFileName { path } => VtuError::InvalidPath {
+            path,
+            reason: "names no file",
+        },
+        crate::atomic::AtomicError::Write { path, source } => VtuError::Io { path, source },
+    })
 }
 
 #[cfg(test)]

@@ -34,15 +34,17 @@
 //!
 //! The estimate is asymptotic: it is checked against a much finer solution in docs/trade.md.
 
-use crate::run::{
-    CliError, PointSummary, RunOptions, Staging, Summary, mirrors_of, peak_memory_bytes,
-    solve_prepared, summarise, write_result,
-};
-use crate::scene::{Prepared, Scene, SceneError, find_line};
+use crate::error::WorkflowError;
+use crate::progress::Progress;
+use crate::run::{Outcome, RunOptions, RunReport, finish, solve_prepared};
+use crate::summary::{PointSummary, RunStatus, Summary};
+use crate::track::mirrored;
+use mamma_hermite::faces::SKIN;
 use mamma_hermite::{BoundaryFace, Mesh, MeshSpec};
+use mamma_io::Staging;
+use mamma_scene::{AccuracySpec, Prepared, Scene, SceneError, find_line};
 use mamma_tracking::{Configuration, SkinSurface, SurfaceComparison};
 use nalgebra::Vector3;
-use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -59,107 +61,6 @@ pub const MIN_ORDER: f64 = 0.5;
 pub const SAMPLE_SUBDIVISIONS: usize = 4;
 /// Sub-quads per face edge of the triangulation that starts the closest-point searches.
 pub const SURFACE_SUBDIVISIONS: usize = 8;
-
-/// `[accuracy]` of a scene: the accuracy-targeted mode.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct AccuracySpec {
-    /// Target error \[m\] (tracked-point positions and skin RMS).
-    pub target: f64,
-    /// Highest level (phantom `level`, or `refine`) to try. Default 4 (level) or 3 (refine).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub max_level: Option<usize>,
-    /// Assumed convergence order `p` of the Richardson estimate. Default 1.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub order: Option<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct AccuracyTable {
-    target: f64,
-    #[serde(default)]
-    max_level: Option<usize>,
-    #[serde(default)]
-    order: Option<f64>,
-}
-
-impl<'de> Deserialize<'de> for AccuracySpec {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = AccuracySpec;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str(
-                    "a target error in metres (`accuracy = 1e-4`) or a table `[accuracy]` with \
-                     `target`, `max_level`, `order`",
-                )
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<AccuracySpec, E> {
-                Ok(AccuracySpec {
-                    target: v,
-                    max_level: None,
-                    order: None,
-                })
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<AccuracySpec, E> {
-                self.visit_f64(v as f64)
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<AccuracySpec, E> {
-                self.visit_f64(v as f64)
-            }
-            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<AccuracySpec, A::Error> {
-                let t = AccuracyTable::deserialize(de::value::MapAccessDeserializer::new(map))?;
-                Ok(AccuracySpec {
-                    target: t.target,
-                    max_level: t.max_level,
-                    order: t.order,
-                })
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
-/// Parse a length for `--accuracy`: metres (`1e-4`, `1e-4m`) or with a unit (`0.1mm`, `100um`,
-/// `0.01cm`).
-pub fn parse_length(s: &str) -> Result<f64, String> {
-    let t = s.trim();
-    let (num, scale) = [
-        ("mm", 1e-3),
-        ("um", 1e-6),
-        ("µm", 1e-6),
-        ("cm", 1e-2),
-        ("m", 1.0),
-    ]
-    .iter()
-    .find_map(|(u, k)| t.strip_suffix(u).map(|n| (n.trim(), *k)))
-    .unwrap_or((t, 1.0));
-    let v: f64 = num
-        .parse()
-        .map_err(|_| format!("`{s}`: expected a length such as 1e-4 (m), 0.1mm or 100um"))?;
-    let v = v * scale;
-    if !(v.is_finite() && v > 0.0) {
-        return Err(format!("`{s}`: the target must be finite and > 0"));
-    }
-    Ok(v)
-}
-
-/// The accuracy request of a run: the scene's `[accuracy]`, with its target replaced by the
-/// command line's when given.
-pub fn requested(scene: &Scene, cli_target: Option<f64>) -> Option<AccuracySpec> {
-    match (cli_target, &scene.accuracy) {
-        (Some(target), Some(s)) => Some(AccuracySpec {
-            target,
-            ..s.clone()
-        }),
-        (Some(target), None) => Some(AccuracySpec {
-            target,
-            max_level: None,
-            order: None,
-        }),
-        (None, s) => s.clone(),
-    }
-}
 
 /// Which mesh parameter the mode varies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -273,8 +174,8 @@ pub fn extrapolate(h: [f64; 3], q: [f64; 3]) -> (Option<f64>, f64, f64) {
 
 /// The face-set names the skin comparison uses: `skin`, or every face set of a mesh without one.
 pub fn comparison_faces(mesh: &Mesh) -> Vec<String> {
-    if mesh.face_sets().contains_key("skin") {
-        vec!["skin".to_string()]
+    if mesh.face_sets().contains_key(SKIN) {
+        vec![SKIN.to_string()]
     } else {
         mesh.face_sets().keys().cloned().collect()
     }
@@ -297,15 +198,12 @@ pub fn surface_distances(
     mesh: &Mesh,
     x: &[Vector3<f64>],
     points: &[Vector3<f64>],
-) -> Result<SurfaceComparison, CliError> {
-    let err = |e: mamma_tracking::TrackingError| CliError::Output(e.to_string());
+) -> Result<SurfaceComparison, WorkflowError> {
     let names = comparison_faces(mesh);
     let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let config = Configuration::new(mesh, x)
-        .and_then(|c| c.with_mirrors(mirrors_of(mesh)))
-        .map_err(err)?;
-    let skin = SkinSurface::new(config, &refs, SURFACE_SUBDIVISIONS).map_err(err)?;
-    skin.compare(points).map_err(err)
+    let config = mirrored(Configuration::new(mesh, x)?)?;
+    let skin = SkinSurface::new(config, &refs, SURFACE_SUBDIVISIONS)?;
+    Ok(skin.compare(points)?)
 }
 
 /// A named distance \[m\].
@@ -317,6 +215,26 @@ pub struct NamedDistance {
     pub distance: f64,
 }
 
+/// Where the order of an ingredient comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OrderSource {
+    /// The assumed order (`[accuracy] order`, default [`DEFAULT_ORDER`]).
+    Assumed,
+    /// The order observed from three levels (smaller than the assumed one).
+    Observed,
+}
+
+impl OrderSource {
+    /// The name written in summary.json (`assumed`, `observed`).
+    pub fn name(self) -> &'static str {
+        match self {
+            OrderSource::Assumed => "assumed",
+            OrderSource::Observed => "observed",
+        }
+    }
+}
+
 /// One ingredient of an estimate: a difference between two levels and what it gives.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ingredient {
@@ -326,8 +244,8 @@ pub struct Ingredient {
     pub observed_order: Option<f64>,
     /// Order used.
     pub order: f64,
-    /// "assumed" or "observed".
-    pub order_source: String,
+    /// Whether the order was assumed or observed.
+    pub order_source: OrderSource,
     /// `1 / (r^p - 1)`.
     pub factor: f64,
     /// Estimated error of the finer solution, `difference * factor` \[m\].
@@ -364,8 +282,8 @@ pub struct LevelRecord {
     pub elements: usize,
     /// Unknowns.
     pub dofs: usize,
-    /// "converged" or "failed".
-    pub status: String,
+    /// Whether the level's solve converged.
+    pub status: RunStatus,
     /// Load steps.
     pub load_steps: usize,
     /// Newton iterations.
@@ -426,16 +344,16 @@ fn ingredient(
         _ => None,
     };
     let (order, source) = match observed {
-        Some(Some(p)) if p < assumed => (p.max(MIN_ORDER), "observed"),
-        Some(None) => (MIN_ORDER, "observed"),
-        _ => (assumed, "assumed"),
+        Some(Some(p)) if p < assumed => (p.max(MIN_ORDER), OrderSource::Observed),
+        Some(None) => (MIN_ORDER, OrderSource::Observed),
+        _ => (assumed, OrderSource::Assumed),
     };
     let factor = richardson_factor(ratio, order);
     Ingredient {
         difference,
         observed_order: observed.flatten(),
         order,
-        order_source: source.into(),
+        order_source: source,
         factor,
         error: difference * factor,
     }
@@ -454,7 +372,7 @@ fn estimate(
     fine: &Fine<'_>,
     parameter: LevelParameter,
     assumed: f64,
-) -> Result<Estimate, CliError> {
+) -> Result<Estimate, WorkflowError> {
     let (hc, hf) = (parameter.size(coarse.level), parameter.size(fine.level));
     let ratio = hc / hf;
     let prev = coarse.estimate.as_ref();
@@ -512,7 +430,7 @@ fn record(summary: &Summary, level: usize, estimate: Option<Estimate>) -> LevelR
         level,
         elements: summary.elements,
         dofs: summary.dofs,
-        status: summary.status.clone(),
+        status: summary.status,
         load_steps: summary.load_steps,
         newton_iterations: summary.newton_iterations,
         wall_time_s: summary.wall_time_s,
@@ -528,21 +446,26 @@ const METHOD: &str = "Richardson: the finer of two consecutive levels has error 
     the smaller of the assumed and the observed order of each ingredient (at least 0.5); the \
     estimate is the largest ingredient error";
 
-/// `mamma run` in the accuracy-targeted mode (called by [`crate::run::run_with_accuracy`]).
-pub fn run_accuracy(
+/// The checked request: target, assumed order, the varied parameter, first and last level.
+struct Plan {
+    target: f64,
+    assumed: f64,
+    parameter: LevelParameter,
+    start: usize,
+    max_level: usize,
+}
+
+/// Check the `[accuracy]` request against the scene (errors name the field and its line).
+fn plan(
     scene_path: &Path,
     text: &str,
-    scene: Scene,
-    spec: AccuracySpec,
-    opts: &RunOptions,
-) -> Result<Summary, CliError> {
-    let t_all = Instant::now();
-    let at = |key: &str, message: String| {
-        CliError::Scene(SceneError {
-            file: scene_path.to_path_buf(),
-            line: find_line(text, key),
-            message,
-        })
+    scene: &Scene,
+    spec: &AccuracySpec,
+) -> Result<Plan, SceneError> {
+    let at = |key: &str, message: String| SceneError {
+        file: scene_path.to_path_buf(),
+        line: find_line(text, key),
+        message,
     };
     if !(spec.target.is_finite() && spec.target > 0.0) {
         return Err(at(
@@ -575,106 +498,127 @@ pub fn run_accuracy(
             ),
         ));
     }
+    Ok(Plan {
+        target: spec.target,
+        assumed,
+        parameter,
+        start,
+        max_level,
+    })
+}
+
+/// The scene at one level and its prepared problem (the first level reuses the scene as
+/// written, validated with its own lines).
+fn level_scene(
+    base: &Scene,
+    plan: &Plan,
+    level: usize,
+    scene_path: &Path,
+) -> Result<(Scene, String, Prepared), WorkflowError> {
+    let mut sc = base.clone();
+    sc.mesh = plan.parameter.apply(&base.mesh, level);
+    let sc_text = toml::to_string(&sc)?;
+    let prepared = sc.clone().prepare(&sc_text, scene_path)?;
+    Ok((sc, sc_text, prepared))
+}
+
+/// Say the level's estimate (or solve time) through `progress`.
+fn note_level(
+    progress: &dyn Progress,
+    plan: &Plan,
+    level: usize,
+    est: Option<&Estimate>,
+    wall: f64,
+) {
+    let name = plan.parameter.name();
+    progress.note(&match est {
+        Some(e) => format!(
+            "accuracy: {name} {level}: estimated error {:.4} mm (target {:.4} mm){}",
+            e.error * 1e3,
+            plan.target * 1e3,
+            if e.error <= plan.target { ": met" } else { "" }
+        ),
+        None => format!("accuracy: {name} {level} solved in {wall:.1} s"),
+    });
+}
+
+/// `mamma run` in the accuracy-targeted mode (called by [`crate::run::run_scene`]).
+pub fn run_accuracy(
+    scene_path: &Path,
+    text: &str,
+    scene: Scene,
+    spec: AccuracySpec,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunReport, WorkflowError> {
+    let t_all = Instant::now();
+    let plan = plan(scene_path, text, &scene, &spec)?;
     // validate the scene as written (errors with its lines) before anything is solved
-    let mut base = scene.clone();
+    let mut base = scene;
     base.accuracy = None;
-    let first = base.clone().prepare(text, scene_path)?;
+    base.clone().prepare(text, scene_path)?;
     let staging = Staging::new(&opts.out, opts.force)?;
     let mut levels: Vec<LevelRecord> = Vec::new();
     let mut previous: Option<Solved> = None;
-    let mut first = Some(first);
-    for level in start..=max_level {
-        let mut sc = base.clone();
-        sc.mesh = parameter.apply(&base.mesh, level);
-        let sc_text = toml::to_string(&sc).map_err(|e| CliError::Output(e.to_string()))?;
-        let prepared = match first.take() {
-            Some(p) => p,
-            None => sc.clone().prepare(&sc_text, scene_path)?,
-        };
+    for level in plan.start..=plan.max_level {
+        let (sc, sc_text, prepared) = level_scene(&base, &plan, level, scene_path)?;
         let contributions = prepared.contributions(&sc_text, scene_path)?;
-        let t0 = Instant::now();
-        let (mut solver, result) = solve_prepared(
+        let label = format!("{} {level}", plan.parameter.name());
+        let mut outcome = solve_prepared(
             &prepared,
             contributions,
-            opts.quiet,
-            &format!("{} {level}", parameter.name()),
+            scene_path,
+            &label,
+            progress,
             opts.interrupt.clone(),
         )?;
-        let wall = t0.elapsed().as_secs_f64();
-        let (state, report, failure) = match result {
-            Ok(sol) => (sol.state, sol.report, None),
-            Err(f) => (f.last_converged, f.report, Some(f.error.to_string())),
-        };
-        let mut summary = summarise(&prepared, &mut solver, &state, scene_path)?;
-        crate::run::add_solve_report(&mut summary, &report, wall);
-        if let Some(e) = &failure {
-            summary.status = "failed".into();
-            summary.error = Some(format!("{} {level}: {e}", parameter.name()));
+        if let Some(e) = &outcome.failure {
+            outcome.summary.error = Some(format!("{label}: {e}"));
         }
-        let x = state.geometry(&prepared.problem);
-        let est = match (&previous, &failure) {
+        let x = outcome.state.geometry(&prepared.problem);
+        let est = match (&previous, &outcome.failure) {
             (Some(p), None) => {
                 let fine = Fine {
                     level,
                     mesh: &prepared.problem.mesh,
                     x: &x,
-                    points: &summary.points,
+                    points: &outcome.summary.points,
                 };
-                Some(estimate(p, &fine, parameter, assumed)?)
+                Some(estimate(p, &fine, plan.parameter, plan.assumed)?)
             }
             _ => None,
         };
-        levels.push(record(&summary, level, est.clone()));
-        let met = est.as_ref().is_some_and(|e| e.error <= spec.target);
-        if !opts.quiet {
-            match &est {
-                Some(e) => eprintln!(
-                    "accuracy: {} {level}: estimated error {:.4} mm (target {:.4} mm){}",
-                    parameter.name(),
-                    e.error * 1e3,
-                    spec.target * 1e3,
-                    if met { ": met" } else { "" }
-                ),
-                None => eprintln!(
-                    "accuracy: {} {level} solved in {wall:.1} s",
-                    parameter.name()
-                ),
-            }
-        }
-        if met || level == max_level || failure.is_some() {
-            summary.accuracy = Some(AccuracyReport {
-                target: spec.target,
+        levels.push(record(&outcome.summary, level, est.clone()));
+        note_level(
+            progress,
+            &plan,
+            level,
+            est.as_ref(),
+            outcome.summary.wall_time_s,
+        );
+        let met = est.as_ref().is_some_and(|e| e.error <= plan.target);
+        if met || level == plan.max_level || outcome.failure.is_some() {
+            outcome.summary.accuracy = Some(AccuracyReport {
+                target: plan.target,
                 met,
-                parameter,
+                parameter: plan.parameter,
                 chosen_level: level,
                 estimated_error: est.as_ref().map(|e| e.error),
-                assumed_order: assumed,
-                max_level,
+                assumed_order: plan.assumed,
+                max_level: plan.max_level,
                 levels,
                 total_wall_time_s: t_all.elapsed().as_secs_f64(),
                 method: METHOD.into(),
             });
-            summary.peak_memory_bytes = peak_memory_bytes();
-            write_result(
-                &staging.dir,
+            return finish(
+                staging,
                 &prepared,
                 &sc,
-                &state,
-                solver.contributions(),
-                &summary,
-            )?;
-            let out = staging.commit()?;
-            if let Some(e) = failure {
-                return Err(CliError::Solve(format!(
-                    "{} {level}: {e}; the last converged state (load factor {:.4}) is in {}",
-                    parameter.name(),
-                    state.load_factor,
-                    out.display()
-                )));
-            }
-            return Ok(summary);
+                outcome,
+                Some((plan.parameter, level)),
+            );
         }
-        drop(solver);
+        let Outcome { summary, .. } = outcome;
         previous = Some(Solved {
             level,
             prepared,
@@ -689,17 +633,6 @@ pub fn run_accuracy(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn lengths_parse_with_units() {
-        assert_eq!(parse_length("1e-4").unwrap(), 1e-4);
-        assert!((parse_length("0.1mm").unwrap() - 1e-4).abs() < 1e-18);
-        assert!((parse_length("100um").unwrap() - 1e-4).abs() < 1e-18);
-        assert_eq!(parse_length("0.002 m").unwrap(), 0.002);
-        assert!(parse_length("-1mm").is_err());
-        assert!(parse_length("abc").is_err());
-        assert!(parse_length("0").is_err());
-    }
 
     #[test]
     fn the_observed_order_of_a_power_law_is_recovered() {
@@ -718,53 +651,22 @@ mod tests {
     }
 
     #[test]
-    fn the_scene_accepts_both_forms() {
-        let base = std::fs::read_to_string(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/block.toml"),
-        )
-        .unwrap();
-        let p = Path::new("block.toml");
-        let short = format!("accuracy = 2e-4\n{base}");
-        let s = Scene::from_str_at(&short, p).unwrap();
-        assert_eq!(s.accuracy.as_ref().unwrap().target, 2e-4);
-        let table = format!("{base}\n[accuracy]\ntarget = 1e-4\nmax_level = 2\norder = 3.0\n");
-        let s = Scene::from_str_at(&table, p).unwrap();
-        let a = s.accuracy.clone().unwrap();
-        assert_eq!((a.target, a.max_level, a.order), (1e-4, Some(2), Some(3.0)));
-        // round trip through TOML (state.json keeps the scene)
-        let again = Scene::from_str_at(&toml::to_string(&s).unwrap(), p).unwrap();
-        assert_eq!(again, s);
-        // the command line replaces the target only
-        assert_eq!(requested(&s, Some(5e-3)).unwrap().max_level, Some(2));
-        let bad = format!("{base}\n[accuracy]\ntarget = 1e-4\ntarg = 2\n");
-        let e = Scene::from_str_at(&bad, p).unwrap_err();
-        assert!(e.message.contains("targ"), "{e}");
-    }
-
-    #[test]
     fn the_block_stops_at_the_first_refinement() {
         // homogeneous exact solution: both levels are exact, the estimate is round-off
         let dir = std::env::temp_dir().join(format!("mamma-accuracy-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        let base = std::fs::read_to_string(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/block.toml"),
-        )
-        .unwrap();
+        let base = mamma_scene::Preset::Block.text();
         let scene = dir.join("block.toml");
         std::fs::write(
             &scene,
             format!("{base}\n[output]\nvtu = false\n\n[accuracy]\ntarget = 1e-6\n"),
         )
         .unwrap();
-        let opts = RunOptions {
-            out: dir.join("out"),
-            force: false,
-            quiet: true,
-            threads: 0,
-            interrupt: None,
-        };
-        let s = crate::run::run(&scene, &opts).unwrap();
+        let opts = RunOptions::new(dir.join("out"));
+        let s = crate::run::run_scene(&scene, &opts, &crate::Silent)
+            .unwrap()
+            .summary;
         let a = s.accuracy.unwrap();
         assert!(a.met, "{a:?}");
         assert_eq!(a.parameter, LevelParameter::Refine);

@@ -1,11 +1,11 @@
 //! The VTU/PVD writers, checked by reading the files back with an independent reader (`vtkio`),
 //! and with meshio when `python3 -c "import meshio"` works (skipped otherwise).
 
-use mamma_cli::vtu::{
+use mamma_hermite::{BoxSpec, ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
+use mamma_io::vtu::{
     PointSharing, SampledMesh, VTK_HEX_FROM_LOCAL, VtuEncoding, VtuError, sample_mesh,
     sample_mesh_with, write_pvd, write_vtu, write_vtu_with,
 };
-use mamma_hermite::{BoxSpec, ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::{HashMap, HashSet};
 use std::fs;

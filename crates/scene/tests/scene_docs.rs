@@ -3,19 +3,21 @@
 //! contact, solver); every field and variant name of the scene-file types appears in the page;
 //! the example scenes set up too and are described there.
 
-mod common;
-
-use common::root;
-use mamma_cli::scene::{OutputSpec, Scene, TrackedPoint};
 use mamma_contact::{ContactSettings, PlateSpec};
 use mamma_hermite::MeshSpec;
 use mamma_material::MaterialSpec;
 use mamma_mechanics::{
     BoundaryCondition, Gravity, Incompressibility, Solver, SolverSettings, Traction,
 };
+use mamma_scene::{OutputSpec, Scene, TrackedPoint};
 use serde::de::DeserializeOwned;
 use std::fs;
 use std::path::{Path, PathBuf};
+
+/// The workspace root (docs/, examples/).
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
 
 fn docs() -> String {
     fs::read_to_string(root().join("docs/scenes.md")).expect("docs/scenes.md")

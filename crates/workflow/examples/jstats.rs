@@ -1,8 +1,8 @@
 //! J statistics of a saved state at Gauss points and element corners:
-//! `cargo run --release -p mamma-cli --example jstats -- demo-out/cc-state.json`
+//! `cargo run --release -p mamma-workflow --example jstats -- demo-out/cc-state.json`
 fn main() {
     let path = std::env::args().nth(1).expect("state.json");
-    let l = mamma_cli::tools::load_state(std::path::Path::new(&path)).unwrap();
+    let l = mamma_workflow::tools::load_state(std::path::Path::new(&path)).unwrap();
     let p = &l.prepared.problem;
     let q = p.quadrature();
     let mut gp = Vec::new();

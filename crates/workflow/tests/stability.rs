@@ -12,12 +12,11 @@
 //!
 //! (`STABILITY_TABLE=path` also writes the table to a file.)
 
-use mamma_cli::demo::demo_scene;
-use mamma_cli::scene::Scene;
 use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
 use mamma_hermite::{BoxSpec, ElementKind};
 use mamma_material::{MaterialSpec, NeoHookean, VolumetricForm};
 use mamma_mechanics::*;
+use mamma_scene::{Preset, Scene};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -404,6 +403,18 @@ fn solve_scene(group: &str, case: &str, scene: &Scene) -> Outcome {
         .contributions(&text, &path)
         .unwrap_or_else(|e| panic!("{case}: {e}"));
     solve(group, case, &prepared.problem, contributions)
+}
+
+/// The demo's scene of a phantom state (`cc`, `ml`, `prone`, `supine`) at semi-axes `phantom`
+/// and mesh `level`.
+fn demo_scene(kind: &str, phantom: [f64; 3], level: usize) -> Scene {
+    let preset = match kind {
+        "cc" => Preset::PhantomCc,
+        "ml" => Preset::PhantomMl,
+        "prone" => Preset::PhantomProne,
+        _ => Preset::PhantomSupine,
+    };
+    preset.phantom(phantom, level)
 }
 
 /// The quarter phantom (level 1) compressed by the demo's ML or CC plate to `strain` of the

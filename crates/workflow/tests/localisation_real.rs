@@ -1,9 +1,11 @@
 //! Tracking on real solved states (issue: mamma-tracking): the round trip X -> x -> X on the
 //! compressed phantom, and tumour localisation from the simulated CC and ML mammograms for several
 //! sites at least 8 mm inside the skin, including mirrored quadrants.
-use mamma_cli::demo::{locate_tumour, solve_demo_scene};
-use mamma_cli::run::mirrors_of;
+use mamma_scene::Preset;
 use mamma_tracking::{Configuration, InverseMap, map_point};
+use mamma_workflow::Silent;
+use mamma_workflow::demo::{locate_tumour, solve_state};
+use mamma_workflow::track::mirrors_of;
 use nalgebra::Vector3;
 
 const PHANTOM: [f64; 3] = [0.040, 0.120, 0.080];
@@ -29,8 +31,9 @@ fn depth_below_skin(p: &Vector3<f64>) -> f64 {
 
 #[test]
 fn round_trip_on_the_compressed_phantom_and_localisation_at_several_sites() {
-    let (cc, cc_state) = solve_demo_scene("cc", PHANTOM, 1, true).unwrap();
-    let (ml, ml_state) = solve_demo_scene("ml", PHANTOM, 1, true).unwrap();
+    let cc_solved = solve_state(Preset::PhantomCc, PHANTOM, 1, &Silent).unwrap();
+    let ml_solved = solve_state(Preset::PhantomMl, PHANTOM, 1, &Silent).unwrap();
+    let (cc, cc_state) = (&cc_solved.prepared, &cc_solved.state);
 
     // round trip X -> x -> X on the CC state, random material points and points on element
     // faces, edges and nodes, in every mirror copy
@@ -93,7 +96,7 @@ fn round_trip_on_the_compressed_phantom_and_localisation_at_several_sites() {
         [0.0, 0.100, 0.0],
         [-0.020, 0.025, -0.045],
     ];
-    let views = [("cc", &cc, &cc_state), ("ml", &ml, &ml_state)];
+    let views = [&cc_solved, &ml_solved];
     let mut worst: f64 = 0.0;
     for site in sites {
         let p = Vector3::from(site);

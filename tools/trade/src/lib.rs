@@ -1,10 +1,12 @@
-//! `mamma trade`: the measured trade between speed and accuracy.
+//! `mamma-trade`: the measured trade between speed and accuracy, a development tool that writes
+//! `docs/trade.md` (run it with `cargo run --release -p mamma-trade -- --help`).
 //!
 //! A set of configurations of the analytic block and of the phantom ML and CC compressions is
 //! generated (mesh level, element, quadrature, tangent, Newton tolerance, load steps,
 //! incompressibility treatment, symmetry reduction, and the accuracy-targeted mode). Each one is
 //! written as a scene file and solved by a separate child process of the `mamma` binary itself
-//! (`mamma --quiet run SCENE --out DIR --force`), so that wall time and peak memory (`VmHWM`,
+//! (`mamma --quiet run SCENE --out DIR --force`; the binary is `--mamma`, by default the `mamma`
+//! next to this tool's own executable), so that wall time and peak memory (`VmHWM`,
 //! written by `run` into summary.json) belong to that configuration alone. The parent reads the
 //! children's summary.json and state.json and measures the errors:
 //!
@@ -19,17 +21,17 @@
 //! and reused while the generated scene text is unchanged; the cache knows nothing of the
 //! binary, so after a solver change use `--fresh` or a new directory.
 
-use crate::accuracy::{
-    AccuracyReport, AccuracySpec, SAMPLE_SUBDIVISIONS, extrapolate, observed_order,
-    richardson_factor, surface_distances, surface_samples,
-};
-use crate::demo::demo_scene;
-use crate::run::{CliError, Summary};
-use crate::scene::Scene;
-use crate::tools::load_state;
 use mamma_contact::PlateSpec;
 use mamma_hermite::{ElementKind, MeshSpec, PhantomPart};
+use mamma_io::AtomicError;
 use mamma_mechanics::{BoundaryCondition, Incompressibility, TangentKind};
+use mamma_scene::{AccuracySpec, Preset, Scene};
+use mamma_workflow::accuracy::{
+    AccuracyReport, SAMPLE_SUBDIVISIONS, extrapolate, observed_order, richardson_factor,
+    surface_distances, surface_samples,
+};
+use mamma_workflow::tools::load_state;
+use mamma_workflow::{RunStatus, Summary, WorkflowError};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -40,7 +42,53 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Options of `mamma trade`.
+/// Errors of the trade study.
+#[derive(Debug, thiserror::Error)]
+pub enum TradeError {
+    /// Reading a run's state or measuring it failed.
+    #[error(transparent)]
+    Workflow(#[from] WorkflowError),
+    /// The report or the plot could not be written.
+    #[error(transparent)]
+    Write(#[from] AtomicError),
+    /// A configuration's scene cannot be written as TOML.
+    #[error(transparent)]
+    SceneToml(#[from] toml::ser::Error),
+    /// A run directory could not be written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The directory or file.
+        path: PathBuf,
+        /// The error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The `mamma` binary could not be started.
+    #[error("cannot run {} for {id}: {source}", exe.display())]
+    Spawn {
+        /// The binary.
+        exe: PathBuf,
+        /// The configuration.
+        id: String,
+        /// The error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A configuration the report needs wrote no summary.
+    #[error("{id}: no summary")]
+    NoSummary {
+        /// The configuration.
+        id: String,
+    },
+    /// An option is out of range.
+    #[error("{0}")]
+    InvalidOption(&'static str),
+    /// Interrupted between runs.
+    #[error("interrupted; the finished runs are in the cache")]
+    Interrupted,
+}
+
+/// Options of `mamma-trade`.
 #[derive(Clone, Debug)]
 pub struct TradeOptions {
     /// The markdown report.
@@ -69,7 +117,7 @@ pub struct TradeOptions {
     pub interrupt: Option<Arc<AtomicBool>>,
 }
 
-/// What `mamma trade` did.
+/// What `mamma-trade` did.
 #[derive(Clone, Debug)]
 pub struct TradeSummary {
     /// Configurations.
@@ -129,57 +177,6 @@ struct Config {
     level: Option<usize>,
 }
 
-/// The block scene (the benchmark definition, ../shared/benchmark-scenes.md).
-const BLOCK: &str = r#"
-name = "block"
-description = "Analytic block compressed 37.5 % by a frictionless plate"
-
-[mesh]
-generator = "box"
-size = [0.080, 0.120, 0.160]
-elements = [1, 1, 1]
-element = "hermite"
-
-[material]
-law = "neo-hookean"
-c1 = 426.0
-
-[incompressibility]
-mode = "mixed"
-
-[[boundary]]
-type = "symmetry"
-faces = "x_min"
-
-[[boundary]]
-type = "symmetry"
-faces = "y_min"
-
-[[boundary]]
-type = "symmetry"
-faces = "z_min"
-
-[[plates]]
-name = "plate"
-normal = [-1.0, 0.0, 0.0]
-point = [0.080, 0.060, 0.080]
-to = [0.050, 0.060, 0.080]
-
-[contact]
-surfaces = ["x_max"]
-tolerance = 1e-8
-
-[solver]
-tolerance = 1e-10
-
-[[points]]
-name = "corner"
-material = [0.080, 0.120, 0.160]
-
-[output]
-vtu = false
-"#;
-
 /// Block exact solution: stretch along x.
 const LAMBDA: f64 = 0.625;
 const C1: f64 = 426.0;
@@ -195,13 +192,17 @@ fn block_exact_f() -> Matrix3<f64> {
 }
 
 fn block_scene() -> Scene {
-    // the constant is part of this file; a parse failure is a programming error caught by the
-    // quick test
-    Scene::from_str_at(BLOCK, Path::new("<trade block>")).unwrap_or_else(|e| panic!("{e}"))
+    let mut s = Preset::Block.scene();
+    s.output.vtu = false;
+    s
 }
 
 fn phantom(case: Case, level: usize, element: ElementKind) -> Scene {
-    let mut s = demo_scene(case.short(), [0.040, 0.120, 0.080], level);
+    let preset = match case {
+        Case::Ml => Preset::PhantomMl,
+        _ => Preset::PhantomCc,
+    };
+    let mut s = preset.phantom(mamma_workflow::demo::PHANTOM_SEMI_AXES, level);
     if let MeshSpec::Phantom { element: el, .. } = &mut s.mesh {
         *el = element;
     }
@@ -620,18 +621,21 @@ impl Record {
     fn converged(&self) -> bool {
         self.summary
             .as_ref()
-            .is_some_and(|s| s.status == "converged")
+            .is_some_and(|s| s.status == RunStatus::Converged)
     }
     fn state(&self) -> PathBuf {
         self.dir.join("out/state.json")
     }
 }
 
-fn run_config(cfg: &Config, root: &Path, opts: &TradeOptions) -> Result<Record, CliError> {
+fn run_config(cfg: &Config, root: &Path, opts: &TradeOptions) -> Result<Record, TradeError> {
     let dir = root.join(&cfg.id);
-    let text = toml::to_string(&cfg.scene).map_err(|e| CliError::Output(e.to_string()))?;
+    let text = toml::to_string(&cfg.scene)?;
     let scene_file = dir.join("scene.toml");
-    let io = |e: std::io::Error| CliError::Output(format!("{}: {e}", dir.display()));
+    let io = |source: std::io::Error| TradeError::Io {
+        path: dir.clone(),
+        source,
+    };
     let read_summary = || -> Option<Summary> {
         let t = std::fs::read_to_string(dir.join("out/summary.json")).ok()?;
         serde_json::from_str(&t).ok()
@@ -666,12 +670,10 @@ fn run_config(cfg: &Config, root: &Path, opts: &TradeOptions) -> Result<Record, 
         .arg("--force")
         .stdin(Stdio::null());
     let t0 = Instant::now();
-    let output = cmd.output().map_err(|e| {
-        CliError::Output(format!(
-            "cannot run {} for {}: {e}",
-            opts.exe.display(),
-            cfg.id
-        ))
+    let output = cmd.output().map_err(|source| TradeError::Spawn {
+        exe: opts.exe.clone(),
+        id: cfg.id.clone(),
+        source,
     })?;
     let wall = t0.elapsed().as_secs_f64();
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -747,14 +749,13 @@ struct Reference {
     samples: Vec<Vector3<f64>>,
 }
 
-fn reference(rec: &Record) -> Result<Reference, CliError> {
+fn reference(rec: &Record) -> Result<Reference, TradeError> {
     let l = load_state(&rec.state())?;
     let x = l.state.geometry(&l.prepared.problem);
     let samples = surface_samples(&l.prepared.problem.mesh, &x, SAMPLE_SUBDIVISIONS);
-    let summary = rec
-        .summary
-        .clone()
-        .ok_or_else(|| CliError::Output(format!("{}: no summary", rec.cfg.id)))?;
+    let summary = rec.summary.clone().ok_or_else(|| TradeError::NoSummary {
+        id: rec.cfg.id.clone(),
+    })?;
     Ok(Reference {
         force: quarter_force(&rec.cfg, &summary),
         summary,
@@ -762,11 +763,10 @@ fn reference(rec: &Record) -> Result<Reference, CliError> {
     })
 }
 
-fn phantom_error(rec: &Record, r: &Reference) -> Result<PhantomError, CliError> {
-    let s = rec
-        .summary
-        .as_ref()
-        .ok_or_else(|| CliError::Output(format!("{}: no summary", rec.cfg.id)))?;
+fn phantom_error(rec: &Record, r: &Reference) -> Result<PhantomError, TradeError> {
+    let s = rec.summary.as_ref().ok_or_else(|| TradeError::NoSummary {
+        id: rec.cfg.id.clone(),
+    })?;
     let l = load_state(&rec.state())?;
     let x = l.state.geometry(&l.prepared.problem);
     let c = surface_distances(&l.prepared.problem.mesh, &x, &r.samples)?;
@@ -786,11 +786,10 @@ fn phantom_error(rec: &Record, r: &Reference) -> Result<PhantomError, CliError> 
     })
 }
 
-fn block_error(rec: &Record) -> Result<BlockError, CliError> {
-    let s = rec
-        .summary
-        .as_ref()
-        .ok_or_else(|| CliError::Output(format!("{}: no summary", rec.cfg.id)))?;
+fn block_error(rec: &Record) -> Result<BlockError, TradeError> {
+    let s = rec.summary.as_ref().ok_or_else(|| TradeError::NoSummary {
+        id: rec.cfg.id.clone(),
+    })?;
     let l = load_state(&rec.state())?;
     let problem = &l.prepared.problem;
     let fex = block_exact_f();
@@ -802,7 +801,7 @@ fn block_error(rec: &Record) -> Result<BlockError, CliError> {
                     let pv = l
                         .state
                         .evaluate(problem, e, [a, b, c])
-                        .map_err(|e| CliError::Output(e.to_string()))?;
+                        .map_err(WorkflowError::from)?;
                     f_max = f_max.max((pv.f - fex).abs().max());
                 }
             }
@@ -916,7 +915,7 @@ fn mib(s: &Summary) -> String {
 
 fn status(r: &Record) -> String {
     match &r.summary {
-        Some(s) if s.status == "converged" => String::new(),
+        Some(s) if s.status == RunStatus::Converged => String::new(),
         Some(s) => format!(
             " **failed** at load {:.2}: {}",
             s.load_factor,
@@ -1237,7 +1236,7 @@ fn svg_plot(phantom: &[PlotPoint], block: &[PlotPoint], targets: &[f64]) -> Stri
     );
     let _ = writeln!(
         svg,
-        r##"<text x="70" y="510" font-size="10" fill="#555">Generated by mamma trade (docs/trade.md). Time and error axes logarithmic.</text>"##
+        r##"<text x="70" y="510" font-size="10" fill="#555">Generated by mamma-trade (docs/trade.md). Time and error axes logarithmic.</text>"##
     );
     svg.push_str("</svg>\n");
     svg
@@ -1246,8 +1245,17 @@ fn svg_plot(phantom: &[PlotPoint], block: &[PlotPoint], targets: &[f64]) -> Stri
 // ---------------------------------------------------------------- the study
 
 /// The line after which a hand-written part of an existing report is kept on regeneration.
+/// (The marker keeps the wording of the `mamma trade` command it came from, so that the notes of
+/// an existing docs/trade.md are found.)
 pub const NOTES_MARKER: &str =
     "<!-- notes: everything below this line is kept by `mamma trade` -->";
+
+fn create_dir(path: &Path) -> Result<(), TradeError> {
+    std::fs::create_dir_all(path).map_err(|source| TradeError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
 
 fn interrupted(opts: &TradeOptions) -> bool {
     opts.interrupt
@@ -1256,14 +1264,16 @@ fn interrupted(opts: &TradeOptions) -> bool {
 }
 
 /// Run the trade study and write the report and the plot.
-pub fn trade(opts: &TradeOptions) -> Result<TradeSummary, CliError> {
+pub fn trade(opts: &TradeOptions) -> Result<TradeSummary, TradeError> {
     let t0 = Instant::now();
     let load_start = load_average();
     if opts.max_level == 0 {
-        return Err(CliError::Input("--max-level must be at least 1".into()));
+        return Err(TradeError::InvalidOption("--max-level must be at least 1"));
     }
     if opts.targets.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
-        return Err(CliError::Input("--targets must be finite and > 0".into()));
+        return Err(TradeError::InvalidOption(
+            "--targets must be finite and > 0",
+        ));
     }
     let (root, temporary) = match &opts.cache {
         Some(d) => (d.clone(), false),
@@ -1272,8 +1282,7 @@ pub fn trade(opts: &TradeOptions) -> Result<TradeSummary, CliError> {
             true,
         ),
     };
-    std::fs::create_dir_all(&root)
-        .map_err(|e| CliError::Output(format!("cannot create {}: {e}", root.display())))?;
+    create_dir(&root)?;
     let configs = configurations(opts.quick, opts.max_level, &opts.targets);
     // the references first: a long study then fails early if they cannot be solved
     let mut order: Vec<usize> = (0..configs.len()).collect();
@@ -1281,9 +1290,7 @@ pub fn trade(opts: &TradeOptions) -> Result<TradeSummary, CliError> {
     let mut records: Vec<Option<Record>> = (0..configs.len()).map(|_| None).collect();
     for (n, &i) in order.iter().enumerate() {
         if interrupted(opts) {
-            return Err(CliError::Output(
-                "interrupted; the finished runs are in the cache".into(),
-            ));
+            return Err(TradeError::Interrupted);
         }
         let c = &configs[i];
         let r = run_config(c, &root, opts)?;
@@ -1315,7 +1322,7 @@ fn write_report(
     load_start: &str,
     load_end: &str,
     t0: Instant,
-) -> Result<TradeSummary, CliError> {
+) -> Result<TradeSummary, TradeError> {
     let by_id: BTreeMap<&str, &Record> = records.iter().map(|r| (r.cfg.id.as_str(), r)).collect();
     let mut md = String::new();
     let cached = records.iter().filter(|r| r.cached).count();
@@ -1323,9 +1330,9 @@ fn write_report(
     let _ = writeln!(md, "# Speed against accuracy: the measured trade\n");
     let _ = writeln!(
         md,
-        "Generated by `mamma trade` (`crates/cli/src/trade.rs`): the tables and `{}` are \
-         written by the command; only the part after the notes marker at the end is hand-written. \
-         Regenerate with\n\n```sh\ncargo run --release -p mamma-cli -- {}\n```\n",
+        "Generated by `mamma-trade` (`tools/trade`): the tables and `{}` are \
+         written by the tool; only the part after the notes marker at the end is hand-written. \
+         Regenerate with\n\n```sh\ncargo build --release -p mamma-cli && cargo run --release -p mamma-trade -- {}\n```\n",
         opts.plot
             .file_name()
             .map_or("the plot".into(), |f| f.to_string_lossy().into_owned()),
@@ -1547,7 +1554,7 @@ fn write_report(
             let (s1, s2) = (steps[steps.len() - 2], steps[steps.len() - 1]);
             let est = |d01: f64, d12: f64| {
                 let p = observed_order(h, d01, d12);
-                let used = p.unwrap_or(crate::accuracy::MIN_ORDER);
+                let used = p.unwrap_or(mamma_workflow::accuracy::MIN_ORDER);
                 (p, d12 * richardson_factor(h[1] / h[2], used))
             };
             let (pn, en) = est(s1.0, s2.0);
@@ -1892,16 +1899,18 @@ fn write_report(
              wall* is the whole child process, all levels included, against the fixed finest \
              setting (the reference run alone).\n",
             opts.max_level,
-            crate::accuracy::DEFAULT_ORDER
+            mamma_workflow::accuracy::DEFAULT_ORDER
         );
         md.push_str(&accuracy_md);
     }
     let plot = svg_plot(&phantom_plot, &block_plot, &[1e-3, 1e-4, 1e-5]);
     if let Some(dir) = opts.plot.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Output(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|source| TradeError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
     }
-    crate::run::write_atomic(&opts.plot, plot.as_bytes())?;
+    mamma_io::write_atomic(&opts.plot, plot.as_bytes())?;
     let rel_plot = relative(&opts.plot, &opts.out);
     let _ = writeln!(
         md,
@@ -1922,10 +1931,12 @@ fn write_report(
         .unwrap_or_else(|| format!("{NOTES_MARKER}\n"));
     md.push_str(&notes);
     if let Some(dir) = opts.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Output(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir).map_err(|source| TradeError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
     }
-    crate::run::write_atomic(&opts.out, md.as_bytes())?;
+    mamma_io::write_atomic(&opts.out, md.as_bytes())?;
     Ok(TradeSummary {
         runs: records.len(),
         cached: records.iter().filter(|r| r.cached).count(),
@@ -1948,11 +1959,11 @@ fn accuracy_details(a: &AccuracyReport) -> String {
         a.parameter.name()
     );
     for l in &a.levels {
-        let ing = |i: Option<&crate::accuracy::Ingredient>| {
+        let ing = |i: Option<&mamma_workflow::accuracy::Ingredient>| {
             i.map_or(("-".into(), "-".into(), "-".into(), "-".into()), |i| {
                 (
                     mm(i.difference),
-                    format!("{:.2} ({})", i.order, i.order_source),
+                    format!("{:.2} ({})", i.order, i.order_source.name()),
                     format!("{:.3}", i.factor),
                     mm(i.error),
                 )

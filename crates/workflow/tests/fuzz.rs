@@ -1,7 +1,7 @@
 //! Bad input never panics: property-based fuzzing of the scene parser (`Scene::from_str_at`,
 //! `Scene::prepare`, `Prepared::contributions`, `Solver::new`), the point-cloud readers
 //! (`mamma_tracking::parse_csv`, `parse_xyz`, `parse_ply`) and the state loader
-//! (`mamma_cli::tools::load_state`).
+//! (`mamma_workflow::tools::load_state`).
 //!
 //! Inputs are random text and mutations of valid files (`examples/scenes/*.toml`, generated
 //! point clouds, a solved `state.json`): deleted, duplicated and swapped lines, numbers replaced
@@ -20,11 +20,11 @@
 //! above `mamma_hermite::MAX_ELEMENTS` (2e6 elements) before building them, but a mesh below that
 //! limit can still take seconds to minutes to build and solve.
 
-use mamma_cli::run::SavedState;
-use mamma_cli::scene::Scene;
-use mamma_cli::tools::load_state;
 use mamma_hermite::{MeshSpec, PhantomPart};
+use mamma_io::SavedState;
 use mamma_mechanics::{Solver, SolverSettings};
+use mamma_scene::Scene;
+use mamma_workflow::tools::load_state;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -843,7 +843,7 @@ fn exercise_state(text: &str) -> Result<(), TestCaseError> {
         if let Ok(l) = load_state(&path) {
             // what the tools do next with a loaded state
             let _ = l.state.geometry(&l.prepared.problem);
-            let _ = mamma_cli::tools::track_points(&path, &[[0.01, 0.01, 0.01]]);
+            let _ = mamma_workflow::tools::track_points(&path, &[[0.01, 0.01, 0.01]]);
         }
     });
     let _ = std::fs::remove_file(&path);

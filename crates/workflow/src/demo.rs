@@ -1,0 +1,479 @@
+//! `mamma demo`: the seed's demonstration on the built-in phantom, with no input files, as
+//! named stages a library user can call one at a time:
+//!
+//! 1. [`solve_state`]: one of the phantom presets (`examples/scenes/phantom-*.toml`: the quarter
+//!    phantom, Hermite, neo-Hookean c1 = 426 Pa, exactly incompressible) solved: the CC (plate
+//!    normal to z) and ML (normal to x) compressions, 37.5 %, frictionless plates, chest wall
+//!    sliding; the prone and supine gravity states, chest wall fixed;
+//! 2. [`render_view`]: the simulated mammogram of a compressed state with a spherical tumour at a
+//!    material point (mirrored to the whole breast);
+//! 3. [`localise_views`]: the tumour's region of interest detected in each mammogram,
+//!    back-projected through the compressed body to the reference configuration, the candidate
+//!    sets intersected: the localised tumour and its error against the true material point;
+//! 4. [`track_forward`]: the true and the localised tumour tracked into every state.
+//!
+//! [`demo`] runs them all and writes `report.md` (with the images), `summary.json`, the
+//! mammograms (PNG + JSON sidecars), a picture of the candidate sets, a state file and a VTU file
+//! per state.
+
+use crate::error::WorkflowError;
+use crate::images::{display_png, draw_candidates};
+use crate::imaging::{StateView, ViewKind, tumour as tumour_inclusion};
+use crate::output::state_grid;
+use crate::progress::Progress;
+use crate::report::report;
+use crate::run::solve_prepared;
+use crate::summary::{PlateSummary, PointSummary};
+use crate::track::{mirrored, track};
+use mamma_io::vtu::{SampledMesh, write_vtu};
+use mamma_io::{SavedState, Staging, write_atomic, write_json_atomic};
+use mamma_scene::{Prepared, Preset, Scene};
+use mamma_tracking::{
+    CandidateSet, Configuration, Inclusion, InverseMap, Mammogram, RenderOptions, detect_roi,
+    localise,
+};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The demo's default phantom semi-axes `[a, b, c]` \[m\]: half-width 40 mm, depth 120 mm,
+/// half-height 80 mm (`examples/scenes/phantom-*.toml`, ../shared/benchmark-scenes.md).
+pub const PHANTOM_SEMI_AXES: [f64; 3] = [0.040, 0.120, 0.080];
+
+/// The demo's default tumour centre, a material point 16 mm below the skin \[m\].
+pub const DEFAULT_TUMOUR: [f64; 3] = [0.012, 0.060, 0.025];
+
+/// The demo's default tumour diameter \[m\].
+pub const DEFAULT_TUMOUR_SIZE: f64 = 0.005;
+
+/// The demo's default mammogram pixel size \[m\].
+pub const DEFAULT_PIXEL: f64 = 0.5e-3;
+
+/// Sampling spacing of the demo's candidate sets \[m\].
+pub const CANDIDATE_SPACING: f64 = 0.5e-3;
+
+/// The region of interest is where the tumour's path length exceeds a quarter of the smaller of
+/// the tumour diameter and this \[m\].
+const ROI_PATH_LENGTH: f64 = 0.002;
+
+/// Options of `mamma demo`.
+#[derive(Clone, Debug)]
+pub struct DemoOptions {
+    /// Output directory.
+    pub out: PathBuf,
+    /// Replace an existing result.
+    pub force: bool,
+    /// Tumour centre, a material point of the undeformed breast \[m\].
+    pub tumour: [f64; 3],
+    /// Tumour diameter \[m\].
+    pub tumour_size: f64,
+    /// Phantom semi-axes `[a, b, c]` \[m\].
+    pub phantom: [f64; 3],
+    /// Mesh level.
+    pub level: usize,
+    /// Mammogram pixel size \[m\].
+    pub pixel: f64,
+}
+
+impl Default for DemoOptions {
+    fn default() -> Self {
+        Self {
+            out: PathBuf::from("demo-out"),
+            force: false,
+            tumour: DEFAULT_TUMOUR,
+            tumour_size: DEFAULT_TUMOUR_SIZE,
+            phantom: PHANTOM_SEMI_AXES,
+            level: 1,
+            pixel: DEFAULT_PIXEL,
+        }
+    }
+}
+
+/// Localisation part of the demo summary.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct LocalisationSummary {
+    /// True tumour centre (material point) \[m\].
+    pub truth: [f64; 3],
+    /// Localised centre \[m\].
+    pub estimate: [f64; 3],
+    /// Distance between them \[m\].
+    pub error: f64,
+    /// Volume of the intersection of the candidate sets \[m^3\].
+    pub volume: f64,
+    /// Bounding box of the intersection \[m\].
+    pub bbox: [[f64; 3]; 2],
+}
+
+/// One state of the demo.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StateSummary {
+    /// Scene name.
+    pub name: String,
+    /// Unknowns.
+    pub dofs: usize,
+    /// Load steps.
+    pub load_steps: usize,
+    /// Newton iterations.
+    pub newton_iterations: usize,
+    /// Wall time \[s\].
+    pub wall_time_s: f64,
+    /// V/V0.
+    pub volume_ratio: f64,
+    /// Plates.
+    pub plates: Vec<PlateSummary>,
+    /// Tracked points (the scene's, then the tumour truth and estimate).
+    pub points: Vec<PointSummary>,
+}
+
+/// `summary.json` of the demo.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct DemoSummary {
+    /// Phantom semi-axes \[m\].
+    pub phantom: [f64; 3],
+    /// Tumour diameter \[m\].
+    pub tumour_size: f64,
+    /// The four states.
+    pub states: Vec<StateSummary>,
+    /// The localisation.
+    pub localisation: LocalisationSummary,
+    /// Whole demo wall time \[s\].
+    pub wall_time_s: f64,
+}
+
+/// One solved state of the demo.
+pub struct DemoState {
+    /// Which preset.
+    pub preset: Preset,
+    /// The scene solved (the preset at the demo's semi-axes and level).
+    pub scene: Scene,
+    /// Its problem.
+    pub prepared: Prepared,
+    /// The solution.
+    pub state: mamma_mechanics::State,
+    /// Its geometry field (deformed node values).
+    pub x: Vec<Vector3<f64>>,
+    /// Its summary.
+    pub summary: StateSummary,
+    /// The sampled VTU grid with the state's fields, when the scene asks for VTU output.
+    pub grid: Option<SampledMesh>,
+}
+
+/// Stage 1: solve one phantom preset at the given semi-axes \[m\] and mesh level. A failed
+/// solve is an error (the demo keeps nothing of it).
+pub fn solve_state(
+    preset: Preset,
+    phantom: [f64; 3],
+    level: usize,
+    progress: &dyn Progress,
+) -> Result<DemoState, WorkflowError> {
+    let kind = preset.short_name();
+    let scene = preset.phantom(phantom, level);
+    let text = toml::to_string(&scene)?;
+    let path = PathBuf::from(format!("<built-in phantom-{kind}>"));
+    let prepared = scene.clone().prepare(&text, &path)?;
+    let contributions = prepared.contributions(&text, &path)?;
+    let o = solve_prepared(&prepared, contributions, &path, kind, progress, None)?;
+    if let Some(error) = o.failure {
+        return Err(WorkflowError::DemoSolve { scene: kind, error });
+    }
+    let output = &prepared.scene.output;
+    let grid = match output.vtu {
+        true => Some(state_grid(
+            &prepared,
+            &o.state,
+            o.solver.contributions(),
+            output.vtu_subdivisions,
+        )?),
+        false => None,
+    };
+    let (state, s) = (o.state, o.summary);
+    let summary = StateSummary {
+        name: kind.into(),
+        dofs: s.dofs,
+        load_steps: s.load_steps,
+        newton_iterations: s.newton_iterations,
+        wall_time_s: s.wall_time_s,
+        volume_ratio: s.volume_ratio,
+        plates: s.plates,
+        points: s.points,
+    };
+    let x = state.geometry(&prepared.problem);
+    Ok(DemoState {
+        preset,
+        scene,
+        prepared,
+        state,
+        x,
+        summary,
+        grid,
+    })
+}
+
+/// A compressed state seen along its view, and its simulated mammogram.
+pub struct RenderedView<'a> {
+    /// The view (`cc` or `ml`).
+    pub kind: ViewKind,
+    /// The view and its fitted detector.
+    pub view: StateView<'a>,
+    /// The mammogram.
+    pub image: Mammogram,
+}
+
+/// The view of a compression preset: CC along z, ML along x.
+fn view_of(preset: Preset) -> ViewKind {
+    match preset {
+        Preset::PhantomMl => ViewKind::Ml,
+        _ => ViewKind::Cc,
+    }
+}
+
+/// Stage 2: render the mammogram of a compressed state with `inclusions` (material regions;
+/// [`crate::imaging::tumour`]), `reference_map` the inverse map of the reference configuration
+/// (mirror copies included).
+pub fn render_view<'a>(
+    state: &'a DemoState,
+    reference_map: &InverseMap<'_>,
+    inclusions: &[Inclusion],
+    pixel: f64,
+) -> Result<RenderedView<'a>, WorkflowError> {
+    let kind = view_of(state.preset);
+    let view = StateView::new(&state.prepared.problem.mesh, &state.x, kind, pixel)?;
+    let image = view.view.render(
+        &view.detector,
+        reference_map,
+        inclusions,
+        &RenderOptions::default(),
+    )?;
+    Ok(RenderedView { kind, view, image })
+}
+
+/// The result of [`localise_views`].
+pub struct Localised {
+    /// Truth, estimate, error, intersection.
+    pub localisation: LocalisationSummary,
+    /// One line per view (detector, ROI and candidate-set sizes).
+    pub notes: Vec<String>,
+    /// The candidate set of each view (reference configuration).
+    pub sets: Vec<CandidateSet>,
+}
+
+/// Stage 3: detect the tumour's ROI in each view (where its path length exceeds a quarter of
+/// `min(size, 2 mm)`), back-project it to `reference` and intersect the candidate sets; the
+/// error is measured against `truth`.
+pub fn localise_views(
+    views: &[RenderedView<'_>],
+    reference: &Configuration<'_>,
+    truth: Vector3<f64>,
+    size: f64,
+) -> Result<Localised, WorkflowError> {
+    let mut sets = Vec::new();
+    let mut notes = Vec::new();
+    for v in views {
+        let name = v.kind.name();
+        let det = &v.view.detector;
+        let roi = detect_roi(&v.image, 0.25 * size.min(ROI_PATH_LENGTH)).map_err(|source| {
+            WorkflowError::Roi {
+                view: name.into(),
+                source,
+            }
+        })?;
+        let npix = roi.pixels(det)?.len();
+        let set = CandidateSet::from_roi(&v.view.view, reference, det, &roi, CANDIDATE_SPACING)?;
+        notes.push(format!(
+            "{}: {} x {} pixels of {:.2} mm; ROI {} pixels; candidate set {} samples",
+            name.to_uppercase(),
+            det.extent[0],
+            det.extent[1],
+            det.pixel_size * 1e3,
+            npix,
+            set.points.len()
+        ));
+        sets.push(set);
+    }
+    let refs: Vec<&CandidateSet> = sets.iter().collect();
+    let loc = localise(&refs, Some(truth))?;
+    let v3 = |v: Vector3<f64>| [v.x, v.y, v.z];
+    Ok(Localised {
+        localisation: LocalisationSummary {
+            truth: v3(truth),
+            estimate: v3(loc.centroid),
+            error: loc.truth_distance.unwrap_or(f64::NAN),
+            volume: loc.volume,
+            bbox: [v3(loc.bbox_min), v3(loc.bbox_max)],
+        },
+        notes,
+        sets,
+    })
+}
+
+/// Render each compressed state with a spherical tumour of diameter `size` at the material point
+/// `tumour`, and localise it from the views (stages 2 and 3). With `out`, writes the mammograms
+/// (16-bit PNG + sidecar and a display PNG) and the picture of the candidate sets.
+pub fn locate_tumour(
+    states: &[&DemoState],
+    tumour: Vector3<f64>,
+    size: f64,
+    pixel: f64,
+    out: Option<&Path>,
+) -> Result<Localised, WorkflowError> {
+    let mesh = &states[0].prepared.problem.mesh;
+    let reference = mirrored(Configuration::reference(mesh))?;
+    let ref_map = InverseMap::new(reference.clone())?;
+    let inclusion = tumour_inclusion(tumour, size);
+    let views: Vec<RenderedView<'_>> = states
+        .iter()
+        .map(|s| render_view(s, &ref_map, std::slice::from_ref(&inclusion), pixel))
+        .collect::<Result<_, _>>()?;
+    if let Some(dir) = out {
+        for v in &views {
+            let kind = v.kind.name();
+            v.image
+                .write_png(dir.join(format!("mammogram-{kind}.png")))?;
+            display_png(&v.image, &dir.join(format!("mammogram-{kind}-display.png")))?;
+        }
+    }
+    let located = localise_views(&views, &reference, tumour, size)?;
+    if let Some(dir) = out
+        && located.sets.len() >= 2
+    {
+        let extent = |a: usize| {
+            mesh.node_positions()
+                .iter()
+                .map(|p| p[a])
+                .fold(0.0, f64::max)
+        };
+        let estimate = Vector3::from(located.localisation.estimate);
+        draw_candidates(
+            &dir.join("candidates.png"),
+            [extent(0), extent(1), extent(2)],
+            &located.sets[0].points,
+            &located.sets[1].points,
+            &estimate,
+            &tumour,
+        )?;
+    }
+    Ok(located)
+}
+
+/// Stage 4: the true and the localised tumour tracked into every state (appended to each
+/// state's points as `tumour (truth)` and `tumour (estimate)`).
+pub fn track_forward(
+    states: &mut [DemoState],
+    truth: [f64; 3],
+    estimate: [f64; 3],
+) -> Result<(), WorkflowError> {
+    for s in states {
+        let t = track(&s.prepared.problem.mesh, &s.x, &[truth, estimate])?;
+        for (name, material, d) in [
+            ("tumour (truth)", truth, t[0]),
+            ("tumour (estimate)", estimate, t[1]),
+        ] {
+            s.summary.points.push(PointSummary {
+                name: name.into(),
+                material,
+                deformed: d.map(|v| [v.x, v.y, v.z]),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn invalid(option: &'static str, message: String) -> WorkflowError {
+    WorkflowError::InvalidOption { option, message }
+}
+
+/// Check the options before anything is solved or written, naming the option.
+pub fn validate(opts: &DemoOptions) -> Result<(), WorkflowError> {
+    let [a, b, c] = opts.phantom;
+    if !(opts.tumour_size.is_finite() && opts.tumour_size > 0.0) {
+        return Err(invalid("--tumour-size", "--tumour-size must be > 0".into()));
+    }
+    if !opts.phantom.iter().all(|v| v.is_finite() && *v > 0.0) {
+        return Err(invalid(
+            "--phantom",
+            format!(
+                "--phantom {:?} m: the semi-axes must be finite and > 0",
+                opts.phantom
+            ),
+        ));
+    }
+    if opts.level == 0 {
+        return Err(invalid(
+            "--level",
+            "--level must be at least 1 (1: 28 elements in the quarter model)".into(),
+        ));
+    }
+    if !(opts.pixel.is_finite() && opts.pixel > 0.0) {
+        return Err(invalid(
+            "--pixel",
+            format!("--pixel {} m must be finite and > 0", opts.pixel),
+        ));
+    }
+    let t = opts.tumour;
+    let e2: f64 = (0..3).map(|i| (t[i] / opts.phantom[i]).powi(2)).sum();
+    if !(t.iter().all(|v| v.is_finite())) || e2 >= 1.0 || t[1] <= 0.0 {
+        return Err(invalid(
+            "--tumour",
+            format!(
+                "--tumour {:?} m is not inside the phantom (x/a)^2 + (y/b)^2 + (z/c)^2 < 1, y > 0 with a, b, c = {a}, {b}, {c} m",
+                opts.tumour
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Write a solved state's VTU grid and state file into `dir` (`{kind}.vtu`,
+/// `{kind}-state.json`).
+fn write_state(dir: &Path, s: &DemoState) -> Result<(), WorkflowError> {
+    let kind = s.preset.short_name();
+    if let Some(grid) = &s.grid {
+        write_vtu(dir.join(format!("{kind}.vtu")), grid)?;
+    }
+    SavedState {
+        scene: s.scene.clone(),
+        state: s.state.clone(),
+    }
+    .save(&dir.join(format!("{kind}-state.json")))?;
+    Ok(())
+}
+
+/// Run the demonstration: every stage, with the outputs written into `opts.out` atomically.
+pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, WorkflowError> {
+    let t0 = Instant::now();
+    validate(opts)?;
+    let staging = Staging::new(&opts.out, opts.force)?;
+    let dir = staging.dir.clone();
+    let mut solved = Vec::new();
+    for preset in Preset::PHANTOM_STATES {
+        let s = solve_state(preset, opts.phantom, opts.level, progress)?;
+        write_state(&dir, &s)?;
+        solved.push(s);
+    }
+    let compressed: Vec<&DemoState> = solved.iter().take(2).collect();
+    let tumour = Vector3::from(opts.tumour);
+    let located = locate_tumour(
+        &compressed,
+        tumour,
+        opts.tumour_size,
+        opts.pixel,
+        Some(&dir),
+    )?;
+    let loc = located.localisation;
+    track_forward(&mut solved, opts.tumour, loc.estimate)?;
+    let summary = DemoSummary {
+        phantom: opts.phantom,
+        tumour_size: opts.tumour_size,
+        states: solved.into_iter().map(|s| s.summary).collect(),
+        localisation: loc,
+        wall_time_s: t0.elapsed().as_secs_f64(),
+    };
+    write_json_atomic(&dir.join("summary.json"), &summary)?;
+    write_atomic(
+        &dir.join("report.md"),
+        report(&summary, &located.notes).as_bytes(),
+    )?;
+    staging.commit()?;
+    Ok(summary)
+}

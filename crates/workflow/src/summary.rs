@@ -1,0 +1,278 @@
+//! `summary.json`: what a run computed, in SI units, and how it is made from a solved state
+//! ([`summarise`]) and the solve's history ([`add_solve_report`]).
+
+use crate::error::WorkflowError;
+use crate::track::track;
+use mamma_contact::ContactSet;
+use mamma_mechanics::{BoundaryCondition, ContributionContext, Solver, State};
+use mamma_scene::Prepared;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Whether a run converged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// The full load was reached.
+    Converged,
+    /// The solve failed; the state is the last converged one.
+    Failed,
+}
+
+impl RunStatus {
+    /// The name written in summary.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            RunStatus::Converged => "converged",
+            RunStatus::Failed => "failed",
+        }
+    }
+}
+
+/// The kind of a Dirichlet condition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReactionKind {
+    /// `type = "fixed"`.
+    Fixed,
+    /// `type = "symmetry"`.
+    Symmetry,
+    /// `type = "displacement"`.
+    Displacement,
+}
+
+impl ReactionKind {
+    /// The kind of a boundary condition.
+    pub fn of(bc: &BoundaryCondition) -> Self {
+        match bc {
+            BoundaryCondition::Fixed { .. } => ReactionKind::Fixed,
+            BoundaryCondition::Symmetry { .. } => ReactionKind::Symmetry,
+            BoundaryCondition::Displacement { .. } => ReactionKind::Displacement,
+        }
+    }
+
+    /// The name in the scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReactionKind::Fixed => "fixed",
+            ReactionKind::Symmetry => "symmetry",
+            ReactionKind::Displacement => "displacement",
+        }
+    }
+}
+
+/// Force on a plate in the summary.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PlateSummary {
+    /// Plate name.
+    pub name: String,
+    /// Force the body exerts on the plate \[N\].
+    pub force: [f64; 3],
+    /// Normal component (positive in compression) \[N\].
+    pub normal_force: f64,
+    /// Deformed contact area \[m^2\].
+    pub contact_area: f64,
+    /// Largest penetration \[m\].
+    pub max_penetration: f64,
+    /// Whether the penetration tolerance was met.
+    pub tolerance_met: bool,
+}
+
+/// A reaction force in the summary.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ReactionSummary {
+    /// Face set of the boundary condition.
+    pub faces: String,
+    /// Kind of condition.
+    pub kind: ReactionKind,
+    /// Sum of the residual over the constrained node values \[N\] (the force the body exerts on
+    /// the support, with the support's constraint directions only).
+    pub force: [f64; 3],
+}
+
+/// A tracked point in the summary.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PointSummary {
+    /// Name.
+    pub name: String,
+    /// Reference position \[m\].
+    pub material: [f64; 3],
+    /// Deformed position \[m\] (null when the point is outside the body).
+    pub deformed: Option<[f64; 3]>,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    /// Whether the run converged.
+    pub status: RunStatus,
+    /// The error of a failed run.
+    pub error: Option<String>,
+    /// Scene file.
+    pub scene: String,
+    /// Scene name.
+    pub name: Option<String>,
+    /// Unknowns (displacement components of all Hermite/Lagrange dofs, plus pressures).
+    pub dofs: usize,
+    /// Free unknowns (the size of the Newton system).
+    pub free_dofs: usize,
+    /// Elements.
+    pub elements: usize,
+    /// Accepted load steps.
+    pub load_steps: usize,
+    /// Newton iterations (including rejected steps).
+    pub newton_iterations: usize,
+    /// Cut-backs.
+    pub cutbacks: usize,
+    /// Load factor reached.
+    pub load_factor: f64,
+    /// Wall time of the solve \[s\].
+    pub wall_time_s: f64,
+    /// Deformed over reference volume.
+    pub volume_ratio: f64,
+    /// Plates.
+    pub plates: Vec<PlateSummary>,
+    /// Reactions of the Dirichlet conditions.
+    pub reactions: Vec<ReactionSummary>,
+    /// Tracked points.
+    pub points: Vec<PointSummary>,
+    /// Per-iteration convergence history.
+    pub iterations: Vec<mamma_mechanics::IterationReport>,
+    /// What the result holds with but a user should know: a plate whose penetration tolerance
+    /// was not met (the augmentation stalled on the discretisation's contradictory part, see
+    /// docs/contact.md; refine the mesh), load steps accepted on stagnation of the residual.
+    #[serde(default)]
+    pub warnings: Vec<String>,
+    /// Peak resident memory of the process at the end of the run (`VmHWM` of
+    /// `/proc/self/status`) \[bytes\]; null where `/proc` is not available.
+    #[serde(default)]
+    pub peak_memory_bytes: Option<u64>,
+    /// The accuracy-targeted mode's report (`[accuracy]` / `--accuracy`, see
+    /// [`crate::accuracy`]); absent in a plain run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<crate::accuracy::AccuracyReport>,
+}
+
+/// Peak resident memory of this process so far (`VmHWM` in `/proc/self/status`) \[bytes\].
+pub fn peak_memory_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Summaries of a state.
+pub fn summarise(
+    prepared: &Prepared,
+    solver: &mut Solver<'_>,
+    state: &State,
+    scene_path: &Path,
+) -> Result<Summary, WorkflowError> {
+    let problem = &prepared.problem;
+    let mesh = &problem.mesh;
+    let x = state.geometry(problem);
+    let residual = solver.residual_at(state)?.residual;
+    let reactions = solver
+        .reactions(&residual)
+        .iter()
+        .zip(&prepared.scene.boundary)
+        .map(|(f, bc)| ReactionSummary {
+            faces: bc.faces().to_string(),
+            kind: ReactionKind::of(bc),
+            force: [f.x, f.y, f.z],
+        })
+        .collect();
+    let layout = &solver.assembler().layout;
+    let ctx = ContributionContext {
+        problem,
+        layout,
+        displacement: &state.displacement,
+        geometry: &x,
+        load_factor: state.load_factor,
+        tangent: false,
+    };
+    let mut plates = Vec::new();
+    let mut warnings = Vec::new();
+    for c in solver.contributions() {
+        if let Some(cs) = c.as_any().and_then(|a| a.downcast_ref::<ContactSet>()) {
+            for (plate, faces, depth) in cs.uncovered_penetrations(problem, &x, state.load_factor) {
+                warnings.push(format!(
+                    "plate {plate}: {faces} boundary face(s) that are not contact surfaces pass through it (up to {:.3} mm): add their face set to the plate's `surfaces`",
+                    depth * 1e3
+                ));
+            }
+            for r in cs.plate_reports(&ctx) {
+                plates.push(PlateSummary {
+                    name: r.name,
+                    force: r.force,
+                    normal_force: r.normal_force,
+                    contact_area: r.contact_area,
+                    max_penetration: r.max_penetration,
+                    tolerance_met: r.tolerance_met,
+                });
+            }
+        }
+    }
+    let mats: Vec<[f64; 3]> = prepared.scene.points.iter().map(|p| p.material).collect();
+    let tracked = track(mesh, &x, &mats)?;
+    let points = prepared
+        .scene
+        .points
+        .iter()
+        .zip(tracked)
+        .map(|(p, d)| PointSummary {
+            name: p.name.clone(),
+            material: p.material,
+            deformed: d.map(|v| [v.x, v.y, v.z]),
+        })
+        .collect();
+    Ok(Summary {
+        status: RunStatus::Converged,
+        error: None,
+        scene: scene_path.display().to_string(),
+        name: prepared.scene.name.clone(),
+        dofs: layout.n_total(),
+        free_dofs: layout.n_free,
+        elements: mesh.n_elements(),
+        load_steps: 0,
+        newton_iterations: 0,
+        cutbacks: 0,
+        load_factor: state.load_factor,
+        wall_time_s: 0.0,
+        volume_ratio: state.volume_ratio(problem)?,
+        warnings: plates
+            .iter()
+            .filter(|p| !p.tolerance_met)
+            .map(|p| {
+                format!(
+                    "plate {}: the penetration tolerance is not met (largest penetration {:.3e} m); the augmentation stalled, refine the contact surface",
+                    p.name, p.max_penetration
+                )
+            })
+            .chain(warnings)
+            .collect(),
+        plates,
+        reactions,
+        points,
+        iterations: Vec::new(),
+        peak_memory_bytes: None,
+        accuracy: None,
+    })
+}
+
+/// Fill a [`summarise`]d summary with the solve's history: load steps, Newton iterations,
+/// cut-backs, the iteration report, the wall time \[s\], and the warning for load steps accepted
+/// on stagnation (residual small but no longer halving).
+pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveReport, wall: f64) {
+    summary.load_steps = report.steps.len();
+    summary.newton_iterations = report.newton_iterations;
+    summary.cutbacks = report.cutbacks;
+    summary.wall_time_s = wall;
+    summary.iterations = report.iterations.clone();
+    if report.stagnated_steps > 0 {
+        summary.warnings.push(format!(
+            "{} load step(s) accepted on stagnation: the residual stopped decreasing below the stall tolerance but above the tolerance",
+            report.stagnated_steps
+        ));
+    }
+}

@@ -1,0 +1,245 @@
+//! The single-step commands on saved states (`state.json` written by `mamma run` or
+//! `mamma demo`): `mammogram`, `track`, `locate`, `compare`, as functions.
+
+use crate::error::WorkflowError;
+use crate::imaging::{StateView, ViewKind, tumour};
+use crate::track::{mirrored, track};
+use mamma_hermite::faces::SKIN;
+use mamma_io::SavedState;
+use mamma_scene::{Prepared, Scene};
+use mamma_tracking::{
+    CandidateSet, Configuration, InverseMap, RenderOptions, Roi, SkinSurface, localise,
+    read_point_cloud,
+};
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::path::Path;
+
+/// Sub-quads per face edge of the skin triangulation that starts `compare`'s closest-point
+/// searches.
+const SKIN_SUBDIVISIONS: usize = 8;
+
+/// A saved state with its rebuilt problem.
+pub struct Loaded {
+    /// The scene and mesh.
+    pub prepared: Prepared,
+    /// The state.
+    pub state: mamma_mechanics::State,
+}
+
+impl Loaded {
+    /// The state's geometry field (deformed node values).
+    pub fn geometry(&self) -> Vec<Vector3<f64>> {
+        self.state.geometry(&self.prepared.problem)
+    }
+}
+
+/// Load `state.json` and rebuild its problem; checks that the state fits the mesh.
+pub fn load_state(path: &Path) -> Result<Loaded, WorkflowError> {
+    let saved = SavedState::<Scene>::read(path)?;
+    let scene_text = toml::to_string(&saved.scene)?;
+    let prepared = saved.scene.prepare(&scene_text, path)?;
+    let (state, mesh) = (
+        saved.state.displacement.len(),
+        prepared.problem.mesh.n_dofs(),
+    );
+    if state != mesh {
+        return Err(WorkflowError::StateMismatch {
+            path: path.to_path_buf(),
+            state,
+            mesh,
+        });
+    }
+    Ok(Loaded {
+        prepared,
+        state: saved.state,
+    })
+}
+
+/// Parse `x,y,z`.
+pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("`{s}`: {e} (expected x,y,z)"))?;
+    if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+        return Err(format!("`{s}`: expected three finite numbers x,y,z"));
+    }
+    Ok([v[0], v[1], v[2]])
+}
+
+/// A mammogram request: the view, an optional spherical tumour (material centre \[m\] and
+/// diameter \[m\]) and the pixel size \[m\].
+#[derive(Clone, Copy, Debug)]
+pub struct MammogramSpec {
+    /// The view.
+    pub view: ViewKind,
+    /// Tumour centre (material point) \[m\].
+    pub tumour: Option<[f64; 3]>,
+    /// Tumour diameter \[m\].
+    pub tumour_size: f64,
+    /// Pixel size \[m\].
+    pub pixel: f64,
+}
+
+/// `mamma mammogram`: render a state to a 16-bit PNG (+ JSON sidecar).
+pub fn mammogram(state: &Path, spec: &MammogramSpec, out: &Path) -> Result<(), WorkflowError> {
+    let l = load_state(state)?;
+    let mesh = &l.prepared.problem.mesh;
+    let x = l.geometry();
+    let ref_map = InverseMap::new(mirrored(Configuration::reference(mesh))?)?;
+    let v = StateView::new(mesh, &x, spec.view, spec.pixel)?;
+    let inclusions: Vec<_> = spec
+        .tumour
+        .map(|c| tumour(Vector3::from(c), spec.tumour_size))
+        .into_iter()
+        .collect();
+    let img = v.view.render(
+        &v.detector,
+        &ref_map,
+        &inclusions,
+        &RenderOptions::default(),
+    )?;
+    img.write_png(out)?;
+    Ok(())
+}
+
+/// A tracked point.
+#[derive(Serialize)]
+pub struct Tracked {
+    /// Reference position \[m\].
+    pub material: [f64; 3],
+    /// Position in the state \[m\] (null: outside the body).
+    pub deformed: Option<[f64; 3]>,
+}
+
+/// `mamma track`: material points into a state.
+pub fn track_points(state: &Path, points: &[[f64; 3]]) -> Result<Vec<Tracked>, WorkflowError> {
+    let l = load_state(state)?;
+    let t = track(&l.prepared.problem.mesh, &l.geometry(), points)?;
+    Ok(points
+        .iter()
+        .zip(t)
+        .map(|(p, d)| Tracked {
+            material: *p,
+            deformed: d.map(|v| [v.x, v.y, v.z]),
+        })
+        .collect())
+}
+
+/// One view of `mamma locate`: a state, a view and an ROI rectangle on the fitted detector in mm
+/// `[u0, v0, u1, v1]` (as in the mammogram's sidecar).
+pub struct LocateView<'a> {
+    /// State file.
+    pub state: &'a Path,
+    /// The view.
+    pub view: ViewKind,
+    /// ROI in detector mm.
+    pub roi_mm: [f64; 4],
+}
+
+/// Result of `mamma locate`.
+#[derive(Serialize)]
+pub struct Located {
+    /// Centroid of the intersection (reference configuration) \[m\].
+    pub centroid: [f64; 3],
+    /// Intersection volume \[m^3\].
+    pub volume: f64,
+    /// Bounding box \[m\].
+    pub bbox: [[f64; 3]; 2],
+}
+
+/// The candidate set of one view's ROI, back-projected to the reference configuration.
+fn candidate_set(
+    v: &LocateView<'_>,
+    l: &Loaded,
+    pixel: f64,
+    spacing: f64,
+) -> Result<CandidateSet, WorkflowError> {
+    let mesh = &l.prepared.problem.mesh;
+    let reference = mirrored(Configuration::reference(mesh))?;
+    let x = l.geometry();
+    let sv = StateView::new(mesh, &x, v.view, pixel)?;
+    let r = v.roi_mm;
+    let roi = Roi::DetectorRect {
+        min: [r[0].min(r[2]) * 1e-3, r[1].min(r[3]) * 1e-3],
+        max: [r[0].max(r[2]) * 1e-3, r[1].max(r[3]) * 1e-3],
+    };
+    Ok(CandidateSet::from_roi(
+        &sv.view,
+        &reference,
+        &sv.detector,
+        &roi,
+        spacing,
+    )?)
+}
+
+/// `mamma locate`: intersect the back-projected ROIs of two or more views (pixel size of the
+/// fitted detectors and sampling spacing of the candidate sets \[m\]).
+pub fn locate(
+    views: &[LocateView<'_>],
+    pixel: f64,
+    spacing: f64,
+) -> Result<Located, WorkflowError> {
+    if views.len() < 2 {
+        return Err(WorkflowError::TooFewViews);
+    }
+    let loaded: Vec<Loaded> = views
+        .iter()
+        .map(|v| load_state(v.state))
+        .collect::<Result<_, _>>()?;
+    let sets: Vec<CandidateSet> = views
+        .iter()
+        .zip(&loaded)
+        .map(|(v, l)| candidate_set(v, l, pixel, spacing))
+        .collect::<Result<_, _>>()?;
+    let refs: Vec<&CandidateSet> = sets.iter().collect();
+    let loc = localise(&refs, None)?;
+    Ok(Located {
+        centroid: [loc.centroid.x, loc.centroid.y, loc.centroid.z],
+        volume: loc.volume,
+        bbox: [
+            [loc.bbox_min.x, loc.bbox_min.y, loc.bbox_min.z],
+            [loc.bbox_max.x, loc.bbox_max.y, loc.bbox_max.z],
+        ],
+    })
+}
+
+/// `mamma compare`: distances from a point cloud to the skin of a state.
+#[derive(Serialize)]
+pub struct Compared {
+    /// Points compared.
+    pub points: usize,
+    /// RMS distance \[m\].
+    pub rms: f64,
+    /// Largest distance \[m\].
+    pub max: f64,
+    /// Mean distance \[m\].
+    pub mean: f64,
+}
+
+/// `mamma compare STATE --points FILE`: distances from a point cloud \[m\] to the `skin` of a
+/// state.
+pub fn compare(state: &Path, points: &Path) -> Result<Compared, WorkflowError> {
+    let l = load_state(state)?;
+    let pts = read_point_cloud(points)?;
+    let mesh = &l.prepared.problem.mesh;
+    if !mesh.face_sets().contains_key(SKIN) {
+        let mut face_sets: Vec<String> = mesh.face_sets().keys().cloned().collect();
+        face_sets.sort_unstable();
+        return Err(WorkflowError::NoSkin {
+            path: state.to_path_buf(),
+            face_sets,
+        });
+    }
+    let x = l.geometry();
+    let skin = SkinSurface::skin(mirrored(Configuration::new(mesh, &x)?)?, SKIN_SUBDIVISIONS)?;
+    let c = skin.compare(&pts)?;
+    Ok(Compared {
+        points: c.n,
+        rms: c.rms,
+        max: c.max,
+        mean: c.mean,
+    })
+}
