@@ -3,6 +3,8 @@
 //! A thin layer over [`mamma_workflow`]: it parses the command line, draws progress bars,
 //! handles Ctrl-C and prints results; every command is a library function.
 
+mod exit;
+mod print;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -10,9 +12,10 @@ use mamma_scene::accuracy::parse_length;
 use mamma_workflow::demo::{DemoOptions, demo};
 use mamma_workflow::imaging::ViewKind;
 use mamma_workflow::tools::{self, LocateView, MammogramSpec, parse_vec3};
-use mamma_workflow::{RunOptions, WorkflowError, run_scene};
+use mamma_workflow::{ErrorClass, RunOptions, WorkflowError, run_scene};
+use print::say;
 use progress::Bars;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -22,7 +25,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 ///
 /// Start with `mamma demo`. Units are SI (metres, pascals) everywhere.
 #[derive(Parser, Debug)]
-#[command(name = "mamma", version, about, long_about)]
+#[command(name = "mamma", version, about, long_about, after_help = exit::HELP)]
 struct Cli {
     /// No progress bars.
     #[arg(long, short, global = true)]
@@ -55,6 +58,10 @@ enum Command {
         /// Overrides the scene's `[accuracy] target`. See docs/trade.md.
         #[arg(long, value_parser = parse_length)]
         accuracy: Option<f64>,
+        /// Print summary.json to stdout instead of the tables (for scripts; warnings still go to
+        /// stderr). A failed run prints its failed summary.
+        #[arg(long)]
+        json: bool,
     },
     /// The demonstration on the built-in phantom: CC and ML compressions, mammograms with a
     /// tumour, localisation from the two views, forward tracking to prone and supine.
@@ -144,21 +151,6 @@ enum Command {
     },
 }
 
-/// `println!` that ends the program quietly when stdout is a closed pipe (`mamma track ... |
-/// head -1`) instead of panicking; the results on disk are complete by then.
-macro_rules! say {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
-            if e.kind() == std::io::ErrorKind::BrokenPipe {
-                std::process::exit(0);
-            }
-            eprintln!("mamma: cannot write to stdout: {e}");
-            std::process::exit(1);
-        }
-    }};
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if cli.threads > 0 {
@@ -171,7 +163,7 @@ fn main() -> ExitCode {
         let flag = interrupt.clone();
         let _ = ctrlc::set_handler(move || {
             if flag.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
+                std::process::exit(exit::INTERRUPTED);
             }
             eprintln!(
                 "\nmamma: interrupted; stopping at the next iteration and keeping the last converged state (Ctrl-C again to abort)"
@@ -179,10 +171,10 @@ fn main() -> ExitCode {
         });
     }
     match execute(cli, interrupt) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::from(exit::SUCCESS as u8),
         Err(e) => {
             eprintln!("mamma: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(exit::code(e.class()) as u8)
         }
     }
 }
@@ -195,83 +187,16 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             out,
             force,
             accuracy,
+            json,
         } => {
             let opts = RunOptions {
-                out: out.clone(),
+                out,
                 force,
                 threads: cli.threads,
                 interrupt: Some(interrupt),
                 accuracy,
             };
-            let s = run_scene(&scene, &opts, &bars)?.summary;
-            say!(
-                "{}: converged in {} load steps, {} Newton iterations, {:.2} s; {} dofs; V/V0 = {:.9}",
-                scene.display(),
-                s.load_steps,
-                s.newton_iterations,
-                s.wall_time_s,
-                s.dofs,
-                s.volume_ratio
-            );
-            for p in &s.plates {
-                say!(
-                    "  plate {}: force {:.6} N (normal), max penetration {:.3e} m",
-                    p.name,
-                    p.normal_force,
-                    p.max_penetration
-                );
-            }
-            for r in &s.reactions {
-                say!(
-                    "  reaction on {} ({}): [{:.6}, {:.6}, {:.6}] N",
-                    r.faces,
-                    r.kind.name(),
-                    r.force[0],
-                    r.force[1],
-                    r.force[2]
-                );
-            }
-            for p in &s.points {
-                match p.deformed {
-                    Some(d) => say!(
-                        "  point {}: ({:.3}, {:.3}, {:.3}) mm -> ({:.3}, {:.3}, {:.3}) mm",
-                        p.name,
-                        p.material[0] * 1e3,
-                        p.material[1] * 1e3,
-                        p.material[2] * 1e3,
-                        d[0] * 1e3,
-                        d[1] * 1e3,
-                        d[2] * 1e3
-                    ),
-                    None => say!("  point {}: outside the body", p.name),
-                }
-            }
-            if let Some(a) = &s.accuracy {
-                let est = a
-                    .estimated_error
-                    .map_or("n/a".to_string(), |e| format!("{:.4} mm", e * 1e3));
-                say!(
-                    "  accuracy: {} = {} chosen ({} levels, {:.1} s in all): estimated error {est}, target {:.4} mm{}",
-                    a.parameter.name(),
-                    a.chosen_level,
-                    a.levels.len(),
-                    a.total_wall_time_s,
-                    a.target * 1e3,
-                    if a.met { "" } else { " (NOT met)" }
-                );
-                if !a.met {
-                    eprintln!(
-                        "mamma: warning: the accuracy target {:.4} mm is not met at the highest level tried ({} = {}); raise [accuracy] max_level",
-                        a.target * 1e3,
-                        a.parameter.name(),
-                        a.chosen_level
-                    );
-                }
-            }
-            for w in &s.warnings {
-                eprintln!("mamma: warning: {w}");
-            }
-            say!("results in {}", out.display());
+            run(&scene, &opts, json, &bars)?;
         }
         Command::Demo {
             out,
@@ -283,7 +208,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             pixel,
         } => {
             let opts = DemoOptions {
-                out: out.clone(),
+                out,
                 force,
                 tumour,
                 tumour_size,
@@ -291,20 +216,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 level,
                 pixel,
             };
-            let s = demo(&opts, &bars)?;
-            let l = &s.localisation;
-            say!(
-                "mamma demo: tumour at ({:.2}, {:.2}, {:.2}) mm located at ({:.2}, {:.2}, {:.2}) mm: localisation error {:.3} mm ({:.1} s)",
-                l.truth[0] * 1e3,
-                l.truth[1] * 1e3,
-                l.truth[2] * 1e3,
-                l.estimate[0] * 1e3,
-                l.estimate[1] * 1e3,
-                l.estimate[2] * 1e3,
-                l.error * 1e3,
-                s.wall_time_s
-            );
-            say!("report: {}", out.join("report.md").display());
+            run_demo(&opts, &bars)?;
         }
         Command::Mammogram {
             state,
@@ -323,35 +235,73 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             tools::mammogram(&state, &spec, &out)?;
             say!("wrote {}", out.display());
         }
-        Command::Track { state, points } => {
-            let t = tools::track_points(&state, &points)?;
-            say!("{}", serde_json::to_string_pretty(&t).unwrap_or_default());
-        }
+        Command::Track { state, points } => print::json(&tools::track_points(&state, &points)?),
         Command::Locate {
             views,
             pixel,
             spacing,
-        } => {
-            let parsed: Vec<(PathBuf, ViewKind, [f64; 4])> = views
-                .iter()
-                .map(|v| parse_view(v))
-                .collect::<Result<_, _>>()?;
-            let lv: Vec<LocateView<'_>> = parsed
-                .iter()
-                .map(|(s, v, r)| LocateView {
-                    state: s,
-                    view: *v,
-                    roi_mm: *r,
-                })
-                .collect();
-            let l = tools::locate(&lv, pixel, spacing)?;
-            say!("{}", serde_json::to_string_pretty(&l).unwrap_or_default());
+        } => locate(&views, pixel, spacing)?,
+        Command::Compare { state, points } => print::json(&tools::compare(&state, &points)?),
+    }
+    Ok(())
+}
+
+/// `mamma run`: the tables (or summary.json with `--json`); a failed run's summary is printed
+/// too before the error.
+fn run(scene: &Path, opts: &RunOptions, json: bool, bars: &Bars) -> Result<(), CliError> {
+    match run_scene(scene, opts, bars) {
+        Ok(r) if json => {
+            print::warnings(&r.summary);
+            print::json(&r.summary);
         }
-        Command::Compare { state, points } => {
-            let c = tools::compare(&state, &points)?;
-            say!("{}", serde_json::to_string_pretty(&c).unwrap_or_default());
+        Ok(r) => print::run_summary(
+            &scene.display().to_string(),
+            &r.summary,
+            &r.out.display().to_string(),
+        ),
+        Err(e) => {
+            if let (true, WorkflowError::SolveFailed { out, .. }) = (json, &e)
+                && let Ok(text) = std::fs::read_to_string(out.join("summary.json"))
+            {
+                say!("{}", text.trim_end());
+            }
+            return Err(e.into());
         }
     }
+    Ok(())
+}
+
+/// `mamma demo`: one line with the localisation.
+fn run_demo(opts: &DemoOptions, bars: &Bars) -> Result<(), CliError> {
+    let s = demo(opts, bars)?;
+    let l = &s.localisation;
+    let mm = |v: &[f64; 3]| format!("({:.2}, {:.2}, {:.2})", v[0] * 1e3, v[1] * 1e3, v[2] * 1e3);
+    say!(
+        "mamma demo: tumour at {} mm located at {} mm: localisation error {:.3} mm ({:.1} s)",
+        mm(&l.truth),
+        mm(&l.estimate),
+        l.error * 1e3,
+        s.wall_time_s
+    );
+    say!("report: {}", opts.out.join("report.md").display());
+    Ok(())
+}
+
+/// `mamma locate`: the parsed `--view`s, their candidate sets intersected, as JSON.
+fn locate(views: &[String], pixel: f64, spacing: f64) -> Result<(), CliError> {
+    let parsed: Vec<(PathBuf, ViewKind, [f64; 4])> = views
+        .iter()
+        .map(|v| parse_view(v))
+        .collect::<Result<_, _>>()?;
+    let lv: Vec<LocateView<'_>> = parsed
+        .iter()
+        .map(|(s, v, r)| LocateView {
+            state: s,
+            view: *v,
+            roi_mm: *r,
+        })
+        .collect();
+    print::json(&tools::locate(&lv, pixel, spacing)?);
     Ok(())
 }
 
@@ -384,4 +334,13 @@ enum CliError {
     /// An unknown view name.
     #[error(transparent)]
     UnknownView(#[from] mamma_workflow::imaging::UnknownView),
+}
+
+impl CliError {
+    fn class(&self) -> ErrorClass {
+        match self {
+            CliError::Workflow(e) => e.class(),
+            CliError::View(_) | CliError::UnknownView(_) => ErrorClass::BadInput,
+        }
+    }
 }

@@ -67,8 +67,18 @@ fn block_summary_matches_the_exact_solution() {
         "--quiet",
     ]);
     r.success();
+    // the end-of-run table: status, the plate's force, the tracked point
     assert!(r.stdout.contains("converged"), "{}", r.stdout);
-    assert!(r.stdout.contains("plate plate: force"), "{}", r.stdout);
+    let plate = r
+        .stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("plate "));
+    let force: f64 = plate
+        .and_then(|l| l.split_whitespace().nth(2))
+        .and_then(|f| f.parse().ok())
+        .unwrap_or_else(|| panic!("no plate row in\n{}", r.stdout));
+    assert!((force - force_exact()).abs() < 1e-3, "{}", r.stdout);
+    assert!(r.stdout.contains("corner"), "{}", r.stdout);
 
     let sum = json(&out.join("summary.json"));
     for key in [

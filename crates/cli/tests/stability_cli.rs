@@ -75,6 +75,11 @@ fn an_existing_result_is_kept_without_force_and_after_an_invalid_scene() {
     assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), summary);
     assert_eq!(std::fs::read(out.join("state.json")).unwrap(), state);
     assert_eq!(std::fs::read_to_string(out.join("marker")).unwrap(), "mine");
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "an existing result is a bad input"
+    );
     // an invalid scene, even with --force: the old result stays
     let bad = d.join("bad.toml");
     std::fs::write(
@@ -90,7 +95,7 @@ fn an_existing_result_is_kept_without_force_and_after_an_invalid_scene() {
             args.push("--force");
         }
         let o = mamma(&args);
-        assert!(!o.status.success(), "{}", text(&o));
+        assert_eq!(o.status.code(), Some(2), "a bad scene: {}", text(&o));
         assert!(
             String::from_utf8_lossy(&o.stderr).contains("c1"),
             "{}",
@@ -134,9 +139,10 @@ fn a_failing_solve_writes_the_failed_summary_and_the_last_converged_state() {
         out.to_str().unwrap(),
     ]);
     println!("{}", text(&o));
-    assert!(
-        !o.status.success(),
-        "the 95 % block must fail: {}",
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "the 95 % block must fail with the exit code of a failed solve: {}",
         text(&o)
     );
     let err = String::from_utf8_lossy(&o.stderr);
@@ -256,7 +262,12 @@ fn ctrl_c_keeps_the_last_converged_state_and_says_where() {
     assert!(kill.success());
     let o = child.wait_with_output().expect("wait");
     println!("{}", text(&o));
-    assert!(!o.status.success(), "an interrupted run must not succeed");
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "an interrupted run: {}",
+        text(&o)
+    );
     let s = json(&out.join("summary.json"));
     assert_eq!(s["status"], "failed", "{s:#}");
     let error = s["error"].as_str().expect("error string");
