@@ -31,6 +31,21 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+/// Line search: residual evaluations per Newton iteration (the full step, then halvings).
+const LINE_SEARCH_EVALUATIONS: usize = 6;
+/// Line search: trial steps including those that fail recoverably (an inverted Gauss point means
+/// the step is too long, not wrong; they do not count as evaluations), down to `alpha = 2^-11`.
+const LINE_SEARCH_TRIALS: usize = 12;
+/// Line search: the Armijo sufficient-decrease constant `c` of `m(alpha) <= (1 - c alpha) m(0)`,
+/// `m` the scaled residual merit (Nocedal & Wright, Numerical Optimization, 2nd ed., eq. 3.4:
+/// `c = 1e-4` is their suggested value).
+const ARMIJO: f64 = 1e-4;
+/// Line search: the step factor between trials (backtracking by halving).
+const LINE_SEARCH_BACKTRACK: f64 = 0.5;
+/// Line search: a non-decreasing best trial is accepted when its merit is at most this times the
+/// merit at the start of the iteration (contact kinks; at most 3 times per step).
+const NONMONOTONE_GROWTH: f64 = 1e2;
+
 /// One Newton iteration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IterationReport {
@@ -951,10 +966,16 @@ impl<'p> Solver<'p> {
             // then stalls at a kink although the full step is good
             let mut best: Option<(f64, f64, Vec<f64>, Vec<f64>)> = None;
             let mut last_err: Option<MechanicsError> = None;
-            // up to 6 residual evaluations; trials that fail recoverably (an inverted Gauss
-            // point: the step is too long, not wrong) do not count, down to alpha = 2^-11
-            let tries = if settings.line_search { 6 } else { 1 };
-            let max_trials = if settings.line_search { 12 } else { 1 };
+            let tries = if settings.line_search {
+                LINE_SEARCH_EVALUATIONS
+            } else {
+                1
+            };
+            let max_trials = if settings.line_search {
+                LINE_SEARCH_TRIALS
+            } else {
+                1
+            };
             let mut evaluated = 0usize;
             for _ in 0..max_trials {
                 if evaluated >= tries {
@@ -976,7 +997,7 @@ impl<'p> Solver<'p> {
                     Ok(r) => {
                         evaluated += 1;
                         let m = self.merit(&r.residual);
-                        if !settings.line_search || m <= (1.0 - 1e-4 * alpha) * m0 || m0 == 0.0 {
+                        if !settings.line_search || m <= (1.0 - ARMIJO * alpha) * m0 || m0 == 0.0 {
                             accepted = Some((z_try, r.residual));
                             break;
                         }
@@ -987,12 +1008,12 @@ impl<'p> Solver<'p> {
                     Err(e) if e.is_recoverable() => last_err = Some(e),
                     Err(e) => return Err(e),
                 }
-                alpha *= 0.5;
+                alpha *= LINE_SEARCH_BACKTRACK;
             }
             if accepted.is_none()
                 && let Some((m, a, zt, r)) = best
                 && m.is_finite()
-                && m <= 1e2 * m0
+                && m <= NONMONOTONE_GROWTH * m0
             {
                 nonmonotone += 1;
                 if nonmonotone <= 3 {
