@@ -84,6 +84,17 @@ pub enum MechanicsError {
         /// What it must be.
         reason: String,
     },
+    /// An invalid value of the problem definition, with where it belongs ([`ProblemField`]: the
+    /// table, the entry of a list and the field), so that a scene layer can point at it.
+    #[error("invalid {} = {value}: {reason}", field.name())]
+    InvalidField {
+        /// Where the value belongs.
+        field: ProblemField,
+        /// Its value.
+        value: String,
+        /// What it must be.
+        reason: String,
+    },
     /// A mesh error (unknown face set, inverted reference element...).
     #[error(transparent)]
     Mesh(#[from] MeshError),
@@ -111,5 +122,50 @@ impl MechanicsError {
                 | MechanicsError::Diverged { .. }
                 | MechanicsError::LinearSolver(_)
         )
+    }
+}
+
+/// Where an invalid value of a [`crate::Problem`] definition belongs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProblemField {
+    /// A solver setting ([`crate::SolverSettings`]), by its name in the scene file.
+    Solver(&'static str),
+    /// The `value` of the displacement condition `index` of the boundary conditions.
+    DisplacementValue {
+        /// Index in the boundary-condition list.
+        index: usize,
+    },
+    /// The `component` of the symmetry condition `index` of the boundary conditions.
+    SymmetryComponent {
+        /// Index in the boundary-condition list.
+        index: usize,
+    },
+    /// The traction (or, with `pressure`, the pressure) of the traction `index`.
+    Traction {
+        /// Index in the traction list.
+        index: usize,
+        /// The pressure, not the traction vector, is invalid.
+        pressure: bool,
+    },
+    /// The gravity's density (`density`) or acceleration.
+    Gravity {
+        /// The density, not the acceleration, is invalid.
+        density: bool,
+    },
+    /// `kappa_over_mu` of the incompressibility treatment.
+    KappaOverMu,
+}
+
+impl ProblemField {
+    /// The name in messages (as the scene file spells the field).
+    pub fn name(self) -> &'static str {
+        match self {
+            ProblemField::Solver(name) => name,
+            ProblemField::DisplacementValue { .. } => "displacement value",
+            ProblemField::SymmetryComponent { .. } => "symmetry component",
+            ProblemField::Traction { .. } => "traction",
+            ProblemField::Gravity { .. } => "gravity",
+            ProblemField::KappaOverMu => "kappa_over_mu",
+        }
     }
 }

@@ -28,7 +28,7 @@ pub mod state;
 
 pub use contribution::{Contribution, ContributionContext, ElementSink};
 pub use dofs::DofLayout;
-pub use error::MechanicsError;
+pub use error::{MechanicsError, ProblemField};
 pub use problem::{
     BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Problem,
     SolverSettings, TangentKind, Traction,

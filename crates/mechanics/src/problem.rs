@@ -5,6 +5,7 @@
 //! Units: SI throughout (m, Pa, N, kg/m^3, m/s^2).
 
 use crate::MechanicsError;
+use crate::error::ProblemField;
 use mamma_hermite::{ElementKind, Mesh, VolumeQuadrature};
 use mamma_material::{Hyperelastic, VolumetricForm, VolumetricPenalty};
 use serde::{Deserialize, Serialize};
@@ -350,8 +351,8 @@ impl Default for SolverSettings {
 
 impl SolverSettings {
     fn validate(&self) -> Result<(), MechanicsError> {
-        let bad = |name: &str, value: String, reason: &str| MechanicsError::InvalidParameter {
-            name: name.into(),
+        let bad = |name: &'static str, value: String, reason: &str| MechanicsError::InvalidField {
+            field: ProblemField::Solver(name),
             value,
             reason: reason.into(),
         };
@@ -447,13 +448,13 @@ impl Problem {
         settings: SolverSettings,
     ) -> Result<Self, MechanicsError> {
         settings.validate()?;
-        for bc in &boundary_conditions {
+        for (index, bc) in boundary_conditions.iter().enumerate() {
             mesh.face_set(bc.faces())?;
             if let BoundaryCondition::Displacement { value, .. } = bc {
                 for v in value.iter().flatten() {
                     if !v.is_finite() {
-                        return Err(MechanicsError::InvalidParameter {
-                            name: "displacement value".into(),
+                        return Err(MechanicsError::InvalidField {
+                            field: ProblemField::DisplacementValue { index },
                             value: v.to_string(),
                             reason: "must be finite".into(),
                         });
@@ -465,19 +466,20 @@ impl Problem {
             } = bc
                 && *c > 2
             {
-                return Err(MechanicsError::InvalidParameter {
-                    name: "symmetry component".into(),
+                return Err(MechanicsError::InvalidField {
+                    field: ProblemField::SymmetryComponent { index },
                     value: c.to_string(),
                     reason: "must be 0, 1 or 2".into(),
                 });
             }
         }
-        for t in &tractions {
+        for (index, t) in tractions.iter().enumerate() {
             mesh.face_set(&t.faces)?;
             let vals: Vec<f64> = t.traction.iter().copied().chain(t.pressure).collect();
             if vals.iter().any(|v| !v.is_finite()) {
-                return Err(MechanicsError::InvalidParameter {
-                    name: "traction".into(),
+                let pressure = t.pressure.is_some_and(|p| !p.is_finite());
+                return Err(MechanicsError::InvalidField {
+                    field: ProblemField::Traction { index, pressure },
                     value: format!("{vals:?}"),
                     reason: "must be finite".into(),
                 });
@@ -487,8 +489,10 @@ impl Problem {
             && (!(g.density.is_finite() && g.density > 0.0)
                 || g.acceleration.iter().any(|a| !a.is_finite()))
         {
-            return Err(MechanicsError::InvalidParameter {
-                name: "gravity".into(),
+            return Err(MechanicsError::InvalidField {
+                field: ProblemField::Gravity {
+                    density: !(g.density.is_finite() && g.density > 0.0),
+                },
                 value: format!("{g:?}"),
                 reason: "density must be > 0 and the acceleration finite".into(),
             });
@@ -497,8 +501,8 @@ impl Problem {
             Incompressibility::Mixed => None,
             Incompressibility::StabilisedMixed { kappa_over_mu } => {
                 if !(kappa_over_mu.is_finite() && kappa_over_mu > 0.0) {
-                    return Err(MechanicsError::InvalidParameter {
-                        name: "kappa_over_mu".into(),
+                    return Err(MechanicsError::InvalidField {
+                        field: ProblemField::KappaOverMu,
                         value: kappa_over_mu.to_string(),
                         reason: "must be finite and > 0".into(),
                     });
@@ -513,8 +517,8 @@ impl Problem {
                 form,
             } => {
                 if !(kappa_over_mu.is_finite() && kappa_over_mu > 0.0) {
-                    return Err(MechanicsError::InvalidParameter {
-                        name: "kappa_over_mu".into(),
+                    return Err(MechanicsError::InvalidField {
+                        field: ProblemField::KappaOverMu,
                         value: kappa_over_mu.to_string(),
                         reason: "must be finite and > 0".into(),
                     });

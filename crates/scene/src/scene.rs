@@ -12,7 +12,7 @@ use mamma_hermite::{Mesh, MeshError, MeshSpec};
 use mamma_material::MaterialSpec;
 use mamma_mechanics::{
     BoundaryCondition, Contribution, Gravity, Incompressibility, MechanicsError, Problem,
-    SolverSettings, Traction,
+    ProblemField, SolverSettings, Traction,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -246,48 +246,7 @@ impl Scene {
                     ("", None, "faces", format!("faces: {e}"))
                 }
             }
-            MechanicsError::InvalidParameter { name, .. } => match name.as_str() {
-                "kappa_over_mu" => (
-                    "incompressibility",
-                    None,
-                    "kappa_over_mu",
-                    format!("[incompressibility] {e}"),
-                ),
-                "displacement value" => {
-                    let i = self.boundary.iter().position(|b| {
-                        matches!(b, BoundaryCondition::Displacement { value, .. }
-                            if value.iter().flatten().any(|v| !v.is_finite()))
-                    });
-                    ("boundary", i, "value", format!("[[boundary]] {e}"))
-                }
-                "symmetry component" => {
-                    let i = self.boundary.iter().position(|b| {
-                        matches!(b, BoundaryCondition::Symmetry { component: Some(c), .. } if *c > 2)
-                    });
-                    ("boundary", i, "component", format!("[[boundary]] {e}"))
-                }
-                "traction" => {
-                    let i = self.traction.iter().position(|t| {
-                        t.traction
-                            .iter()
-                            .chain(t.pressure.iter())
-                            .any(|v| !v.is_finite())
-                    });
-                    let key = match i.map(|i| &self.traction[i]) {
-                        Some(t) if t.pressure.is_some_and(|p| !p.is_finite()) => "pressure",
-                        _ => "traction",
-                    };
-                    ("traction", i, key, format!("[[traction]] {e}"))
-                }
-                "gravity" => {
-                    let key = match &self.gravity {
-                        Some(g) if !(g.density.is_finite() && g.density > 0.0) => "density",
-                        _ => "acceleration",
-                    };
-                    ("gravity", None, key, format!("[gravity] {e}"))
-                }
-                n => ("solver", None, n, format!("[solver] {e}")),
-            },
+            MechanicsError::InvalidField { field, .. } => self.field_error(*field, e),
             MechanicsError::MaterialDefinition(_) => (
                 "incompressibility",
                 None,
@@ -296,6 +255,46 @@ impl Scene {
             ),
             MechanicsError::Mesh(_) => ("mesh", None, "generator", format!("[mesh] {e}")),
             _ => ("", None, "", e.to_string()),
+        }
+    }
+}
+
+impl Scene {
+    /// Where in the scene an invalid [`ProblemField`] belongs: section, index of an array of
+    /// tables, key, and the message.
+    fn field_error(
+        &self,
+        field: ProblemField,
+        e: &MechanicsError,
+    ) -> (&'static str, Option<usize>, &'static str, String) {
+        match field {
+            ProblemField::KappaOverMu => (
+                "incompressibility",
+                None,
+                "kappa_over_mu",
+                format!("[incompressibility] {e}"),
+            ),
+            ProblemField::DisplacementValue { index } => (
+                "boundary",
+                Some(index),
+                "value",
+                format!("[[boundary]] {e}"),
+            ),
+            ProblemField::SymmetryComponent { index } => (
+                "boundary",
+                Some(index),
+                "component",
+                format!("[[boundary]] {e}"),
+            ),
+            ProblemField::Traction { index, pressure } => {
+                let key = if pressure { "pressure" } else { "traction" };
+                ("traction", Some(index), key, format!("[[traction]] {e}"))
+            }
+            ProblemField::Gravity { density } => {
+                let key = if density { "density" } else { "acceleration" };
+                ("gravity", None, key, format!("[gravity] {e}"))
+            }
+            ProblemField::Solver(name) => ("solver", None, name, format!("[solver] {e}")),
         }
     }
 }

@@ -92,6 +92,7 @@ fn variant(e: &MechanicsError) -> &'static str {
         MechanicsError::UnderConstrained { .. } => "UnderConstrained",
         MechanicsError::OutOfMemory { .. } => "OutOfMemory",
         MechanicsError::InvalidParameter { .. } => "InvalidParameter",
+        MechanicsError::InvalidField { .. } => "InvalidField",
         MechanicsError::Mesh(_) => "Mesh",
         MechanicsError::MaterialDefinition(_) => "MaterialDefinition",
         MechanicsError::Contribution(_) => "Contribution",
