@@ -22,6 +22,7 @@
 //! binary, so after a solver change use `--fresh` or a new directory.
 
 use mamma_contact::PlateSpec;
+use mamma_hermite::faces::{CHEST_WALL, SYMMETRY_X};
 use mamma_hermite::{ElementKind, MeshSpec, PhantomPart};
 use mamma_io::AtomicError;
 use mamma_mechanics::{BoundaryCondition, Incompressibility, TangentKind};
@@ -241,9 +242,9 @@ fn mirrored_plate(p: &PlateSpec, axis: usize) -> PlateSpec {
 
 fn fixed_chest_wall(s: &mut Scene) {
     for b in &mut s.boundary {
-        if b.faces() == "chest_wall" {
+        if b.faces() == CHEST_WALL {
             *b = BoundaryCondition::Fixed {
-                faces: "chest_wall".into(),
+                faces: CHEST_WALL.into(),
             };
         }
     }
@@ -253,348 +254,353 @@ fn sci(v: f64) -> String {
     format!("{v:.0e}")
 }
 
-fn configurations(quick: bool, max_level: usize, targets: &[f64]) -> Vec<Config> {
-    let mut v = Vec::new();
-    let mut push = |id: String,
-                    case: Case,
-                    group: &'static str,
-                    label: String,
-                    scene: Scene,
-                    baseline: Option<String>,
-                    level: Option<usize>| {
-        v.push(Config {
+/// The configurations being collected, in the report's order.
+struct Configs {
+    v: Vec<Config>,
+    quick: bool,
+}
+
+impl Configs {
+    /// Add a configuration (no baseline, no level; set them on the returned entry).
+    fn add(
+        &mut self,
+        id: String,
+        case: Case,
+        group: &'static str,
+        label: String,
+        scene: Scene,
+    ) -> &mut Config {
+        self.v.push(Config {
             id,
             case,
             group,
             label,
             scene,
-            baseline,
+            baseline: None,
             reference: false,
-            level,
+            level: None,
         });
-    };
-    // ---- block
-    let b = block_scene;
-    push(
+        let n = self.v.len();
+        &mut self.v[n - 1]
+    }
+}
+
+/// The block with `f` applied.
+fn block_with(f: &dyn Fn(&mut Scene)) -> Scene {
+    let mut s = block_scene();
+    f(&mut s);
+    s
+}
+
+fn set_elements(s: &mut Scene, n: usize, kind: ElementKind) {
+    if let MeshSpec::Box {
+        elements, element, ..
+    } = &mut s.mesh
+    {
+        *elements = [n; 3];
+        *element = kind;
+    }
+}
+
+/// The block's axes: element, quadrature, tangent, tolerance, load steps, incompressibility.
+fn block_configs(c: &mut Configs) {
+    let quick = c.quick;
+    c.add(
         "block-base".into(),
         Case::Block,
         "baseline",
         "Hermite 1x1x1, q 4, analytic, tol 1e-10, 4 steps, mixed".into(),
-        b(),
-        None,
-        None,
+        block_scene(),
     );
-    let with = |f: &dyn Fn(&mut Scene)| {
-        let mut s = b();
-        f(&mut s);
-        s
-    };
-    let elements = |s: &mut Scene, n: usize, kind: ElementKind| {
-        if let MeshSpec::Box {
-            elements, element, ..
-        } = &mut s.mesh
-        {
-            *elements = [n; 3];
-            *element = kind;
-        }
-    };
-    let mut block_elements = vec![(1, ElementKind::Lagrange)];
-    block_elements.extend(if quick {
+    let block_elements = if quick {
         vec![(2, ElementKind::Lagrange)]
     } else {
         vec![
+            (1, ElementKind::Lagrange),
             (2, ElementKind::Hermite),
             (2, ElementKind::Lagrange),
             (4, ElementKind::Lagrange),
         ]
-    });
-    if quick {
-        block_elements.remove(0);
-    }
+    };
     for (n, kind) in block_elements {
         let name = if kind == ElementKind::Hermite {
             "Hermite"
         } else {
             "trilinear"
         };
-        push(
+        c.add(
             format!("block-{}{n}", &name[..1].to_lowercase()),
             Case::Block,
             "element",
             format!("{name} {n}x{n}x{n}"),
-            with(&|s| elements(s, n, kind)),
-            None,
-            None,
+            block_with(&|s| set_elements(s, n, kind)),
         );
     }
     if !quick {
         for q in [2, 3, 5] {
-            push(
+            c.add(
                 format!("block-q{q}"),
                 Case::Block,
                 "quadrature",
                 format!("quadrature {q}"),
-                with(&|s| s.solver.quadrature = Some(q)),
-                None,
-                None,
+                block_with(&|s| s.solver.quadrature = Some(q)),
             );
         }
-        push(
+        c.add(
             "block-fd".into(),
             Case::Block,
             "tangent",
             "finite-difference tangent".into(),
-            with(&|s| s.solver.tangent = TangentKind::FiniteDifference),
-            None,
-            None,
+            block_with(&|s| s.solver.tangent = TangentKind::FiniteDifference),
         );
     }
     let tols: &[f64] = if quick { &[1e-6] } else { &[1e-6, 1e-8] };
     for &t in tols {
-        push(
+        c.add(
             format!("block-tol{}", sci(t)),
             Case::Block,
             "tolerance",
             format!("tolerance {}", sci(t)),
-            with(&|s| s.solver.tolerance = t),
-            None,
-            None,
+            block_with(&|s| s.solver.tolerance = t),
         );
     }
     if !quick {
         for n in [1, 2, 8] {
-            push(
+            c.add(
                 format!("block-steps{n}"),
                 Case::Block,
                 "load steps",
                 format!("{n} load steps"),
-                with(&|s| s.solver.load_steps = n),
-                None,
-                None,
+                block_with(&|s| s.solver.load_steps = n),
             );
         }
     }
     let kappas: &[f64] = if quick { &[1e3] } else { &[1e2, 1e3, 1e4, 1e6] };
     for &k in kappas {
-        push(
+        c.add(
             format!("block-pen{}", sci(k)),
             Case::Block,
             "incompressibility",
             format!("penalty kappa/mu {}", sci(k)),
-            with(&|s| s.incompressibility = penalty(k)),
-            None,
-            None,
+            block_with(&|s| s.incompressibility = penalty(k)),
         );
     }
-    // ---- phantoms
-    let max_level = if quick { 1 } else { max_level.max(1) };
-    for case in [Case::Ml, Case::Cc] {
-        let c = case.short();
-        let h = |l: usize| phantom(case, l, ElementKind::Hermite);
-        for l in 1..=max_level {
-            push(
-                format!("{c}-h{l}"),
-                case,
-                "mesh (Hermite)",
-                format!("Hermite L{l}"),
-                h(l),
-                None,
-                Some(l),
-            );
-        }
-        let tri_levels = if quick { 1..=2 } else { 1..=(max_level + 1) };
-        for l in tri_levels {
-            push(
-                format!("{c}-t{l}"),
-                case,
-                "element",
-                format!("trilinear L{l}"),
-                phantom(case, l, ElementKind::Lagrange),
-                None,
-                None,
-            );
-        }
-        // the settings axes at the levels below the reference
-        let levels: Vec<usize> = (1..max_level.max(2)).take(2).collect();
-        let setting = |l: usize, f: &dyn Fn(&mut Scene)| {
-            let mut s = h(l);
-            f(&mut s);
-            s
-        };
-        if quick {
-            push(
-                format!("{c}-h1-tol1e-6"),
-                case,
-                "tolerance",
-                "L1, tolerance 1e-6".into(),
-                setting(1, &|s| s.solver.tolerance = 1e-6),
-                None,
-                None,
-            );
-            continue;
-        }
-        for &l in &levels {
-            push(
-                format!("{c}-h{l}-q3"),
-                case,
-                "quadrature",
-                format!("L{l}, quadrature 3"),
-                setting(l, &|s| s.solver.quadrature = Some(3)),
-                None,
-                None,
-            );
-        }
-        push(
-            format!("{c}-h1-q5"),
+}
+
+/// A phantom's Hermite levels (the reference is the last) and trilinear levels.
+fn phantom_mesh_configs(c: &mut Configs, case: Case, max_level: usize) {
+    let short = case.short();
+    for l in 1..=max_level {
+        c.add(
+            format!("{short}-h{l}"),
+            case,
+            "mesh (Hermite)",
+            format!("Hermite L{l}"),
+            phantom(case, l, ElementKind::Hermite),
+        )
+        .level = Some(l);
+    }
+    let tri_levels = if c.quick { 1..=2 } else { 1..=(max_level + 1) };
+    for l in tri_levels {
+        c.add(
+            format!("{short}-t{l}"),
+            case,
+            "element",
+            format!("trilinear L{l}"),
+            phantom(case, l, ElementKind::Lagrange),
+        );
+    }
+}
+
+/// The Hermite phantom at level `l` with `f` applied.
+fn phantom_with(case: Case, l: usize, f: &dyn Fn(&mut Scene)) -> Scene {
+    let mut s = phantom(case, l, ElementKind::Hermite);
+    f(&mut s);
+    s
+}
+
+/// A phantom's settings axes at the levels below the reference: quadrature, tolerance, load
+/// steps, incompressibility, tangent.
+fn phantom_setting_configs(c: &mut Configs, case: Case, levels: &[usize]) {
+    let short = case.short();
+    for &l in levels {
+        c.add(
+            format!("{short}-h{l}-q3"),
             case,
             "quadrature",
-            "L1, quadrature 5".into(),
-            setting(1, &|s| s.solver.quadrature = Some(5)),
-            None,
-            None,
-        );
-        for &l in &levels {
-            for t in [1e-6, 1e-8] {
-                push(
-                    format!("{c}-h{l}-tol{}", sci(t)),
-                    case,
-                    "tolerance",
-                    format!("L{l}, tolerance {}", sci(t)),
-                    setting(l, &|s| s.solver.tolerance = t),
-                    None,
-                    None,
-                );
-            }
-        }
-        for &l in &levels {
-            let steps: &[usize] = if l == 1 { &[1, 2, 8] } else { &[1, 2] };
-            for &n in steps {
-                push(
-                    format!("{c}-h{l}-steps{n}"),
-                    case,
-                    "load steps",
-                    format!("L{l}, {n} load steps"),
-                    setting(l, &|s| s.solver.load_steps = n),
-                    None,
-                    None,
-                );
-            }
-        }
-        for &l in &levels {
-            let ks: &[f64] = if l == 1 {
-                &[1e2, 1e3, 1e4, 1e6]
-            } else {
-                &[1e3, 1e4]
-            };
-            for &k in ks {
-                push(
-                    format!("{c}-h{l}-pen{}", sci(k)),
-                    case,
-                    "incompressibility",
-                    format!("L{l}, penalty kappa/mu {}", sci(k)),
-                    setting(l, &|s| s.incompressibility = penalty(k)),
-                    None,
-                    None,
-                );
-            }
-        }
-        push(
-            format!("{c}-h1-fd"),
-            case,
-            "tangent",
-            "L1, finite-difference tangent".into(),
-            setting(1, &|s| s.solver.tangent = TangentKind::FiniteDifference),
-            None,
-            None,
-        );
-        // symmetry reduction, level 1
-        if case == Case::Ml {
-            let mut half = h(1);
-            set_part(&mut half, PhantomPart::Half);
-            half.boundary.retain(|b| b.faces() != "symmetry_x");
-            let m = mirrored_plate(&half.plates[0], 0);
-            half.plates.push(m);
-            push(
-                format!("{c}-half1"),
-                case,
-                "symmetry",
-                "half model (z >= 0), two plates, sliding chest wall, L1".into(),
-                half,
-                Some(format!("{c}-h1")),
-                None,
-            );
-        }
-        let mut qf = h(1);
-        fixed_chest_wall(&mut qf);
-        push(
-            format!("{c}-quarter-fixed1"),
-            case,
-            "symmetry",
-            "quarter model, chest wall fixed, L1".into(),
-            qf.clone(),
-            Some(format!("{c}-quarter-fixed1")),
-            None,
-        );
-        let mut full = qf;
-        set_part(&mut full, PhantomPart::Full);
-        full.boundary.retain(|b| b.faces() == "chest_wall");
-        let axis = if case == Case::Ml { 0 } else { 2 };
-        let m = mirrored_plate(&full.plates[0], axis);
-        full.plates.push(m);
-        push(
-            format!("{c}-full-fixed1"),
-            case,
-            "symmetry",
-            "full model, two plates, chest wall fixed, L1".into(),
-            full,
-            Some(format!("{c}-quarter-fixed1")),
-            None,
+            format!("L{l}, quadrature 3"),
+            phantom_with(case, l, &|s| s.solver.quadrature = Some(3)),
         );
     }
-    // ---- accuracy-targeted mode
-    if quick {
-        let mut s = b();
+    c.add(
+        format!("{short}-h1-q5"),
+        case,
+        "quadrature",
+        "L1, quadrature 5".into(),
+        phantom_with(case, 1, &|s| s.solver.quadrature = Some(5)),
+    );
+    for &l in levels {
+        for t in [1e-6, 1e-8] {
+            c.add(
+                format!("{short}-h{l}-tol{}", sci(t)),
+                case,
+                "tolerance",
+                format!("L{l}, tolerance {}", sci(t)),
+                phantom_with(case, l, &|s| s.solver.tolerance = t),
+            );
+        }
+    }
+    for &l in levels {
+        let steps: &[usize] = if l == 1 { &[1, 2, 8] } else { &[1, 2] };
+        for &n in steps {
+            c.add(
+                format!("{short}-h{l}-steps{n}"),
+                case,
+                "load steps",
+                format!("L{l}, {n} load steps"),
+                phantom_with(case, l, &|s| s.solver.load_steps = n),
+            );
+        }
+    }
+    for &l in levels {
+        let ks: &[f64] = if l == 1 {
+            &[1e2, 1e3, 1e4, 1e6]
+        } else {
+            &[1e3, 1e4]
+        };
+        for &k in ks {
+            c.add(
+                format!("{short}-h{l}-pen{}", sci(k)),
+                case,
+                "incompressibility",
+                format!("L{l}, penalty kappa/mu {}", sci(k)),
+                phantom_with(case, l, &|s| s.incompressibility = penalty(k)),
+            );
+        }
+    }
+    c.add(
+        format!("{short}-h1-fd"),
+        case,
+        "tangent",
+        "L1, finite-difference tangent".into(),
+        phantom_with(case, 1, &|s| {
+            s.solver.tangent = TangentKind::FiniteDifference
+        }),
+    );
+}
+
+/// Symmetry reduction at level 1: the half model (ML), the quarter and the full model with the
+/// chest wall fixed, each compared with its own baseline.
+fn symmetry_configs(c: &mut Configs, case: Case) {
+    let short = case.short();
+    if case == Case::Ml {
+        let mut half = phantom(case, 1, ElementKind::Hermite);
+        set_part(&mut half, PhantomPart::Half);
+        half.boundary.retain(|b| b.faces() != SYMMETRY_X);
+        let m = mirrored_plate(&half.plates[0], 0);
+        half.plates.push(m);
+        c.add(
+            format!("{short}-half1"),
+            case,
+            "symmetry",
+            "half model (z >= 0), two plates, sliding chest wall, L1".into(),
+            half,
+        )
+        .baseline = Some(format!("{short}-h1"));
+    }
+    let mut qf = phantom(case, 1, ElementKind::Hermite);
+    fixed_chest_wall(&mut qf);
+    c.add(
+        format!("{short}-quarter-fixed1"),
+        case,
+        "symmetry",
+        "quarter model, chest wall fixed, L1".into(),
+        qf.clone(),
+    )
+    .baseline = Some(format!("{short}-quarter-fixed1"));
+    let mut full = qf;
+    set_part(&mut full, PhantomPart::Full);
+    full.boundary.retain(|b| b.faces() == CHEST_WALL);
+    let axis = if case == Case::Ml { 0 } else { 2 };
+    let m = mirrored_plate(&full.plates[0], axis);
+    full.plates.push(m);
+    c.add(
+        format!("{short}-full-fixed1"),
+        case,
+        "symmetry",
+        "full model, two plates, chest wall fixed, L1".into(),
+        full,
+    )
+    .baseline = Some(format!("{short}-quarter-fixed1"));
+}
+
+/// The accuracy-targeted mode: the block to 1 um (quick), or each phantom to each target.
+fn accuracy_configs(c: &mut Configs, targets: &[f64], max_level: usize) {
+    if c.quick {
+        let mut s = block_scene();
         s.accuracy = Some(AccuracySpec {
             target: 1e-6,
             max_level: Some(2),
             order: None,
         });
-        push(
+        c.add(
             "block-accuracy-1um".into(),
             Case::Block,
             "accuracy",
             "accuracy target 0.001 mm (refine)".into(),
             s,
-            None,
-            None,
         );
-    } else {
-        for case in [Case::Ml, Case::Cc] {
-            for &t in targets {
-                let mut s = phantom(case, 1, ElementKind::Hermite);
-                s.accuracy = Some(AccuracySpec {
-                    target: t,
-                    max_level: Some(max_level),
-                    order: None,
-                });
-                push(
-                    format!("{}-accuracy-{}um", case.short(), (t * 1e6).round()),
-                    case,
-                    "accuracy",
-                    format!("accuracy target {} mm", t * 1e3),
-                    s,
-                    None,
-                    None,
-                );
-            }
+        return;
+    }
+    for case in [Case::Ml, Case::Cc] {
+        for &t in targets {
+            let mut s = phantom(case, 1, ElementKind::Hermite);
+            s.accuracy = Some(AccuracySpec {
+                target: t,
+                max_level: Some(max_level),
+                order: None,
+            });
+            c.add(
+                format!("{}-accuracy-{}um", case.short(), (t * 1e6).round()),
+                case,
+                "accuracy",
+                format!("accuracy target {} mm", t * 1e3),
+                s,
+            );
         }
     }
-    for c in &mut v {
-        if c.level == Some(max_level) && c.case != Case::Block {
-            c.reference = true;
+}
+
+fn configurations(quick: bool, max_level: usize, targets: &[f64]) -> Vec<Config> {
+    let mut c = Configs {
+        v: Vec::new(),
+        quick,
+    };
+    block_configs(&mut c);
+    let max_level = if quick { 1 } else { max_level.max(1) };
+    for case in [Case::Ml, Case::Cc] {
+        phantom_mesh_configs(&mut c, case, max_level);
+        if quick {
+            c.add(
+                format!("{}-h1-tol1e-6", case.short()),
+                case,
+                "tolerance",
+                "L1, tolerance 1e-6".into(),
+                phantom_with(case, 1, &|s| s.solver.tolerance = 1e-6),
+            );
+            continue;
+        }
+        let levels: Vec<usize> = (1..max_level.max(2)).take(2).collect();
+        phantom_setting_configs(&mut c, case, &levels);
+        symmetry_configs(&mut c, case);
+    }
+    accuracy_configs(&mut c, targets, max_level);
+    for cfg in &mut c.v {
+        if cfg.level == Some(max_level) && cfg.case != Case::Block {
+            cfg.reference = true;
         }
     }
-    v
+    c.v
 }
 
 /// The process record of a run (`process.json` in its cache directory).
@@ -1316,15 +1322,30 @@ pub fn trade(opts: &TradeOptions) -> Result<TradeSummary, TradeError> {
     Ok(report)
 }
 
-fn write_report(
+/// A phantom configuration compared with its reference.
+struct Row<'a> {
+    rec: &'a Record,
+    err: PhantomError,
+}
+
+/// The report's parts collected over the phantom cases.
+#[derive(Default)]
+struct Parts {
+    md: String,
+    pareto_md: String,
+    accuracy_md: String,
+    symmetry_md: String,
+    phantom_plot: Vec<PlotPoint>,
+}
+
+/// The title, how it was made (command, machine, date, load, method).
+fn report_header(
+    md: &mut String,
     opts: &TradeOptions,
     records: &[Record],
     load_start: &str,
     load_end: &str,
-    t0: Instant,
-) -> Result<TradeSummary, TradeError> {
-    let by_id: BTreeMap<&str, &Record> = records.iter().map(|r| (r.cfg.id.as_str(), r)).collect();
-    let mut md = String::new();
+) {
     let cached = records.iter().filter(|r| r.cached).count();
     let total_process: f64 = records.iter().map(|r| r.process.wall_s).sum();
     let _ = writeln!(md, "# Speed against accuracy: the measured trade\n");
@@ -1372,8 +1393,10 @@ fn write_report(
              errors. Run without `--quick` for the study.\n"
         );
     }
+}
 
-    // ------------------------------------------------------------ block
+/// The block's table against the exact solution, and its plot points.
+fn block_section(md: &mut String, records: &[Record]) -> Result<Vec<PlotPoint>, TradeError> {
     let _ = writeln!(md, "## Block (analytic)\n");
     let _ = writeln!(
         md,
@@ -1446,423 +1469,493 @@ fn write_report(
     }
     let _ = writeln!(md);
 
-    // ------------------------------------------------------------ phantoms
-    let mut phantom_plot = Vec::new();
-    let mut pareto_md = String::new();
-    let mut accuracy_md = String::new();
-    let mut symmetry_md = String::new();
-    for case in [Case::Ml, Case::Cc] {
-        let mine: Vec<&Record> = records.iter().filter(|r| r.cfg.case == case).collect();
-        let Some(rref) = mine.iter().find(|r| r.cfg.reference).copied() else {
-            continue;
-        };
-        if !rref.converged() {
-            let _ = writeln!(
-                md,
-                "## {}\n\nThe reference ({}) did not converge{}; no errors.\n",
-                case.name(),
-                rref.cfg.label,
-                status(rref)
-            );
-            continue;
-        }
-        let reference_data = reference(rref)?;
-        let _ = writeln!(md, "## {}\n", case.name());
-        // Richardson
-        let levels: Vec<&Record> = {
-            let mut l: Vec<&Record> = mine
-                .iter()
-                .copied()
-                .filter(|r| r.cfg.level.is_some() && r.converged())
-                .collect();
-            l.sort_by_key(|r| r.cfg.level);
-            l
-        };
-        let mut reference_skin_error = None;
-        let _ = writeln!(
-            md,
-            "### The reference and its own error\n\nReference: **{}** ({} dofs, {} wall). \
-             Hermite levels with the default settings, and the differences between consecutive \
-             levels (skin: RMS distance of sample points on the finer level's deformed skin from \
-             the coarser's):\n",
-            rref.cfg.label,
-            rref.summary.as_ref().map_or(0, |s| s.dofs),
-            secs(rref.process.wall_s)
-        );
-        let _ = writeln!(
-            md,
-            "| level | dofs | wall [s] | force [N] | nipple [mm] | interior [mm] | nipple step [mm] | interior step [mm] | skin step RMS [mm] |"
-        );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
-        let mut steps: Vec<(f64, f64, f64)> = Vec::new();
-        let mut forces = Vec::new();
-        let mut prev: Option<&Record> = None;
-        for r in &levels {
-            let Some(s) = r.summary.as_ref() else {
-                continue;
-            };
-            let f = quarter_force(&r.cfg, s);
-            forces.push(f);
-            let fmt_p = |name: &str| {
-                point(s, name).map_or("n/a".into(), |p| {
-                    format!("({:.3}, {:.3}, {:.3})", p.x * 1e3, p.y * 1e3, p.z * 1e3)
-                })
-            };
-            let (dn, di, ds) = match prev {
-                Some(p) if p.summary.is_some() => {
-                    let ps = p.summary.as_ref().unwrap_or(s);
-                    let d = |name: &str| match (point(s, name), point(ps, name)) {
-                        (Some(a), Some(b)) => (a - b).norm(),
-                        _ => f64::NAN,
-                    };
-                    let lf = load_state(&r.state())?;
-                    let xf = lf.state.geometry(&lf.prepared.problem);
-                    let samples =
-                        surface_samples(&lf.prepared.problem.mesh, &xf, SAMPLE_SUBDIVISIONS);
-                    let lc = load_state(&p.state())?;
-                    let xc = lc.state.geometry(&lc.prepared.problem);
-                    let c = surface_distances(&lc.prepared.problem.mesh, &xc, &samples)?;
-                    (d("nipple"), d("interior"), c.rms)
-                }
-                _ => (f64::NAN, f64::NAN, f64::NAN),
-            };
-            if prev.is_some() {
-                steps.push((dn, di, ds));
-            }
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {:.5} | {} | {} | {} | {} | {} |",
-                r.cfg.level.unwrap_or(0),
-                s.dofs,
-                secs(r.process.wall_s),
-                f,
-                fmt_p("nipple"),
-                fmt_p("interior"),
-                if prev.is_some() { mm(dn) } else { "-".into() },
-                if prev.is_some() { mm(di) } else { "-".into() },
-                if prev.is_some() { mm(ds) } else { "-".into() },
-            );
-            prev = Some(r);
-        }
-        let top = levels.last().and_then(|r| r.cfg.level).unwrap_or(0);
-        if levels.len() >= 3 && steps.len() >= 2 {
-            let n = levels.len();
-            let h: [f64; 3] =
-                std::array::from_fn(|k| 1.0 / levels[n - 3 + k].cfg.level.unwrap_or(1) as f64);
-            let q = [forces[n - 3], forces[n - 2], forces[n - 1]];
-            let (pf, f_inf, ef) = extrapolate(h, q);
-            let (s1, s2) = (steps[steps.len() - 2], steps[steps.len() - 1]);
-            let est = |d01: f64, d12: f64| {
-                let p = observed_order(h, d01, d12);
-                let used = p.unwrap_or(mamma_workflow::accuracy::MIN_ORDER);
-                (p, d12 * richardson_factor(h[1] / h[2], used))
-            };
-            let (pn, en) = est(s1.0, s2.0);
-            let (pi, ei) = est(s1.1, s2.1);
-            let (ps, es) = est(s1.2, s2.2);
-            reference_skin_error = Some(es);
-            let fo = |p: Option<f64>| p.map_or("none (not monotone)".into(), |p| format!("{p:.2}"));
-            let _ = writeln!(
-                md,
-                "\nRichardson extrapolation from levels {}-{}-{} (mesh size ~ 1/level; the order \
-                 observed from the two steps; the error of level {top} is step x 1 / ((h_{}/h_{top})^p - 1)):\n",
-                top - 2,
-                top - 1,
-                top,
-                top - 1
-            );
-            let _ = writeln!(
-                md,
-                "| quantity | observed order | estimated error of level {top} |\n|---|---|---|"
-            );
-            let _ = writeln!(
-                md,
-                "| plate force | {} | {:.2e} N ({:.2e} relative; extrapolated force {:.5} N) |",
-                fo(pf),
-                ef,
-                ef / f_inf.abs(),
-                f_inf
-            );
-            let _ = writeln!(md, "| nipple position | {} | {} mm |", fo(pn), mm(en));
-            let _ = writeln!(md, "| interior position | {} | {} mm |", fo(pi), mm(ei));
-            let _ = writeln!(md, "| skin (RMS) | {} | {} mm |", fo(ps), mm(es));
-            let _ = writeln!(
-                md,
-                "\nErrors below are against the reference, so an error much below these \
-                 estimates means *agrees with the reference*, not *is that accurate*.\n"
-            );
-        } else {
-            let _ = writeln!(
-                md,
-                "\nFewer than three Hermite levels: no Richardson estimate of the reference's \
-                 own error.\n"
-            );
-        }
-        // the configurations
-        let _ = writeln!(
-            md,
-            "### All configurations\n\nErrors against the reference: plate force (quarter \
-             model), nipple and interior point positions, skin = distances from {} sample points \
-             on the reference's deformed skin to the configuration's deformed skin (RMS and \
-             largest). Default settings: Hermite, quadrature 4, analytic tangent, tolerance \
-             1e-10, 4 initial load steps, mixed u-p, quarter model, sliding chest wall.\n",
-            reference_data.samples.len()
-        );
-        let _ = writeln!(
-            md,
-            "| configuration | axis | {RUN_HEADER} | force [N] | force rel. error | nipple error [mm] | interior error [mm] | skin RMS [mm] | skin max [mm] |"
-        );
-        let _ = writeln!(md, "|---|---|{RUN_RULE}|---|---|---|---|---|---|");
-        struct Row<'a> {
-            rec: &'a Record,
-            err: PhantomError,
-        }
-        let mut rows: Vec<Row> = Vec::new();
-        for r in mine
+    Ok(block_plot)
+}
+
+/// The reference's Hermite levels and their Richardson estimate; the estimated skin error of the
+/// reference, if three levels were solved.
+fn richardson_section(
+    md: &mut String,
+    rref: &Record,
+    mine: &[&Record],
+) -> Result<Option<f64>, TradeError> {
+    let levels: Vec<&Record> = {
+        let mut l: Vec<&Record> = mine
             .iter()
             .copied()
-            .filter(|r| r.cfg.baseline.is_none() && r.cfg.group != "accuracy")
-        {
-            let err = if r.converged() {
+            .filter(|r| r.cfg.level.is_some() && r.converged())
+            .collect();
+        l.sort_by_key(|r| r.cfg.level);
+        l
+    };
+    let mut reference_skin_error = None;
+    let _ = writeln!(
+        md,
+        "### The reference and its own error\n\nReference: **{}** ({} dofs, {} wall). \
+         Hermite levels with the default settings, and the differences between consecutive \
+         levels (skin: RMS distance of sample points on the finer level's deformed skin from \
+         the coarser's):\n",
+        rref.cfg.label,
+        rref.summary.as_ref().map_or(0, |s| s.dofs),
+        secs(rref.process.wall_s)
+    );
+    let _ = writeln!(
+        md,
+        "| level | dofs | wall [s] | force [N] | nipple [mm] | interior [mm] | nipple step [mm] | interior step [mm] | skin step RMS [mm] |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let mut steps: Vec<(f64, f64, f64)> = Vec::new();
+    let mut forces = Vec::new();
+    let mut prev: Option<&Record> = None;
+    for r in &levels {
+        let Some(s) = r.summary.as_ref() else {
+            continue;
+        };
+        let f = quarter_force(&r.cfg, s);
+        forces.push(f);
+        let fmt_p = |name: &str| {
+            point(s, name).map_or("n/a".into(), |p| {
+                format!("({:.3}, {:.3}, {:.3})", p.x * 1e3, p.y * 1e3, p.z * 1e3)
+            })
+        };
+        let (dn, di, ds) = match prev {
+            Some(p) if p.summary.is_some() => {
+                let ps = p.summary.as_ref().unwrap_or(s);
+                let d = |name: &str| match (point(s, name), point(ps, name)) {
+                    (Some(a), Some(b)) => (a - b).norm(),
+                    _ => f64::NAN,
+                };
+                let lf = load_state(&r.state())?;
+                let xf = lf.state.geometry(&lf.prepared.problem);
+                let samples = surface_samples(&lf.prepared.problem.mesh, &xf, SAMPLE_SUBDIVISIONS);
+                let lc = load_state(&p.state())?;
+                let xc = lc.state.geometry(&lc.prepared.problem);
+                let c = surface_distances(&lc.prepared.problem.mesh, &xc, &samples)?;
+                (d("nipple"), d("interior"), c.rms)
+            }
+            _ => (f64::NAN, f64::NAN, f64::NAN),
+        };
+        if prev.is_some() {
+            steps.push((dn, di, ds));
+        }
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.5} | {} | {} | {} | {} | {} |",
+            r.cfg.level.unwrap_or(0),
+            s.dofs,
+            secs(r.process.wall_s),
+            f,
+            fmt_p("nipple"),
+            fmt_p("interior"),
+            if prev.is_some() { mm(dn) } else { "-".into() },
+            if prev.is_some() { mm(di) } else { "-".into() },
+            if prev.is_some() { mm(ds) } else { "-".into() },
+        );
+        prev = Some(r);
+    }
+    let top = levels.last().and_then(|r| r.cfg.level).unwrap_or(0);
+    if levels.len() >= 3 && steps.len() >= 2 {
+        let n = levels.len();
+        let h: [f64; 3] =
+            std::array::from_fn(|k| 1.0 / levels[n - 3 + k].cfg.level.unwrap_or(1) as f64);
+        let q = [forces[n - 3], forces[n - 2], forces[n - 1]];
+        let (pf, f_inf, ef) = extrapolate(h, q);
+        let (s1, s2) = (steps[steps.len() - 2], steps[steps.len() - 1]);
+        let est = |d01: f64, d12: f64| {
+            let p = observed_order(h, d01, d12);
+            let used = p.unwrap_or(mamma_workflow::accuracy::MIN_ORDER);
+            (p, d12 * richardson_factor(h[1] / h[2], used))
+        };
+        let (pn, en) = est(s1.0, s2.0);
+        let (pi, ei) = est(s1.1, s2.1);
+        let (ps, es) = est(s1.2, s2.2);
+        reference_skin_error = Some(es);
+        let fo = |p: Option<f64>| p.map_or("none (not monotone)".into(), |p| format!("{p:.2}"));
+        let _ = writeln!(
+            md,
+            "\nRichardson extrapolation from levels {}-{}-{} (mesh size ~ 1/level; the order \
+             observed from the two steps; the error of level {top} is step x 1 / ((h_{}/h_{top})^p - 1)):\n",
+            top - 2,
+            top - 1,
+            top,
+            top - 1
+        );
+        let _ = writeln!(
+            md,
+            "| quantity | observed order | estimated error of level {top} |\n|---|---|---|"
+        );
+        let _ = writeln!(
+            md,
+            "| plate force | {} | {:.2e} N ({:.2e} relative; extrapolated force {:.5} N) |",
+            fo(pf),
+            ef,
+            ef / f_inf.abs(),
+            f_inf
+        );
+        let _ = writeln!(md, "| nipple position | {} | {} mm |", fo(pn), mm(en));
+        let _ = writeln!(md, "| interior position | {} | {} mm |", fo(pi), mm(ei));
+        let _ = writeln!(md, "| skin (RMS) | {} | {} mm |", fo(ps), mm(es));
+        let _ = writeln!(
+            md,
+            "\nErrors below are against the reference, so an error much below these \
+             estimates means *agrees with the reference*, not *is that accurate*.\n"
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "\nFewer than three Hermite levels: no Richardson estimate of the reference's \
+             own error.\n"
+        );
+    }
+    Ok(reference_skin_error)
+}
+
+/// Every configuration of a case against the reference.
+fn configuration_table<'r>(
+    md: &mut String,
+    case: Case,
+    mine: &[&'r Record],
+    reference_data: &Reference,
+    phantom_plot: &mut Vec<PlotPoint>,
+) -> Result<Vec<Row<'r>>, TradeError> {
+    let _ = writeln!(
+        md,
+        "### All configurations\n\nErrors against the reference: plate force (quarter \
+         model), nipple and interior point positions, skin = distances from {} sample points \
+         on the reference's deformed skin to the configuration's deformed skin (RMS and \
+         largest). Default settings: Hermite, quadrature 4, analytic tangent, tolerance \
+         1e-10, 4 initial load steps, mixed u-p, quarter model, sliding chest wall.\n",
+        reference_data.samples.len()
+    );
+    let _ = writeln!(
+        md,
+        "| configuration | axis | {RUN_HEADER} | force [N] | force rel. error | nipple error [mm] | interior error [mm] | skin RMS [mm] | skin max [mm] |"
+    );
+    let _ = writeln!(md, "|---|---|{RUN_RULE}|---|---|---|---|---|---|");
+    let mut rows: Vec<Row> = Vec::new();
+    for r in mine
+        .iter()
+        .copied()
+        .filter(|r| r.cfg.baseline.is_none() && r.cfg.group != "accuracy")
+    {
+        let err = if r.converged() {
+            Some(phantom_error(r, &reference_data)?)
+        } else {
+            None
+        };
+        let cols = err.as_ref().map_or("- | - | - | - | - | -".into(), |e| {
+            format!(
+                "{:.5} | {} | {} | {} | {} | {}",
+                e.force,
+                e3(e.force_rel),
+                mm(*e.points.get("nipple").unwrap_or(&f64::NAN)),
+                mm(*e.points.get("interior").unwrap_or(&f64::NAN)),
+                mm(e.skin_rms),
+                mm(e.skin_max)
+            )
+        });
+        let _ = writeln!(
+            md,
+            "| {}{}{} | {} | {} | {cols} |",
+            r.cfg.label,
+            if r.cfg.reference { " (reference)" } else { "" },
+            status(r),
+            r.cfg.group,
+            run_columns(r)
+        );
+        if let Some(e) = err {
+            if !r.cfg.reference {
+                phantom_plot.push(PlotPoint {
+                    case,
+                    group: r.cfg.group,
+                    time: r.process.wall_s,
+                    error: e.skin_rms * 1e3,
+                });
+            }
+            rows.push(Row { rec: r, err: e });
+        }
+    }
+    let _ = writeln!(md);
+    Ok(rows)
+}
+
+/// The cheapest configuration reaching each skin target, and the non-dominated ones.
+fn pareto_section(
+    pareto_md: &mut String,
+    case: Case,
+    rows: &[Row<'_>],
+    reference_skin_error: Option<f64>,
+) {
+    let cands: Vec<&Row> = rows.iter().filter(|r| !r.rec.cfg.reference).collect();
+    let _ = writeln!(pareto_md, "### {}\n", case.name());
+    let _ = writeln!(
+        pareto_md,
+        "| skin RMS target | cheapest setting reaching it | wall [s] | its skin RMS error [mm] | its nipple / interior error [mm] |\n|---|---|---|---|---|"
+    );
+    for t in [1e-3, 1e-4, 1e-5] {
+        let best = cands
+            .iter()
+            .filter(|r| r.err.skin_rms <= t)
+            .min_by(|a, b| a.rec.process.wall_s.total_cmp(&b.rec.process.wall_s));
+        let resolvable = reference_skin_error.is_none_or(|e| e < 0.5 * t);
+        match best {
+            Some(b) => {
+                let _ = writeln!(
+                    pareto_md,
+                    "| <= {} mm | {}{} | {} | {} | {} / {} |",
+                    t * 1e3,
+                    b.rec.cfg.label,
+                    if resolvable {
+                        String::new()
+                    } else {
+                        format!(
+                            " (but the reference's own skin error is estimated at {} mm: \
+                             not resolved)",
+                            mm(reference_skin_error.unwrap_or(f64::NAN))
+                        )
+                    },
+                    secs(b.rec.process.wall_s),
+                    mm(b.err.skin_rms),
+                    mm(*b.err.points.get("nipple").unwrap_or(&f64::NAN)),
+                    mm(*b.err.points.get("interior").unwrap_or(&f64::NAN))
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    pareto_md,
+                    "| <= {} mm | not reached by any setting below the reference{} | - | - | - |",
+                    t * 1e3,
+                    reference_skin_error.map_or(String::new(), |e| format!(
+                        " (the reference itself: estimated {} mm)",
+                        mm(e)
+                    ))
+                );
+            }
+        }
+    }
+    let f = front(&cands, |r| r.rec.process.wall_s, |r| r.err.skin_rms);
+    let _ = writeln!(
+        pareto_md,
+        "\nThe non-dominated settings (no other setting is both faster and more accurate), \
+         fastest first:\n"
+    );
+    let list: Vec<String> = f
+        .iter()
+        .map(|&i| {
+            format!(
+                "{} ({} s, {} mm)",
+                cands[i].rec.cfg.label,
+                secs(cands[i].rec.process.wall_s),
+                mm(cands[i].err.skin_rms)
+            )
+        })
+        .collect();
+    let _ = writeln!(pareto_md, "{}.\n", list.join(" -> "));
+}
+
+/// The symmetry-reduced models against their quarter models.
+fn symmetry_section(
+    symmetry_md: &mut String,
+    case: Case,
+    mine: &[&Record],
+    by_id: &BTreeMap<&str, &Record>,
+) -> Result<(), TradeError> {
+    let sym: Vec<&Record> = mine
+        .iter()
+        .copied()
+        .filter(|r| r.cfg.baseline.is_some())
+        .collect();
+    if !sym.is_empty() {
+        let _ = writeln!(symmetry_md, "### {}\n", case.name());
+        let _ = writeln!(
+            symmetry_md,
+            "| model | {RUN_HEADER} | quarter-equivalent force [N] | vs its quarter model: force | nipple [mm] | interior [mm] | skin RMS [mm] |\n|---|{RUN_RULE}|---|---|---|---|---|"
+        );
+        for r in sym {
+            let base = r
+                .cfg
+                .baseline
+                .as_deref()
+                .and_then(|b| by_id.get(b))
+                .copied();
+            let cols = match base {
+                Some(b) if r.converged() && b.converged() => {
+                    let rd = reference(b)?;
+                    let e = phantom_error(r, &rd)?;
+                    if b.cfg.id == r.cfg.id {
+                        format!("{:.5} | (itself) | - | - | -", e.force)
+                    } else {
+                        format!(
+                            "{:.5} | {} | {} | {} | {}",
+                            e.force,
+                            e3(e.force_rel),
+                            mm(*e.points.get("nipple").unwrap_or(&f64::NAN)),
+                            mm(*e.points.get("interior").unwrap_or(&f64::NAN)),
+                            mm(e.skin_rms)
+                        )
+                    }
+                }
+                _ => "- | - | - | - | -".into(),
+            };
+            let _ = writeln!(
+                symmetry_md,
+                "| {}{} | {} | {cols} |",
+                r.cfg.label,
+                status(r),
+                run_columns(r)
+            );
+        }
+        let _ = writeln!(symmetry_md);
+    }
+
+    Ok(())
+}
+
+/// The accuracy-targeted runs: their estimates against the true errors.
+fn accuracy_section(
+    accuracy_md: &mut String,
+    case: Case,
+    mine: &[&Record],
+    rref: &Record,
+    reference_data: &Reference,
+    phantom_plot: &mut Vec<PlotPoint>,
+) -> Result<(), TradeError> {
+    let acc: Vec<&Record> = mine
+        .iter()
+        .copied()
+        .filter(|r| r.cfg.group == "accuracy")
+        .collect();
+    if !acc.is_empty() {
+        let _ = writeln!(accuracy_md, "### {}\n", case.name());
+        let _ = writeln!(
+            accuracy_md,
+            "| target [mm] | levels solved | chosen | estimated error [mm] (points / skin) | true error vs reference [mm] (points / skin) | estimate holds | mode wall [s] | fixed reference wall [s] |\n|---|---|---|---|---|---|---|---|"
+        );
+        for r in acc {
+            let Some(a) = r.summary.as_ref().and_then(|s| s.accuracy.as_ref()) else {
+                let _ = writeln!(
+                    accuracy_md,
+                    "| {} | {} | | | | | | |",
+                    r.cfg.label,
+                    status(r)
+                );
+                continue;
+            };
+            let chosen_is_reference = Some(a.chosen_level) == rref.cfg.level;
+            let true_err = if r.converged() && !chosen_is_reference {
                 Some(phantom_error(r, &reference_data)?)
             } else {
                 None
             };
-            let cols = err.as_ref().map_or("- | - | - | - | - | -".into(), |e| {
-                format!(
-                    "{:.5} | {} | {} | {} | {} | {}",
-                    e.force,
-                    e3(e.force_rel),
-                    mm(*e.points.get("nipple").unwrap_or(&f64::NAN)),
-                    mm(*e.points.get("interior").unwrap_or(&f64::NAN)),
-                    mm(e.skin_rms),
-                    mm(e.skin_max)
+            let last = a.levels.last().and_then(|l| l.estimate.as_ref());
+            let (ep, es) = last.map_or((f64::NAN, f64::NAN), |e| {
+                (
+                    e.points.as_ref().map_or(f64::NAN, |i| i.error),
+                    e.skin_rms.as_ref().map_or(f64::NAN, |i| i.error),
                 )
             });
-            let _ = writeln!(
-                md,
-                "| {}{}{} | {} | {} | {cols} |",
-                r.cfg.label,
-                if r.cfg.reference { " (reference)" } else { "" },
-                status(r),
-                r.cfg.group,
-                run_columns(r)
-            );
-            if let Some(e) = err {
-                if !r.cfg.reference {
-                    phantom_plot.push(PlotPoint {
-                        case,
-                        group: r.cfg.group,
-                        time: r.process.wall_s,
-                        error: e.skin_rms * 1e3,
-                    });
+            let (tp, ts) = true_err.as_ref().map_or((f64::NAN, f64::NAN), |e| {
+                (e.points.values().cloned().fold(0.0, f64::max), e.skin_rms)
+            });
+            let holds = if chosen_is_reference {
+                "chosen = reference level: not checkable".to_string()
+            } else if true_err.is_some() {
+                let ok_p = tp <= ep;
+                let ok_s = ts <= es;
+                match (ok_p, ok_s) {
+                    (true, true) => "yes".into(),
+                    (false, true) => format!("points: no ({:.1}x)", tp / ep),
+                    (true, false) => format!("skin: no ({:.1}x)", ts / es),
+                    (false, false) => format!("no ({:.1}x, {:.1}x)", tp / ep, ts / es),
                 }
-                rows.push(Row { rec: r, err: e });
-            }
-        }
-        let _ = writeln!(md);
-        // Pareto
-        let cands: Vec<&Row> = rows.iter().filter(|r| !r.rec.cfg.reference).collect();
-        let _ = writeln!(pareto_md, "### {}\n", case.name());
-        let _ = writeln!(
-            pareto_md,
-            "| skin RMS target | cheapest setting reaching it | wall [s] | its skin RMS error [mm] | its nipple / interior error [mm] |\n|---|---|---|---|---|"
-        );
-        for t in [1e-3, 1e-4, 1e-5] {
-            let best = cands
-                .iter()
-                .filter(|r| r.err.skin_rms <= t)
-                .min_by(|a, b| a.rec.process.wall_s.total_cmp(&b.rec.process.wall_s));
-            let resolvable = reference_skin_error.is_none_or(|e| e < 0.5 * t);
-            match best {
-                Some(b) => {
-                    let _ = writeln!(
-                        pareto_md,
-                        "| <= {} mm | {}{} | {} | {} | {} / {} |",
-                        t * 1e3,
-                        b.rec.cfg.label,
-                        if resolvable {
-                            String::new()
-                        } else {
-                            format!(
-                                " (but the reference's own skin error is estimated at {} mm: \
-                                 not resolved)",
-                                mm(reference_skin_error.unwrap_or(f64::NAN))
-                            )
-                        },
-                        secs(b.rec.process.wall_s),
-                        mm(b.err.skin_rms),
-                        mm(*b.err.points.get("nipple").unwrap_or(&f64::NAN)),
-                        mm(*b.err.points.get("interior").unwrap_or(&f64::NAN))
-                    );
-                }
-                None => {
-                    let _ = writeln!(
-                        pareto_md,
-                        "| <= {} mm | not reached by any setting below the reference{} | - | - | - |",
-                        t * 1e3,
-                        reference_skin_error.map_or(String::new(), |e| format!(
-                            " (the reference itself: estimated {} mm)",
-                            mm(e)
-                        ))
-                    );
-                }
-            }
-        }
-        let f = front(&cands, |r| r.rec.process.wall_s, |r| r.err.skin_rms);
-        let _ = writeln!(
-            pareto_md,
-            "\nThe non-dominated settings (no other setting is both faster and more accurate), \
-             fastest first:\n"
-        );
-        let list: Vec<String> = f
-            .iter()
-            .map(|&i| {
-                format!(
-                    "{} ({} s, {} mm)",
-                    cands[i].rec.cfg.label,
-                    secs(cands[i].rec.process.wall_s),
-                    mm(cands[i].err.skin_rms)
-                )
-            })
-            .collect();
-        let _ = writeln!(pareto_md, "{}.\n", list.join(" -> "));
-
-        // symmetry
-        let sym: Vec<&Record> = mine
-            .iter()
-            .copied()
-            .filter(|r| r.cfg.baseline.is_some())
-            .collect();
-        if !sym.is_empty() {
-            let _ = writeln!(symmetry_md, "### {}\n", case.name());
-            let _ = writeln!(
-                symmetry_md,
-                "| model | {RUN_HEADER} | quarter-equivalent force [N] | vs its quarter model: force | nipple [mm] | interior [mm] | skin RMS [mm] |\n|---|{RUN_RULE}|---|---|---|---|---|"
-            );
-            for r in sym {
-                let base = r
-                    .cfg
-                    .baseline
-                    .as_deref()
-                    .and_then(|b| by_id.get(b))
-                    .copied();
-                let cols = match base {
-                    Some(b) if r.converged() && b.converged() => {
-                        let rd = reference(b)?;
-                        let e = phantom_error(r, &rd)?;
-                        if b.cfg.id == r.cfg.id {
-                            format!("{:.5} | (itself) | - | - | -", e.force)
-                        } else {
-                            format!(
-                                "{:.5} | {} | {} | {} | {}",
-                                e.force,
-                                e3(e.force_rel),
-                                mm(*e.points.get("nipple").unwrap_or(&f64::NAN)),
-                                mm(*e.points.get("interior").unwrap_or(&f64::NAN)),
-                                mm(e.skin_rms)
-                            )
-                        }
-                    }
-                    _ => "- | - | - | - | -".into(),
-                };
-                let _ = writeln!(
-                    symmetry_md,
-                    "| {}{} | {} | {cols} |",
-                    r.cfg.label,
-                    status(r),
-                    run_columns(r)
-                );
-            }
-            let _ = writeln!(symmetry_md);
-        }
-
-        // accuracy mode
-        let acc: Vec<&Record> = mine
-            .iter()
-            .copied()
-            .filter(|r| r.cfg.group == "accuracy")
-            .collect();
-        if !acc.is_empty() {
-            let _ = writeln!(accuracy_md, "### {}\n", case.name());
+            } else {
+                "n/a".into()
+            };
             let _ = writeln!(
                 accuracy_md,
-                "| target [mm] | levels solved | chosen | estimated error [mm] (points / skin) | true error vs reference [mm] (points / skin) | estimate holds | mode wall [s] | fixed reference wall [s] |\n|---|---|---|---|---|---|---|---|"
+                "| {} | {} | {} {}{} | {} ({} / {}) | {} / {} | {} | {} | {} |",
+                a.target * 1e3,
+                a.levels
+                    .iter()
+                    .map(|l| l.level.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                a.parameter.name(),
+                a.chosen_level,
+                if a.met { "" } else { " (target not met)" },
+                a.estimated_error.map_or("n/a".into(), mm),
+                mm(ep),
+                mm(es),
+                mm(tp),
+                mm(ts),
+                holds,
+                secs(r.process.wall_s),
+                secs(rref.process.wall_s)
             );
-            for r in acc {
-                let Some(a) = r.summary.as_ref().and_then(|s| s.accuracy.as_ref()) else {
-                    let _ = writeln!(
-                        accuracy_md,
-                        "| {} | {} | | | | | | |",
-                        r.cfg.label,
-                        status(r)
-                    );
-                    continue;
-                };
-                let chosen_is_reference = Some(a.chosen_level) == rref.cfg.level;
-                let true_err = if r.converged() && !chosen_is_reference {
-                    Some(phantom_error(r, &reference_data)?)
-                } else {
-                    None
-                };
-                let last = a.levels.last().and_then(|l| l.estimate.as_ref());
-                let (ep, es) = last.map_or((f64::NAN, f64::NAN), |e| {
-                    (
-                        e.points.as_ref().map_or(f64::NAN, |i| i.error),
-                        e.skin_rms.as_ref().map_or(f64::NAN, |i| i.error),
-                    )
+            if let Some(e) = true_err {
+                phantom_plot.push(PlotPoint {
+                    case,
+                    group: "accuracy",
+                    time: r.process.wall_s,
+                    error: e.skin_rms * 1e3,
                 });
-                let (tp, ts) = true_err.as_ref().map_or((f64::NAN, f64::NAN), |e| {
-                    (e.points.values().cloned().fold(0.0, f64::max), e.skin_rms)
-                });
-                let holds = if chosen_is_reference {
-                    "chosen = reference level: not checkable".to_string()
-                } else if true_err.is_some() {
-                    let ok_p = tp <= ep;
-                    let ok_s = ts <= es;
-                    match (ok_p, ok_s) {
-                        (true, true) => "yes".into(),
-                        (false, true) => format!("points: no ({:.1}x)", tp / ep),
-                        (true, false) => format!("skin: no ({:.1}x)", ts / es),
-                        (false, false) => format!("no ({:.1}x, {:.1}x)", tp / ep, ts / es),
-                    }
-                } else {
-                    "n/a".into()
-                };
-                let _ = writeln!(
-                    accuracy_md,
-                    "| {} | {} | {} {}{} | {} ({} / {}) | {} / {} | {} | {} | {} |",
-                    a.target * 1e3,
-                    a.levels
-                        .iter()
-                        .map(|l| l.level.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    a.parameter.name(),
-                    a.chosen_level,
-                    if a.met { "" } else { " (target not met)" },
-                    a.estimated_error.map_or("n/a".into(), mm),
-                    mm(ep),
-                    mm(es),
-                    mm(tp),
-                    mm(ts),
-                    holds,
-                    secs(r.process.wall_s),
-                    secs(rref.process.wall_s)
-                );
-                if let Some(e) = true_err {
-                    phantom_plot.push(PlotPoint {
-                        case,
-                        group: "accuracy",
-                        time: r.process.wall_s,
-                        error: e.skin_rms * 1e3,
-                    });
-                }
-                accuracy_md.push_str(&accuracy_details(a));
             }
-            let _ = writeln!(accuracy_md);
+            accuracy_md.push_str(&accuracy_details(a));
         }
+        let _ = writeln!(accuracy_md);
     }
+    Ok(())
+}
+
+/// One phantom case: the reference's own error, every configuration, and its parts of the
+/// Pareto, symmetry and accuracy sections.
+fn phantom_section(
+    parts: &mut Parts,
+    case: Case,
+    records: &[Record],
+    by_id: &BTreeMap<&str, &Record>,
+) -> Result<(), TradeError> {
+    let md = &mut parts.md;
+    let mine: Vec<&Record> = records.iter().filter(|r| r.cfg.case == case).collect();
+    let Some(rref) = mine.iter().find(|r| r.cfg.reference).copied() else {
+        return Ok(());
+    };
+    if !rref.converged() {
+        let _ = writeln!(
+            md,
+            "## {}\n\nThe reference ({}) did not converge{}; no errors.\n",
+            case.name(),
+            rref.cfg.label,
+            status(rref)
+        );
+        return Ok(());
+    }
+    let reference_data = reference(rref)?;
+    let _ = writeln!(md, "## {}\n", case.name());
+    let reference_skin_error = richardson_section(md, rref, &mine)?;
+    let rows = configuration_table(md, case, &mine, &reference_data, &mut parts.phantom_plot)?;
+    pareto_section(&mut parts.pareto_md, case, &rows, reference_skin_error);
+    symmetry_section(&mut parts.symmetry_md, case, &mine, by_id)?;
+    accuracy_section(
+        &mut parts.accuracy_md,
+        case,
+        &mine,
+        rref,
+        &reference_data,
+        &mut parts.phantom_plot,
+    )?;
+    Ok(())
+}
+
+/// The Pareto, symmetry and accuracy sections after the cases.
+fn append_sections(opts: &TradeOptions, parts: &mut Parts) {
+    let Parts {
+        md,
+        pareto_md,
+        accuracy_md,
+        symmetry_md,
+        ..
+    } = parts;
     if !pareto_md.is_empty() {
         let _ = writeln!(
             md,
@@ -1903,7 +1996,17 @@ fn write_report(
         );
         md.push_str(&accuracy_md);
     }
-    let plot = svg_plot(&phantom_plot, &block_plot, &[1e-3, 1e-4, 1e-5]);
+}
+
+/// The plot, the plot section, the study time and the kept notes; both files written.
+fn write_files(
+    opts: &TradeOptions,
+    md: &mut String,
+    phantom_plot: &[PlotPoint],
+    block_plot: &[PlotPoint],
+    t0: Instant,
+) -> Result<(), TradeError> {
+    let plot = svg_plot(phantom_plot, block_plot, &[1e-3, 1e-4, 1e-5]);
     if let Some(dir) = opts.plot.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| TradeError::Io {
             path: dir.to_path_buf(),
@@ -1937,6 +2040,25 @@ fn write_report(
         })?;
     }
     mamma_io::write_atomic(&opts.out, md.as_bytes())?;
+    Ok(())
+}
+
+fn write_report(
+    opts: &TradeOptions,
+    records: &[Record],
+    load_start: &str,
+    load_end: &str,
+    t0: Instant,
+) -> Result<TradeSummary, TradeError> {
+    let by_id: BTreeMap<&str, &Record> = records.iter().map(|r| (r.cfg.id.as_str(), r)).collect();
+    let mut parts = Parts::default();
+    report_header(&mut parts.md, opts, records, load_start, load_end);
+    let block_plot = block_section(&mut parts.md, records)?;
+    for case in [Case::Ml, Case::Cc] {
+        phantom_section(&mut parts, case, records, &by_id)?;
+    }
+    append_sections(opts, &mut parts);
+    write_files(opts, &mut parts.md, &parts.phantom_plot, &block_plot, t0)?;
     Ok(TradeSummary {
         runs: records.len(),
         cached: records.iter().filter(|r| r.cached).count(),
