@@ -37,31 +37,22 @@ fn frame(sidecar: &Path) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
     )
 }
 
-#[test]
-fn demo_localises_a_tumour_and_the_tools_agree() {
-    let tmp = Scratch::new("demo");
-    let out = tmp.join("demo");
-    let site = format!("{},{},{}", TUMOUR[0], TUMOUR[1], TUMOUR[2]);
-    let t0 = std::time::Instant::now();
-    let r = mamma(&["demo", "--out", s(&out), "--tumour", &site, "-q"]);
-    r.success();
-    let wall = t0.elapsed().as_secs_f64();
-    print!("{}", r.stdout);
-
+/// The localisation error printed by `mamma demo` [mm].
+fn printed_error(stdout: &str) -> f64 {
     // the printed figure
-    let line = r
-        .stdout
+    let line = stdout
         .lines()
         .find(|l| l.contains("localisation error"))
         .expect("the localisation error is printed");
-    let printed: f64 = line
-        .split("localisation error ")
+    line.split("localisation error ")
         .nth(1)
         .and_then(|t| t.split_whitespace().next())
         .and_then(|t| t.parse().ok())
-        .expect("a number in mm");
+        .expect("a number in mm")
+}
 
-    // summary.json
+/// summary.json: the localisation (printed as in the file, below 1 mm) and the four states.
+fn check_summary(out: &Path, printed: f64, wall: f64) -> serde_json::Value {
     let sum = json(&out.join("summary.json"));
     let loc = &sum["localisation"];
     let truth = Vector3::from(vec3(&loc["truth"]));
@@ -95,7 +86,11 @@ fn demo_localises_a_tumour_and_the_tools_agree() {
         let _ = deformed_of(st, "tumour (truth)");
     }
 
-    // report.md and the files it shows
+    sum
+}
+
+/// report.md and the files it shows; every output file is there, no staging directory.
+fn check_files(tmp: &Scratch, out: &Path, error: f64) {
     let report = fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains(&format!("**error: {:.3} mm**", error * 1e3)),
@@ -129,18 +124,22 @@ fn demo_localises_a_tumour_and_the_tools_agree() {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     assert!(partials(&tmp.0).is_empty());
+}
 
-    // track: the truth into the CC state, as the demo tracked it
+/// track: the truth into the CC state, as the demo tracked it.
+fn check_track(out: &Path, states: &[serde_json::Value], site: &str) {
     let cc_state = out.join("cc-state.json");
-    let ml_state = out.join("ml-state.json");
     let r = mamma(&["track", s(&cc_state), "--point", &site]);
     r.success();
     let t: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
     let tracked = Vector3::from(vec3(&t[0]["deformed"]));
     let in_cc = deformed_of(&states[0], "tumour (truth)");
     assert!((tracked - in_cc).norm() < 1e-9, "{tracked:?} vs {in_cc:?}");
+}
 
-    // mammogram: the tool reproduces the demo's ML image pixel for pixel
+/// mammogram: the tool reproduces the demo's ML image pixel for pixel.
+fn check_mammogram(tmp: &Scratch, out: &Path, site: &str) {
+    let ml_state = out.join("ml-state.json");
     let png = tmp.join("ml.png");
     mamma(&[
         "mammogram",
@@ -161,8 +160,12 @@ fn demo_localises_a_tumour_and_the_tools_agree() {
     assert!(a.as_raw() == b.as_raw(), "same pixels as the demo's image");
     let side = json(&tmp.join("ml.json"));
     assert_eq!(side["inclusions"].as_array().unwrap().len(), 1);
+}
 
-    // locate: 6 mm square ROIs around the tumour's projection in each view
+/// locate: 6 mm square ROIs around the tumour's projection in each view.
+fn check_locate(out: &Path, states: &[serde_json::Value], truth: Vector3<f64>) {
+    let cc_state = out.join("cc-state.json");
+    let ml_state = out.join("ml-state.json");
     let mut views = Vec::new();
     for (state, view, name, k) in [
         (&cc_state, "cc", "mammogram-cc.json", 0),
@@ -194,9 +197,12 @@ fn demo_localises_a_tumour_and_the_tools_agree() {
         l["volume"].as_f64().unwrap() * 1e9
     );
     assert!(d < 1.5e-3);
+}
 
-    // compare: points on the deformed skin of the CC state (and their mirror images) are on
-    // the skin; the same points 1 mm out along the normal are 1 mm away
+/// compare: points on the deformed skin of the CC state (and their mirror images) are on the
+/// skin; the same points 1 mm out along the normal are 1 mm away.
+fn check_compare(tmp: &Scratch, out: &Path) {
+    let cc_state = out.join("cc-state.json");
     let loaded = load_state(&cc_state).unwrap();
     let problem = &loaded.prepared.problem;
     let mesh = &problem.mesh;
@@ -242,4 +248,25 @@ fn demo_localises_a_tumour_and_the_tools_agree() {
         "1 mm out: RMS {} m",
         rms[1].0
     );
+}
+
+#[test]
+fn demo_localises_a_tumour_and_the_tools_agree() {
+    let tmp = Scratch::new("demo");
+    let out = tmp.join("demo");
+    let site = format!("{},{},{}", TUMOUR[0], TUMOUR[1], TUMOUR[2]);
+    let t0 = std::time::Instant::now();
+    let r = mamma(&["demo", "--out", s(&out), "--tumour", &site, "-q"]);
+    r.success();
+    let wall = t0.elapsed().as_secs_f64();
+    print!("{}", r.stdout);
+    let sum = check_summary(&out, printed_error(&r.stdout), wall);
+    let error = sum["localisation"]["error"].as_f64().unwrap();
+    let truth = Vector3::from(vec3(&sum["localisation"]["truth"]));
+    let states = sum["states"].as_array().unwrap();
+    check_files(&tmp, &out, error);
+    check_track(&out, states, &site);
+    check_mammogram(&tmp, &out, &site);
+    check_locate(&out, states, truth);
+    check_compare(&tmp, &out);
 }
