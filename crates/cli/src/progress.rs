@@ -58,5 +58,11 @@ fn show(bar: &ProgressBar, ev: &SolverEvent<'_>) {
         SolverEvent::CutBack { load_factor, .. } => {
             bar.set_message(format!("cut back at {load_factor:.3}"));
         }
+        SolverEvent::Augmented { pass, .. } => {
+            bar.set_message(format!(
+                "augmented: penetration {:.2e} m",
+                pass.worst_penetration
+            ));
+        }
     }
 }

@@ -36,7 +36,9 @@
 use crate::ContactError;
 use crate::plate::{Plate, PlateSpec};
 use mamma_hermite::{BoundaryFace, FaceQuadrature, LocalFace, MAX_FUNCTIONS};
-use mamma_mechanics::{Contribution, ContributionContext, ElementSink, MechanicsError, Problem};
+use mamma_mechanics::{
+    AugmentationPass, Contribution, ContributionContext, ElementSink, MechanicsError, Problem,
+};
 use nalgebra::{DMatrix, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Vector;
@@ -853,9 +855,6 @@ impl Contribution for ContactSet {
             }
             updated.push(new);
         }
-        if std::env::var("MAMMA_DEBUG_UZAWA").is_ok() {
-            eprintln!("uzawa: lambda {lambda:.4} worst penetration {worst:.3e}");
-        }
         // Stop when the penetration is within the tolerance; also when augmentation has stalled
         // (less than 30 % reduction per pass: what is left is the part of the point-wise
         // penetration no displacement of the discrete surface can remove, e.g. on a face only
@@ -874,9 +873,6 @@ impl Contribution for ContactSet {
         if raise {
             self.eps_n *= 10.0;
             self.eps_t *= 10.0;
-            if std::env::var("MAMMA_DEBUG_UZAWA").is_ok() {
-                eprintln!("uzawa: stalled, penalty raised to {:.3e} Pa/m", self.eps_n);
-            }
         } else if worst <= self.tolerance || stalled || self.passes.len() > self.max_augmentations {
             self.met = worst <= self.tolerance;
             return Ok(false);
@@ -949,6 +945,13 @@ impl Contribution for ContactSet {
 
     fn as_any(&self) -> Option<&dyn std::any::Any> {
         Some(self)
+    }
+
+    fn last_augmentation(&self) -> Option<AugmentationPass> {
+        self.passes.last().map(|&worst| AugmentationPass {
+            worst_penetration: worst,
+            penalty: self.eps_n,
+        })
     }
 
     fn symmetric(&self) -> bool {

@@ -116,6 +116,12 @@ pub trait Contribution: Send + Sync {
         Vec::new()
     }
 
+    /// What the last [`Contribution::augment`] pass did, reported by the solver to its observer
+    /// ([`crate::SolverEvent::Augmented`]). Default `None`.
+    fn last_augmentation(&self) -> Option<AugmentationPass> {
+        None
+    }
+
     /// The contribution as `Any`, so that callers can reach the concrete type (e.g. to sample
     /// the contact pressure for output). Default `None`.
     fn as_any(&self) -> Option<&dyn std::any::Any> {
@@ -126,4 +132,13 @@ pub trait Contribution: Send + Sync {
     fn report(&self, _ctx: &ContributionContext<'_>) -> serde_json::Value {
         serde_json::Value::Null
     }
+}
+
+/// What one augmentation pass of a contribution did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AugmentationPass {
+    /// Largest penetration after the pass \[m\].
+    pub worst_penetration: f64,
+    /// The normal penalty of the next pass \[Pa/m\] (raised when the augmentation stalled).
+    pub penalty: f64,
 }

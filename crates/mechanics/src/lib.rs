@@ -26,7 +26,7 @@ pub mod problem;
 pub mod solver;
 pub mod state;
 
-pub use contribution::{Contribution, ContributionContext, ElementSink};
+pub use contribution::{AugmentationPass, Contribution, ContributionContext, ElementSink};
 pub use dofs::DofLayout;
 pub use error::{MechanicsError, ProblemField};
 pub use problem::{

@@ -20,7 +20,7 @@
 
 use crate::MechanicsError;
 use crate::assembly::{Assembled, Assembler, split_displacement};
-use crate::contribution::{Contribution, ContributionContext};
+use crate::contribution::{AugmentationPass, Contribution, ContributionContext};
 use crate::dofs::{CONSTRAINED, PressureLayout};
 use crate::linsolve::{LdltSolver, norm};
 use crate::problem::Problem;
@@ -125,6 +125,15 @@ pub enum SolverEvent<'a> {
         load_factor: f64,
         /// Why.
         reason: String,
+    },
+    /// A contribution augmented its multipliers after a converged Newton solve.
+    Augmented {
+        /// The contribution's name.
+        contribution: String,
+        /// Load factor of the step.
+        load_factor: f64,
+        /// What the pass did.
+        pass: AugmentationPass,
     },
 }
 
@@ -784,13 +793,22 @@ impl<'p> Solver<'p> {
             let (its, residual) =
                 self.newton(z, z_old, lambda, step, lift.take(), report, observer)?;
             total_its += its;
-            let again = self.ctx_call(z, lambda, |cs, ctx| {
+            let (again, passes) = self.ctx_call(z, lambda, |cs, ctx| {
                 let mut again = false;
+                let mut passes = Vec::new();
                 for c in cs.iter_mut() {
                     again |= c.augment(ctx)?;
+                    passes.extend(c.last_augmentation().map(|p| (c.name(), p)));
                 }
-                Ok::<bool, MechanicsError>(again)
+                Ok::<_, MechanicsError>((again, passes))
             })?;
+            for (contribution, pass) in passes {
+                observer(&SolverEvent::Augmented {
+                    contribution,
+                    load_factor: lambda,
+                    pass,
+                });
+            }
             if !again {
                 return Ok((total_its, augs, residual));
             }
@@ -883,17 +901,10 @@ impl<'p> Solver<'p> {
                 .residual;
             report.assembly_time_s += t.elapsed().as_secs_f64();
         }
-        let debug = std::env::var("MAMMA_DEBUG_NEWTON").is_ok();
         let mut history: Vec<f64> = Vec::new();
         let mut factor_fresh_for_step = false;
         loop {
             let rep = record(self, it, &current, energy_norm, alpha, report);
-            if debug {
-                eprintln!(
-                    "newton: lambda {lambda:.5} it {it} |R_u| {:.3e} |R_p| {:.3e} alpha {alpha:.3} energy {energy_norm:.3e}",
-                    rep.residual_displacement, rep.residual_pressure
-                );
-            }
             observer(&SolverEvent::Iteration(&rep));
             if self.converged(&current) && it > 0 {
                 return Ok((it, current));
