@@ -31,7 +31,7 @@ pub use dofs::DofLayout;
 pub use error::{MechanicsError, ProblemField};
 pub use problem::{
     BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Problem,
-    SolverSettings, TangentKind, Traction,
+    ProblemBuilder, SolverSettings, TangentKind, Traction,
 };
 pub use solver::{
     IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StepReport,

@@ -436,8 +436,101 @@ pub struct Problem {
     pub(crate) penalty: Option<VolumetricPenalty>,
 }
 
+/// A builder of a [`Problem`]: the mesh and the law are required; the rest defaults to mixed u-p
+/// (exactly incompressible), no Dirichlet conditions, no gravity, no tractions and the default
+/// [`SolverSettings`]. [`ProblemBuilder::build`] validates as [`Problem::new`] does.
+///
+/// ```
+/// use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
+/// use mamma_material::MaterialSpec;
+/// use mamma_mechanics::{BoundaryCondition, Gravity, Problem};
+///
+/// let mesh = PhantomSpec::level(PhantomPart::Quarter, 1).build(ElementKind::Hermite)?;
+/// let law = MaterialSpec::NeoHookean { c1: 426.0 }.build()?;
+/// let problem = Problem::builder(mesh, law)
+///     .boundary(BoundaryCondition::Fixed { faces: "chest_wall".into() })
+///     .gravity(Gravity { density: 1000.0, acceleration: [0.0, 9.81, 0.0] })
+///     .build()?;
+/// assert_eq!(problem.boundary_conditions.len(), 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct ProblemBuilder {
+    mesh: Mesh,
+    material: Box<dyn Hyperelastic>,
+    incompressibility: Incompressibility,
+    boundary_conditions: Vec<BoundaryCondition>,
+    gravity: Option<Gravity>,
+    tractions: Vec<Traction>,
+    settings: SolverSettings,
+}
+
+impl ProblemBuilder {
+    /// The incompressibility treatment.
+    pub fn incompressibility(mut self, incompressibility: Incompressibility) -> Self {
+        self.incompressibility = incompressibility;
+        self
+    }
+
+    /// Add a Dirichlet condition.
+    pub fn boundary(mut self, condition: BoundaryCondition) -> Self {
+        self.boundary_conditions.push(condition);
+        self
+    }
+
+    /// Add Dirichlet conditions.
+    pub fn boundaries(mut self, conditions: impl IntoIterator<Item = BoundaryCondition>) -> Self {
+        self.boundary_conditions.extend(conditions);
+        self
+    }
+
+    /// Gravity (replacing any set before); `None` for none.
+    pub fn gravity(mut self, gravity: impl Into<Option<Gravity>>) -> Self {
+        self.gravity = gravity.into();
+        self
+    }
+
+    /// Add dead tractions or pressures.
+    pub fn tractions(mut self, tractions: impl IntoIterator<Item = Traction>) -> Self {
+        self.tractions.extend(tractions);
+        self
+    }
+
+    /// The solver settings.
+    pub fn settings(mut self, settings: SolverSettings) -> Self {
+        self.settings = settings;
+        self
+    }
+
+    /// Validate and build the problem.
+    pub fn build(self) -> Result<Problem, MechanicsError> {
+        Problem::new(
+            self.mesh,
+            self.material,
+            self.incompressibility,
+            self.boundary_conditions,
+            self.gravity,
+            self.tractions,
+            self.settings,
+        )
+    }
+}
+
 impl Problem {
-    /// Assemble and validate a problem definition.
+    /// A [`ProblemBuilder`] for the mesh and the isochoric law.
+    pub fn builder(mesh: Mesh, material: Box<dyn Hyperelastic>) -> ProblemBuilder {
+        ProblemBuilder {
+            mesh,
+            material,
+            incompressibility: Incompressibility::default(),
+            boundary_conditions: Vec::new(),
+            gravity: None,
+            tractions: Vec::new(),
+            settings: SolverSettings::default(),
+        }
+    }
+
+    /// Assemble and validate a problem definition (all seven parts given; [`Problem::builder`]
+    /// names them).
     pub fn new(
         mesh: Mesh,
         material: Box<dyn Hyperelastic>,

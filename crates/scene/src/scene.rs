@@ -173,25 +173,23 @@ impl Scene {
                 format!("[material] {e}"),
             )
         })?;
-        let problem = Problem::new(
-            mesh,
-            material,
-            self.incompressibility,
-            self.boundary.clone(),
-            self.gravity,
-            self.traction.clone(),
-            self.solver.clone(),
-        )
-        .map_err(|e| {
-            let (section, index, key, message) = self.problem_error(&e);
-            let mut err = at(section, index, key, message);
-            if err.line.is_none()
-                && let MechanicsError::Mesh(MeshError::UnknownFaceSet { name, .. }) = &e
-            {
-                err.line = value_line(text, "faces", name);
-            }
-            err
-        })?;
+        let problem = Problem::builder(mesh, material)
+            .incompressibility(self.incompressibility)
+            .boundaries(self.boundary.iter().cloned())
+            .gravity(self.gravity)
+            .tractions(self.traction.iter().cloned())
+            .settings(self.solver.clone())
+            .build()
+            .map_err(|e| {
+                let (section, index, key, message) = self.problem_error(&e);
+                let mut err = at(section, index, key, message);
+                if err.line.is_none()
+                    && let MechanicsError::Mesh(MeshError::UnknownFaceSet { name, .. }) = &e
+                {
+                    err.line = value_line(text, "faces", name);
+                }
+                err
+            })?;
         for (i, p) in self.points.iter().enumerate() {
             if !p.material.iter().all(|v| v.is_finite()) {
                 return Err(at(
