@@ -12,9 +12,9 @@
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
 use mamma_benches::{SLOW_SAMPLE_SIZE, demo_prepared, solved_state};
-use mamma_cli::run::mirrors_of;
 use mamma_contact::{Plate, PlateSpec};
 use mamma_render::{Body, BodyOptions, Camera, LineStyle, Marker, Picture, Quantity, Style};
+use mamma_tracking::mirrors_of;
 use nalgebra::Vector3;
 use std::hint::black_box;
 

@@ -26,12 +26,12 @@ pub mod problem;
 pub mod solver;
 pub mod state;
 
-pub use contribution::{Contribution, ContributionContext, ElementSink};
+pub use contribution::{AugmentationPass, Contribution, ContributionContext, ElementSink};
 pub use dofs::DofLayout;
-pub use error::MechanicsError;
+pub use error::{MechanicsError, ProblemField};
 pub use problem::{
     BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Problem,
-    SolverSettings, TangentKind, Traction,
+    ProblemBuilder, SolverSettings, TangentKind, Traction,
 };
 pub use solver::{
     IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StepReport,

@@ -5,6 +5,7 @@
 //! Units: SI throughout (m, Pa, N, kg/m^3, m/s^2).
 
 use crate::MechanicsError;
+use crate::error::ProblemField;
 use mamma_hermite::{ElementKind, Mesh, VolumeQuadrature};
 use mamma_material::{Hyperelastic, VolumetricForm, VolumetricPenalty};
 use serde::{Deserialize, Serialize};
@@ -350,8 +351,8 @@ impl Default for SolverSettings {
 
 impl SolverSettings {
     fn validate(&self) -> Result<(), MechanicsError> {
-        let bad = |name: &str, value: String, reason: &str| MechanicsError::InvalidParameter {
-            name: name.into(),
+        let bad = |name: &'static str, value: String, reason: &str| MechanicsError::InvalidField {
+            field: ProblemField::Solver(name),
             value,
             reason: reason.into(),
         };
@@ -435,8 +436,101 @@ pub struct Problem {
     pub(crate) penalty: Option<VolumetricPenalty>,
 }
 
+/// A builder of a [`Problem`]: the mesh and the law are required; the rest defaults to mixed u-p
+/// (exactly incompressible), no Dirichlet conditions, no gravity, no tractions and the default
+/// [`SolverSettings`]. [`ProblemBuilder::build`] validates as [`Problem::new`] does.
+///
+/// ```
+/// use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
+/// use mamma_material::MaterialSpec;
+/// use mamma_mechanics::{BoundaryCondition, Gravity, Problem};
+///
+/// let mesh = PhantomSpec::level(PhantomPart::Quarter, 1).build(ElementKind::Hermite)?;
+/// let law = MaterialSpec::NeoHookean { c1: 426.0 }.build()?;
+/// let problem = Problem::builder(mesh, law)
+///     .boundary(BoundaryCondition::Fixed { faces: "chest_wall".into() })
+///     .gravity(Gravity { density: 1000.0, acceleration: [0.0, 9.81, 0.0] })
+///     .build()?;
+/// assert_eq!(problem.boundary_conditions.len(), 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct ProblemBuilder {
+    mesh: Mesh,
+    material: Box<dyn Hyperelastic>,
+    incompressibility: Incompressibility,
+    boundary_conditions: Vec<BoundaryCondition>,
+    gravity: Option<Gravity>,
+    tractions: Vec<Traction>,
+    settings: SolverSettings,
+}
+
+impl ProblemBuilder {
+    /// The incompressibility treatment.
+    pub fn incompressibility(mut self, incompressibility: Incompressibility) -> Self {
+        self.incompressibility = incompressibility;
+        self
+    }
+
+    /// Add a Dirichlet condition.
+    pub fn boundary(mut self, condition: BoundaryCondition) -> Self {
+        self.boundary_conditions.push(condition);
+        self
+    }
+
+    /// Add Dirichlet conditions.
+    pub fn boundaries(mut self, conditions: impl IntoIterator<Item = BoundaryCondition>) -> Self {
+        self.boundary_conditions.extend(conditions);
+        self
+    }
+
+    /// Gravity (replacing any set before); `None` for none.
+    pub fn gravity(mut self, gravity: impl Into<Option<Gravity>>) -> Self {
+        self.gravity = gravity.into();
+        self
+    }
+
+    /// Add dead tractions or pressures.
+    pub fn tractions(mut self, tractions: impl IntoIterator<Item = Traction>) -> Self {
+        self.tractions.extend(tractions);
+        self
+    }
+
+    /// The solver settings.
+    pub fn settings(mut self, settings: SolverSettings) -> Self {
+        self.settings = settings;
+        self
+    }
+
+    /// Validate and build the problem.
+    pub fn build(self) -> Result<Problem, MechanicsError> {
+        Problem::new(
+            self.mesh,
+            self.material,
+            self.incompressibility,
+            self.boundary_conditions,
+            self.gravity,
+            self.tractions,
+            self.settings,
+        )
+    }
+}
+
 impl Problem {
-    /// Assemble and validate a problem definition.
+    /// A [`ProblemBuilder`] for the mesh and the isochoric law.
+    pub fn builder(mesh: Mesh, material: Box<dyn Hyperelastic>) -> ProblemBuilder {
+        ProblemBuilder {
+            mesh,
+            material,
+            incompressibility: Incompressibility::default(),
+            boundary_conditions: Vec::new(),
+            gravity: None,
+            tractions: Vec::new(),
+            settings: SolverSettings::default(),
+        }
+    }
+
+    /// Assemble and validate a problem definition (all seven parts given; [`Problem::builder`]
+    /// names them).
     pub fn new(
         mesh: Mesh,
         material: Box<dyn Hyperelastic>,
@@ -447,13 +541,13 @@ impl Problem {
         settings: SolverSettings,
     ) -> Result<Self, MechanicsError> {
         settings.validate()?;
-        for bc in &boundary_conditions {
+        for (index, bc) in boundary_conditions.iter().enumerate() {
             mesh.face_set(bc.faces())?;
             if let BoundaryCondition::Displacement { value, .. } = bc {
                 for v in value.iter().flatten() {
                     if !v.is_finite() {
-                        return Err(MechanicsError::InvalidParameter {
-                            name: "displacement value".into(),
+                        return Err(MechanicsError::InvalidField {
+                            field: ProblemField::DisplacementValue { index },
                             value: v.to_string(),
                             reason: "must be finite".into(),
                         });
@@ -465,19 +559,20 @@ impl Problem {
             } = bc
                 && *c > 2
             {
-                return Err(MechanicsError::InvalidParameter {
-                    name: "symmetry component".into(),
+                return Err(MechanicsError::InvalidField {
+                    field: ProblemField::SymmetryComponent { index },
                     value: c.to_string(),
                     reason: "must be 0, 1 or 2".into(),
                 });
             }
         }
-        for t in &tractions {
+        for (index, t) in tractions.iter().enumerate() {
             mesh.face_set(&t.faces)?;
             let vals: Vec<f64> = t.traction.iter().copied().chain(t.pressure).collect();
             if vals.iter().any(|v| !v.is_finite()) {
-                return Err(MechanicsError::InvalidParameter {
-                    name: "traction".into(),
+                let pressure = t.pressure.is_some_and(|p| !p.is_finite());
+                return Err(MechanicsError::InvalidField {
+                    field: ProblemField::Traction { index, pressure },
                     value: format!("{vals:?}"),
                     reason: "must be finite".into(),
                 });
@@ -487,8 +582,10 @@ impl Problem {
             && (!(g.density.is_finite() && g.density > 0.0)
                 || g.acceleration.iter().any(|a| !a.is_finite()))
         {
-            return Err(MechanicsError::InvalidParameter {
-                name: "gravity".into(),
+            return Err(MechanicsError::InvalidField {
+                field: ProblemField::Gravity {
+                    density: !(g.density.is_finite() && g.density > 0.0),
+                },
                 value: format!("{g:?}"),
                 reason: "density must be > 0 and the acceleration finite".into(),
             });
@@ -497,8 +594,8 @@ impl Problem {
             Incompressibility::Mixed => None,
             Incompressibility::StabilisedMixed { kappa_over_mu } => {
                 if !(kappa_over_mu.is_finite() && kappa_over_mu > 0.0) {
-                    return Err(MechanicsError::InvalidParameter {
-                        name: "kappa_over_mu".into(),
+                    return Err(MechanicsError::InvalidField {
+                        field: ProblemField::KappaOverMu,
                         value: kappa_over_mu.to_string(),
                         reason: "must be finite and > 0".into(),
                     });
@@ -513,8 +610,8 @@ impl Problem {
                 form,
             } => {
                 if !(kappa_over_mu.is_finite() && kappa_over_mu > 0.0) {
-                    return Err(MechanicsError::InvalidParameter {
-                        name: "kappa_over_mu".into(),
+                    return Err(MechanicsError::InvalidField {
+                        field: ProblemField::KappaOverMu,
                         value: kappa_over_mu.to_string(),
                         reason: "must be finite and > 0".into(),
                     });

@@ -3,6 +3,7 @@
 
 use crate::error::{Result, TrackingError, finite_vec};
 use mamma_hermite::Mesh;
+use mamma_hermite::faces::{SYMMETRY_X, SYMMETRY_Z};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -12,6 +13,17 @@ use serde::{Deserialize, Serialize};
 pub struct Mirror {
     normal: Vector3<f64>,
     offset: f64,
+}
+
+/// Mirror planes of a part model, from its symmetry face sets: `x = 0` when the mesh has
+/// [`SYMMETRY_X`], `z = 0` when it has [`SYMMETRY_Z`] (the quarter phantom has both, the half
+/// phantom the second, the full phantom none).
+pub fn mirrors_of(mesh: &Mesh) -> Vec<Mirror> {
+    [(SYMMETRY_X, 0), (SYMMETRY_Z, 2)]
+        .into_iter()
+        .filter(|(set, _)| mesh.face_sets().contains_key(*set))
+        .filter_map(|(_, axis)| Mirror::coordinate(axis, 0.0).ok())
+        .collect()
 }
 
 impl Mirror {

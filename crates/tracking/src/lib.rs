@@ -47,7 +47,7 @@ pub mod xray;
 
 pub use candidates::{CandidateSet, Localisation, OccupancyGrid, localise};
 pub use compare::{SkinSurface, SurfaceComparison, SurfaceProjection};
-pub use config::{Configuration, Location, Mirror};
+pub use config::{Configuration, Location, Mirror, mirrors_of};
 pub use error::{Result, TrackingError};
 pub use inverse::{
     InverseMap, InverseMapOptions, TrackedPoint, map_point, map_points, track_points,
