@@ -16,8 +16,15 @@ use mamma_hermite::FaceQuadrature;
 use nalgebra::{DMatrix, Vector3};
 use rayon::prelude::*;
 
-/// Energy, local residual and local tangent of one element.
-type ElementResult = (f64, Vec<f64>, Option<DMatrix<f64>>);
+/// Energy, local residual and local tangent of one element, reused across assemblies (the
+/// kernel's workspace buffers are swapped in, not copied).
+#[derive(Debug)]
+struct ElementOutput {
+    energy: f64,
+    r: Vec<f64>,
+    k: DMatrix<f64>,
+    error: Option<MechanicsError>,
+}
 
 /// Result of one assembly.
 #[derive(Clone, Debug)]
@@ -26,6 +33,8 @@ pub struct Assembled {
     pub residual: Vec<f64>,
     /// Total potential energy (internal + contributions - external work) \[J\].
     pub energy: f64,
+    /// Wall time spent in the contributions (contact) \[s\].
+    pub contributions_time_s: f64,
 }
 
 /// Assembler of one problem.
@@ -46,6 +55,8 @@ pub struct Assembler {
     pub external: Vec<f64>,
     chunk: usize,
     threads: usize,
+    outputs: Vec<ElementOutput>,
+    loc: Vec<(usize, f64)>,
 }
 
 impl std::fmt::Debug for Assembler {
@@ -171,6 +182,8 @@ impl Assembler {
             external,
             chunk: 32,
             threads,
+            outputs: Vec::new(),
+            loc: Vec::with_capacity(nl),
         })
     }
 
@@ -211,58 +224,35 @@ impl Assembler {
             }
         }
         let mut energy = 0.0;
-        let layout = &self.layout;
-        let tables = &self.tables;
-        let mut start = 0;
         let chunk = self.chunk * rayon::current_num_threads().max(1);
+        let mut start = 0;
         while start < ne {
             let end = (start + chunk).min(ne);
-            let results: Vec<Result<ElementResult, MechanicsError>> = (start..end)
-                .into_par_iter()
-                .map_init(
-                    || {
-                        (
-                            Workspace::new(tables),
-                            Vec::with_capacity(nl),
-                            vec![0.0; nl],
-                        )
-                    },
-                    |(ws, loc, q), e| {
-                        layout.element_unknowns_into(mesh, e, loc);
-                        for (l, &(g, w)) in loc.iter().enumerate() {
-                            q[l] = w * z[g];
-                        }
-                        let en = if fd {
-                            element_fd_tangent(problem, tables, e, q, ws)?
-                        } else {
-                            element_kernel(problem, tables, e, q, mode, ws)?
-                        };
-                        let k = if tangent { Some(ws.k.clone()) } else { None };
-                        Ok((en, ws.r.clone(), k))
-                    },
-                )
-                .collect();
-            let mut loc = Vec::with_capacity(nl);
-            for (i, res) in results.into_iter().enumerate() {
+            self.evaluate_elements(problem, z, start..end, mode, fd, tangent);
+            for (i, out) in self.outputs[..end - start].iter_mut().enumerate() {
+                if let Some(err) = out.error.take() {
+                    return Err(err);
+                }
                 let e = start + i;
-                let (en, r, k) = res?;
-                energy += en;
-                layout.element_unknowns_into(mesh, e, &mut loc);
+                energy += out.energy;
+                self.layout.element_unknowns_into(mesh, e, &mut self.loc);
                 scatter(
                     &mut self.matrix.values,
                     self.upper.as_deref_mut(),
                     &self.positions[e * self.tri_len..(e + 1) * self.tri_len],
-                    &layout.free_index,
-                    &loc,
-                    &r,
-                    k.as_ref(),
+                    &self.layout.free_index,
+                    &self.loc,
+                    &out.r,
+                    if tangent { Some(&out.k) } else { None },
                     lift,
                     &mut residual,
                 );
             }
             start = end;
         }
+        let layout = &self.layout;
         // contributions (contact...)
+        let t_contrib = std::time::Instant::now();
         if !contributions.is_empty() {
             let (u, x) = split_displacement(problem, layout, z);
             let ctx = ContributionContext {
@@ -343,6 +333,7 @@ impl Assembler {
                 }
             }
         }
+        let contributions_time_s = t_contrib.elapsed().as_secs_f64();
         // dead loads
         if lambda != 0.0 {
             for (k, (r, f)) in residual.iter_mut().zip(&self.external).enumerate() {
@@ -359,7 +350,70 @@ impl Assembler {
                 reason: "non-finite residual".into(),
             });
         }
-        Ok(Assembled { residual, energy })
+        Ok(Assembled {
+            residual,
+            energy,
+            contributions_time_s,
+        })
+    }
+
+    /// Run the element kernels of `elements` in parallel into `self.outputs[..]` (one per
+    /// element, in order; a failed element keeps its error there).
+    fn evaluate_elements(
+        &mut self,
+        problem: &Problem,
+        z: &[f64],
+        elements: std::ops::Range<usize>,
+        mode: KernelMode,
+        fd: bool,
+        tangent: bool,
+    ) {
+        let nl = self.layout.local_len;
+        while self.outputs.len() < elements.len() {
+            self.outputs.push(ElementOutput {
+                energy: 0.0,
+                r: vec![0.0; nl],
+                k: DMatrix::zeros(nl, nl),
+                error: None,
+            });
+        }
+        let (layout, tables, mesh) = (&self.layout, &self.tables, &problem.mesh);
+        let first = elements.start;
+        self.outputs[..elements.len()]
+            .par_iter_mut()
+            .enumerate()
+            .for_each_init(
+                || {
+                    (
+                        Workspace::new(tables),
+                        Vec::with_capacity(nl),
+                        vec![0.0; nl],
+                    )
+                },
+                |(ws, loc, q), (i, out)| {
+                    let e = first + i;
+                    layout.element_unknowns_into(mesh, e, loc);
+                    for (l, &(g, w)) in loc.iter().enumerate() {
+                        q[l] = w * z[g];
+                    }
+                    let result = if fd {
+                        element_fd_tangent(problem, tables, e, q, ws)
+                    } else {
+                        element_kernel(problem, tables, e, q, mode, ws)
+                    };
+                    match result {
+                        Ok(energy) => {
+                            out.energy = energy;
+                            std::mem::swap(&mut out.r, &mut ws.r);
+                            if tangent {
+                                std::mem::swap(&mut out.k, &mut ws.k);
+                            }
+                            out.error = None;
+                        }
+                        Err(err) => out.error = Some(err),
+                    }
+                },
+            );
     }
 
     /// Residual restricted to the free unknowns.
@@ -401,7 +455,8 @@ fn scatter(
             if p != u32::MAX {
                 let w = wa * loc[b].1;
                 match upper.as_deref_mut() {
-                    None => values[p as usize] += w * k[(a, b)],
+                    // symmetric: K[a][b] = K[b][a], read down column a (contiguous)
+                    None => values[p as usize] += w * k[(b, a)],
                     Some(up) => {
                         // lower slot holds K[max][min] in global free numbering
                         let (fa, fb) = (free_index[loc[a].0], free_index[loc[b].0]);

@@ -18,14 +18,15 @@
 //!
 //! Gravity and tractions are dead loads, independent of `q`, assembled once elsewhere.
 //!
-//! Dense products use stacked GEMMs over all Gauss points: `K_mat = B_all^T (D B)_all`.
+//! Dense products use stacked GEMMs over all Gauss points, one per pair of displacement
+//! components (see [`element_kernel`]).
 
 use crate::MechanicsError;
 use crate::problem::Problem;
 use faer::linalg::matmul::triangular::{BlockStructure, matmul as tri_matmul};
 use faer::{Accum, Mat, Par};
 use mamma_material::{
-    Hyperelastic, StrainState, pressure_coupling, pressure_stress, pressure_tangent, to_voigt,
+    Hyperelastic, StrainState, pressure_coupling, pressure_stress, pressure_tangent,
 };
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
@@ -87,17 +88,25 @@ impl KernelTables {
     }
 }
 
+/// The lower-triangle blocks `(i, j)`, `j <= i`, of the displacement tangent by displacement
+/// component: `K_ij[f][h] = K[(3f + i), (3h + j)]`.
+const COMPONENT_PAIRS: [(usize, usize); 6] = [(0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2)];
+
+/// Voigt index of the symmetric pair `(a, b)` (the order of `mamma_material::voigt`).
+const VOIGT: [[usize; 3]; 3] = [[0, 3, 5], [3, 1, 4], [5, 4, 2]];
+
 /// Per-thread scratch space of the element kernel.
 #[derive(Clone, Debug)]
 pub struct Workspace {
     x0: Vec<Vector3<f64>>,
     grads: Vec<[f64; 3]>,
-    bstack: Mat<f64>,
-    dbstack: Mat<f64>,
+    /// Reference gradients of all points, `nf x 3 ngp`: column `3 g + A` holds `dN_f/dX_A`.
     gstack: Mat<f64>,
-    sgstack: Mat<f64>,
-    kmat: Mat<f64>,
-    kgeo: Mat<f64>,
+    /// Per component pair of [`COMPONENT_PAIRS`]: `3 ngp x nf`, row `3 g + A`, column `h`:
+    /// `sum_B AA_(iA)(jB) dN_h/dX_B dV` at point `g`.
+    wstack: Vec<Mat<f64>>,
+    /// Per component pair: `K_ij = G W_ij` (`nf x nf`).
+    kblocks: Vec<Mat<f64>>,
     cvec: Vec<f64>,
     /// Local residual.
     pub r: Vec<f64>,
@@ -115,12 +124,9 @@ impl Workspace {
         Self {
             x0: vec![Vector3::zeros(); t.nf],
             grads: vec![[0.0; 3]; t.nf],
-            bstack: Mat::zeros(6 * t.ngp, nu),
-            dbstack: Mat::zeros(6 * t.ngp, nu),
-            gstack: Mat::zeros(3 * t.ngp, t.nf),
-            sgstack: Mat::zeros(3 * t.ngp, t.nf),
-            kmat: Mat::zeros(nu, nu),
-            kgeo: Mat::zeros(t.nf, t.nf),
+            gstack: Mat::zeros(t.nf, 3 * t.ngp),
+            wstack: vec![Mat::zeros(3 * t.ngp, t.nf); COMPONENT_PAIRS.len()],
+            kblocks: vec![Mat::zeros(t.nf, t.nf); COMPONENT_PAIRS.len()],
             cvec: vec![0.0; nu],
             r: vec![0.0; nl],
             k: DMatrix::zeros(nl, nl),
@@ -174,8 +180,25 @@ pub fn constitutive(
     (w, s, d)
 }
 
+/// The kinematics of one Gauss point: `F`, its strain state, the pressure and `dV`; the
+/// reference gradients `dN_f/dX` are left in `ws.grads`.
+struct GaussPoint {
+    f: Matrix3<f64>,
+    strain: StrainState,
+    pressure: f64,
+    dv: f64,
+}
+
 /// Energy, residual (into `ws.r`) and, for [`KernelMode::Tangent`], the tangent (into `ws.k`) of
 /// element `e` for local coefficients `q` (weighted displacement coefficients, then pressures).
+///
+/// The tangent is `K_(fi)(hj) = int dN_f/dX_A AA_(iA)(jB) dN_h/dX_B dV` with the first
+/// elasticity tensor `AA_(iA)(jB) = dP_iA/dF_jB = delta_ij S_AB + F_iC CC_CAEB F_jE`
+/// (`CC = dS/dE`; material and geometric stiffness together), computed per pair of displacement
+/// components `(i, j)`, `j <= i` only (the tangent is symmetric): six GEMMs
+/// `K_ij = G W_ij` over all Gauss points (`G`: `nf x 3 ngp` gradients), of which the three
+/// diagonal ones only in their lower triangle. Contracting over `3 ngp` instead of the `6 ngp`
+/// Voigt rows of `B^T D B` halves the flops again.
 pub fn element_kernel(
     problem: &Problem,
     t: &KernelTables,
@@ -185,184 +208,246 @@ pub fn element_kernel(
     ws: &mut Workspace,
 ) -> Result<f64, MechanicsError> {
     let mesh = &problem.mesh;
-    let nf = t.nf;
-    let nu = 3 * nf;
-    let np = t.np;
     mesh.gather_into(e, mesh.geometry(), &mut ws.x0);
     ws.r.iter_mut().for_each(|v| *v = 0.0);
     let tangent = mode == KernelMode::Tangent;
-    if tangent && np > 0 {
+    if tangent {
         ws.k.fill(0.0);
     }
     let mut energy = 0.0;
-    let material = problem.material.as_ref();
     for g in 0..t.ngp {
-        let dn = &t.dn[g * nf..(g + 1) * nf];
-        let nv = &t.pn[g * np..(g + 1) * np];
-        // reference Jacobian dX/dxi
-        let mut j0: Matrix3<f64> = Matrix3::zeros();
-        for f in 0..nf {
-            let x = &ws.x0[f];
-            for a in 0..3 {
-                for i in 0..3 {
-                    j0[(i, a)] += x[i] * dn[f][a];
-                }
-            }
-        }
-        let det0 = j0.determinant();
-        let inv0 = j0.try_inverse().ok_or(MechanicsError::InvertedElement {
-            element: e,
-            gauss_point: g,
-            det_f: f64::NAN,
-        })?;
-        let dv = det0 * t.weights[g];
-        let mut f_def: Matrix3<f64> = Matrix3::identity();
-        for f in 0..nf {
-            let mut gr = [0.0; 3];
-            for jx in 0..3 {
-                gr[jx] =
-                    dn[f][0] * inv0[(0, jx)] + dn[f][1] * inv0[(1, jx)] + dn[f][2] * inv0[(2, jx)];
-            }
-            ws.grads[f] = gr;
-            let u = [q[3 * f], q[3 * f + 1], q[3 * f + 2]];
-            for i in 0..3 {
-                for jx in 0..3 {
-                    f_def[(i, jx)] += u[i] * gr[jx];
-                }
-            }
-        }
-        let det_f: f64 = f_def.determinant();
-        if det_f.is_nan() || det_f <= 0.0 {
-            return Err(MechanicsError::InvertedElement {
-                element: e,
-                gauss_point: g,
-                det_f,
-            });
-        }
-        let ks = StrainState::from_deformation_gradient(&f_def).map_err(|source| {
-            MechanicsError::Material {
-                element: e,
-                gauss_point: g,
-                source,
-            }
-        })?;
-        let p = (0..np).map(|m| nv[m] * q[nu + m]).sum::<f64>();
-        let (w, s, d) = constitutive(material, problem, &ks, p, tangent);
-        energy += w * dv;
-        let pk1 = f_def * s;
-        for f in 0..nf {
-            let gr = ws.grads[f];
-            for i in 0..3 {
-                ws.r[3 * f + i] +=
-                    (pk1[(i, 0)] * gr[0] + pk1[(i, 1)] * gr[1] + pk1[(i, 2)] * gr[2]) * dv;
-            }
-        }
-        for m in 0..np {
-            ws.r[nu + m] -= nv[m] * (ks.j - 1.0) * dv;
-        }
+        let point = gauss_point(t, e, g, q, ws)?;
+        let (w, s, d) = law_response(problem, &point, tangent);
+        energy += w * point.dv;
+        accumulate_residual(t, g, &point, &s, ws);
         if tangent {
-            let dd: Matrix6<f64> = d * dv;
-            let sd: Matrix3<f64> = s * dv;
-            let row = 6 * g;
-            for f in 0..nf {
-                let gr = ws.grads[f];
-                for i in 0..3 {
-                    let c = 3 * f + i;
-                    let b = [
-                        f_def[(i, 0)] * gr[0],
-                        f_def[(i, 1)] * gr[1],
-                        f_def[(i, 2)] * gr[2],
-                        f_def[(i, 0)] * gr[1] + f_def[(i, 1)] * gr[0],
-                        f_def[(i, 1)] * gr[2] + f_def[(i, 2)] * gr[1],
-                        f_def[(i, 0)] * gr[2] + f_def[(i, 2)] * gr[0],
-                    ];
-                    for r in 0..6 {
-                        ws.bstack[(row + r, c)] = b[r];
-                    }
-                    for r in 0..6 {
-                        let mut acc = 0.0;
-                        for s6 in 0..6 {
-                            acc += dd[(r, s6)] * b[s6];
-                        }
-                        ws.dbstack[(row + r, c)] = acc;
-                    }
-                }
-                for a in 0..3 {
-                    ws.gstack[(3 * g + a, f)] = gr[a];
-                    ws.sgstack[(3 * g + a, f)] =
-                        sd[(a, 0)] * gr[0] + sd[(a, 1)] * gr[1] + sd[(a, 2)] * gr[2];
-                }
-            }
-            if np > 0 {
-                let cp: nalgebra::Vector6<f64> = to_voigt(&pressure_coupling(&ks)) * dv;
-                for c in 0..nu {
-                    let mut acc = 0.0;
-                    for r in 0..6 {
-                        acc += ws.bstack[(row + r, c)] * cp[r];
-                    }
-                    ws.cvec[c] = acc;
-                }
-                for m in 0..np {
-                    for c in 0..nu {
-                        ws.k[(c, nu + m)] += ws.cvec[c] * nv[m];
-                    }
-                }
-            }
+            stack_tangent_point(t, g, &point, &s, &d, ws);
         }
     }
     if tangent {
-        // lower triangles of B^T (D B) and G^T (S G) (both symmetric), faer's GEMM
-        tri_matmul(
-            ws.kmat.as_mut(),
-            BlockStructure::TriangularLower,
-            Accum::Replace,
-            ws.bstack.as_ref().transpose(),
-            BlockStructure::Rectangular,
-            ws.dbstack.as_ref(),
-            BlockStructure::Rectangular,
-            1.0,
-            Par::Seq,
-        );
-        tri_matmul(
-            ws.kgeo.as_mut(),
-            BlockStructure::TriangularLower,
-            Accum::Replace,
-            ws.gstack.as_ref().transpose(),
-            BlockStructure::Rectangular,
-            ws.sgstack.as_ref(),
-            BlockStructure::Rectangular,
-            1.0,
-            Par::Seq,
-        );
-        for cb in 0..nu {
-            for ca in cb..nu {
-                let v = ws.kmat[(ca, cb)];
-                ws.k[(ca, cb)] = v;
-                ws.k[(cb, ca)] = v;
-            }
-        }
-        for fb in 0..nf {
-            for fa in fb..nf {
-                let v = ws.kgeo[(fa, fb)];
-                for i in 0..3 {
-                    ws.k[(3 * fa + i, 3 * fb + i)] += v;
-                    if fa != fb {
-                        ws.k[(3 * fb + i, 3 * fa + i)] += v;
-                    }
-                }
-            }
-        }
-        for m in 0..np {
-            for c in 0..nu {
-                let v = ws.k[(c, nu + m)];
-                ws.k[(nu + m, c)] = v;
-            }
-            for m2 in 0..np {
-                ws.k[(nu + m, nu + m2)] = 0.0;
+        finish_tangent(t, ws);
+    }
+    Ok(energy)
+}
+
+/// The constitutive law at a Gauss point: the one place the kernel looks the law up.
+#[inline]
+fn law_response(
+    problem: &Problem,
+    point: &GaussPoint,
+    tangent: bool,
+) -> (f64, Matrix3<f64>, Matrix6<f64>) {
+    constitutive(
+        problem.material.as_ref(),
+        problem,
+        &point.strain,
+        point.pressure,
+        tangent,
+    )
+}
+
+/// Reference Jacobian, reference gradients (into `ws.grads`), `F`, the strain state and the
+/// interpolated pressure at Gauss point `g`. Typed errors for a degenerate reference element, an
+/// inverted point (`det F <= 0`) and a material failure.
+fn gauss_point(
+    t: &KernelTables,
+    e: usize,
+    g: usize,
+    q: &[f64],
+    ws: &mut Workspace,
+) -> Result<GaussPoint, MechanicsError> {
+    let nf = t.nf;
+    let dn = &t.dn[g * nf..(g + 1) * nf];
+    let mut j0: Matrix3<f64> = Matrix3::zeros();
+    for f in 0..nf {
+        let x = &ws.x0[f];
+        for a in 0..3 {
+            for i in 0..3 {
+                j0[(i, a)] += x[i] * dn[f][a];
             }
         }
     }
-    Ok(energy)
+    let det0 = j0.determinant();
+    let inv0 = j0.try_inverse().ok_or(MechanicsError::InvertedElement {
+        element: e,
+        gauss_point: g,
+        det_f: f64::NAN,
+    })?;
+    let mut f_def: Matrix3<f64> = Matrix3::identity();
+    for f in 0..nf {
+        let mut gr = [0.0; 3];
+        for jx in 0..3 {
+            gr[jx] = dn[f][0] * inv0[(0, jx)] + dn[f][1] * inv0[(1, jx)] + dn[f][2] * inv0[(2, jx)];
+        }
+        ws.grads[f] = gr;
+        for i in 0..3 {
+            for jx in 0..3 {
+                f_def[(i, jx)] += q[3 * f + i] * gr[jx];
+            }
+        }
+    }
+    let det_f: f64 = f_def.determinant();
+    if det_f.is_nan() || det_f <= 0.0 {
+        return Err(MechanicsError::InvertedElement {
+            element: e,
+            gauss_point: g,
+            det_f,
+        });
+    }
+    let strain = StrainState::from_deformation_gradient(&f_def).map_err(|source| {
+        MechanicsError::Material {
+            element: e,
+            gauss_point: g,
+            source,
+        }
+    })?;
+    let np = t.np;
+    let nv = &t.pn[g * np..(g + 1) * np];
+    let pressure = (0..np).map(|m| nv[m] * q[3 * nf + m]).sum::<f64>();
+    Ok(GaussPoint {
+        f: f_def,
+        strain,
+        pressure,
+        dv: det0 * t.weights[g],
+    })
+}
+
+/// `r_fi += P_iA dN_f/dX_A dV` and, mixed, `r_m -= L_m (J - 1) dV`.
+fn accumulate_residual(
+    t: &KernelTables,
+    g: usize,
+    point: &GaussPoint,
+    s: &Matrix3<f64>,
+    ws: &mut Workspace,
+) {
+    let nu = 3 * t.nf;
+    let pk1 = point.f * s;
+    for f in 0..t.nf {
+        let gr = ws.grads[f];
+        for i in 0..3 {
+            ws.r[3 * f + i] +=
+                (pk1[(i, 0)] * gr[0] + pk1[(i, 1)] * gr[1] + pk1[(i, 2)] * gr[2]) * point.dv;
+        }
+    }
+    let nv = &t.pn[g * t.np..(g + 1) * t.np];
+    for m in 0..t.np {
+        ws.r[nu + m] -= nv[m] * (point.strain.j - 1.0) * point.dv;
+    }
+}
+
+/// The first elasticity tensor `AA_(iA)(jB) dV` (`9 x 9`, row `3 i + A`, column `3 j + B`).
+fn first_elasticity(point: &GaussPoint, s: &Matrix3<f64>, d: &Matrix6<f64>) -> [[f64; 9]; 9] {
+    let f = &point.f;
+    // m[(C, A)][(j, B)] = sum_E CC_CAEB F_jE
+    let mut m = [[0.0; 9]; 9];
+    for c in 0..3 {
+        for a in 0..3 {
+            let r = VOIGT[c][a];
+            for j in 0..3 {
+                for b in 0..3 {
+                    m[3 * c + a][3 * j + b] = (0..3).map(|x| d[(r, VOIGT[x][b])] * f[(j, x)]).sum();
+                }
+            }
+        }
+    }
+    let mut aa = [[0.0; 9]; 9];
+    for i in 0..3 {
+        for a in 0..3 {
+            for col in 0..9 {
+                let (j, b) = (col / 3, col % 3);
+                let geometric = if i == j { s[(a, b)] } else { 0.0 };
+                let material: f64 = (0..3).map(|c| f[(i, c)] * m[3 * c + a][col]).sum();
+                aa[3 * i + a][col] = (geometric + material) * point.dv;
+            }
+        }
+    }
+    aa
+}
+
+/// Stack Gauss point `g` into the tangent's GEMM operands (`gstack`, `wstack`) and add its
+/// pressure coupling `K_(fi)m += (F (-J C^-1))_iA dN_f/dX_A L_m dV` to `ws.k`.
+fn stack_tangent_point(
+    t: &KernelTables,
+    g: usize,
+    point: &GaussPoint,
+    s: &Matrix3<f64>,
+    d: &Matrix6<f64>,
+    ws: &mut Workspace,
+) {
+    let nf = t.nf;
+    let aa = first_elasticity(point, s, d);
+    for h in 0..nf {
+        let gr = ws.grads[h];
+        for a in 0..3 {
+            ws.gstack[(h, 3 * g + a)] = gr[a];
+        }
+        for (pair, &(i, j)) in COMPONENT_PAIRS.iter().enumerate() {
+            let w = &mut ws.wstack[pair];
+            for a in 0..3 {
+                let row = &aa[3 * i + a];
+                w[(3 * g + a, h)] =
+                    row[3 * j] * gr[0] + row[3 * j + 1] * gr[1] + row[3 * j + 2] * gr[2];
+            }
+        }
+    }
+    if t.np == 0 {
+        return;
+    }
+    let nu = 3 * nf;
+    let coupling = point.f * pressure_coupling(&point.strain) * point.dv;
+    for h in 0..nf {
+        let gr = ws.grads[h];
+        for i in 0..3 {
+            ws.cvec[3 * h + i] =
+                coupling[(i, 0)] * gr[0] + coupling[(i, 1)] * gr[1] + coupling[(i, 2)] * gr[2];
+        }
+    }
+    let nv = &t.pn[g * t.np..(g + 1) * t.np];
+    for m in 0..t.np {
+        for c in 0..nu {
+            ws.k[(c, nu + m)] += ws.cvec[c] * nv[m];
+        }
+    }
+}
+
+/// The six GEMMs `K_ij = G W_ij` and the symmetric fill of `ws.k` (displacement blocks, the
+/// transposed pressure coupling, the zero pressure-pressure block).
+fn finish_tangent(t: &KernelTables, ws: &mut Workspace) {
+    let nf = t.nf;
+    for (pair, &(i, j)) in COMPONENT_PAIRS.iter().enumerate() {
+        let structure = if i == j {
+            BlockStructure::TriangularLower
+        } else {
+            BlockStructure::Rectangular
+        };
+        tri_matmul(
+            ws.kblocks[pair].as_mut(),
+            structure,
+            Accum::Replace,
+            ws.gstack.as_ref(),
+            BlockStructure::Rectangular,
+            ws.wstack[pair].as_ref(),
+            BlockStructure::Rectangular,
+            1.0,
+            Par::Seq,
+        );
+        let kb = &ws.kblocks[pair];
+        for h in 0..nf {
+            let f0 = if i == j { h } else { 0 };
+            for f in f0..nf {
+                let v = kb[(f, h)];
+                ws.k[(3 * f + i, 3 * h + j)] = v;
+                ws.k[(3 * h + j, 3 * f + i)] = v;
+            }
+        }
+    }
+    let nu = 3 * nf;
+    for m in 0..t.np {
+        for c in 0..nu {
+            let v = ws.k[(c, nu + m)];
+            ws.k[(nu + m, c)] = v;
+        }
+    }
 }
 
 /// Element tangent by central differences of the element residual (`2 n` residual evaluations,

@@ -22,6 +22,7 @@ pub mod dofs;
 pub mod error;
 pub mod kernel;
 pub mod linsolve;
+pub mod ordering;
 pub mod problem;
 pub mod solver;
 pub mod state;
@@ -30,10 +31,11 @@ pub use contribution::{Contribution, ContributionContext, ElementSink};
 pub use dofs::DofLayout;
 pub use error::MechanicsError;
 pub use problem::{
-    BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Problem,
-    SolverSettings, TangentKind, Traction,
+    BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Predictor,
+    Problem, SolverSettings, TangentKind, Traction,
 };
 pub use solver::{
-    IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StepReport,
+    IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StageStatistics,
+    StepReport,
 };
 pub use state::{PointValues, State};

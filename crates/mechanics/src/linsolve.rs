@@ -29,7 +29,8 @@ use faer::Par;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Side, Spec};
@@ -132,6 +133,94 @@ pub struct SolveInfo {
     pub relative_residual: f64,
 }
 
+/// Size and work of a sparse Cholesky-type factorisation (from its symbolic analysis).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FactorStatistics {
+    /// Stored entries of `L` (the supernodal storage, diagonal blocks included).
+    pub entries: usize,
+    /// Supernodes (0 when faer chose the simplicial factorisation).
+    pub supernodes: usize,
+    /// Floating-point operations of one numeric factorisation: `sum_j c_j (c_j + 1)` over the
+    /// columns of `L` (`c_j` entries below the diagonal: the rank-one updates, a multiply-add
+    /// counted as two flops; `n^3 / 3` for a dense matrix).
+    pub flops: f64,
+}
+
+impl FactorStatistics {
+    /// The statistics of a symbolic factorisation.
+    pub fn of(symbolic: &SymbolicCholesky<usize>) -> Self {
+        let flops_of = |c: usize| (c * (c + 1)) as f64;
+        match symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(l) => {
+                let cp = l.col_ptr();
+                let n = cp.len() - 1;
+                Self {
+                    entries: symbolic.len_val(),
+                    supernodes: 0,
+                    flops: (0..n).map(|j| flops_of(cp[j + 1] - cp[j] - 1)).sum(),
+                }
+            }
+            SymbolicCholeskyRaw::Supernodal(l) => {
+                let (begin, end, rows) = (
+                    l.supernode_begin(),
+                    l.supernode_end(),
+                    l.col_ptr_for_row_idx(),
+                );
+                let mut flops = 0.0;
+                for sn in 0..l.n_supernodes() {
+                    let w = end[sn] - begin[sn];
+                    let m = rows[sn + 1] - rows[sn];
+                    flops += (0..w).map(|k| flops_of(w - 1 - k + m)).sum::<f64>();
+                }
+                Self {
+                    entries: symbolic.len_val(),
+                    supernodes: l.n_supernodes(),
+                    flops,
+                }
+            }
+        }
+    }
+}
+
+/// The [`FactorStatistics`] of `a`'s factor under `ordering` (`ordering[k]` = the unknown
+/// eliminated `k`-th) from a symbolic analysis alone, without allocating the factor.
+pub fn symbolic_statistics(
+    a: &SymmetricMatrix,
+    ordering: &[usize],
+) -> Result<FactorStatistics, MechanicsError> {
+    let (fwd, inv) = permutation_pair(ordering, a.n)?;
+    let symbolic = factorize_symbolic_cholesky(
+        a.faer_ref().symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, a.n)),
+        CholeskySymbolicParams::default(),
+    )
+    .map_err(|e| MechanicsError::LinearSolver(format!("symbolic analysis failed: {e:?}")))?;
+    Ok(FactorStatistics::of(&symbolic))
+}
+
+/// An ordering and its inverse, checked to be a permutation of `0..n`.
+fn permutation_pair(
+    ordering: &[usize],
+    n: usize,
+) -> Result<(Vec<usize>, Vec<usize>), MechanicsError> {
+    let mut inv = vec![usize::MAX; ordering.len()];
+    for (k, &i) in ordering.iter().enumerate() {
+        if i >= inv.len() || inv[i] != usize::MAX {
+            return Err(MechanicsError::LinearSolver(
+                "invalid ordering (not a permutation)".into(),
+            ));
+        }
+        inv[i] = k;
+    }
+    if ordering.len() != n {
+        return Err(MechanicsError::LinearSolver(
+            "invalid ordering (not a permutation)".into(),
+        ));
+    }
+    Ok((ordering.to_vec(), inv))
+}
+
 /// Sparse `LDL^T` with a reusable symbolic analysis.
 pub struct LdltSolver {
     symbolic: SymbolicCholesky<usize>,
@@ -169,18 +258,7 @@ impl LdltSolver {
         threads: usize,
     ) -> Result<Self, MechanicsError> {
         let (fwd, inv) = match ordering {
-            Some(fwd) => {
-                let mut inv = vec![usize::MAX; fwd.len()];
-                for (k, &i) in fwd.iter().enumerate() {
-                    if i >= inv.len() || inv[i] != usize::MAX {
-                        return Err(MechanicsError::LinearSolver(
-                            "invalid ordering (not a permutation)".into(),
-                        ));
-                    }
-                    inv[i] = k;
-                }
-                (fwd, inv)
-            }
+            Some(fwd) => permutation_pair(&fwd, a.n)?,
             None => (Vec::new(), Vec::new()),
         };
         let ord = if fwd.is_empty() {
@@ -233,6 +311,11 @@ impl LdltSolver {
     /// Number of stored entries of the factor.
     pub fn factor_len(&self) -> usize {
         self.l_values.len()
+    }
+
+    /// Size and flops of the factorisation.
+    pub fn statistics(&self) -> FactorStatistics {
+        FactorStatistics::of(&self.symbolic)
     }
 
     /// Numeric factorisation of `a` (same pattern as at analysis).
@@ -593,111 +676,13 @@ pub fn amd_order(adjacency: &[Vec<usize>]) -> Result<Vec<usize>, MechanicsError>
     Ok(perm)
 }
 
-/// Geometric nested dissection of a graph whose vertices have coordinates: split the vertex set
-/// at the median of its longest coordinate extent, take the vertices of the smaller side that
-/// touch the other side as the separator, order both halves recursively and the separator last.
-/// Sets of at most `leaf` vertices are ordered by AMD on their induced subgraph. On the meshes of
-/// structured 3D bodies this produces far less fill than minimum degree on the whole graph.
+/// Geometric nested dissection ([`crate::ordering::geometric_nested_dissection`]).
 pub fn nested_dissection_order(
     adjacency: &[Vec<usize>],
     coords: &[[f64; 3]],
     leaf: usize,
 ) -> Result<Vec<usize>, MechanicsError> {
-    let n = adjacency.len();
-    let mut order = Vec::with_capacity(n);
-    let mut mark = vec![0u8; n];
-    let all: Vec<usize> = (0..n).collect();
-    dissect(adjacency, coords, leaf.max(8), all, &mut mark, &mut order)?;
-    Ok(order)
-}
-
-fn dissect(
-    adj: &[Vec<usize>],
-    coords: &[[f64; 3]],
-    leaf: usize,
-    set: Vec<usize>,
-    mark: &mut [u8],
-    order: &mut Vec<usize>,
-) -> Result<(), MechanicsError> {
-    if set.len() <= leaf {
-        return order_leaf(adj, &set, mark, order);
-    }
-    // longest extent
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for &v in &set {
-        for a in 0..3 {
-            lo[a] = lo[a].min(coords[v][a]);
-            hi[a] = hi[a].max(coords[v][a]);
-        }
-    }
-    let axis = (0..3)
-        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
-        .unwrap_or(0);
-    let mut sorted = set.clone();
-    sorted.sort_by(|&a, &b| coords[a][axis].total_cmp(&coords[b][axis]).then(a.cmp(&b)));
-    let half = sorted.len() / 2;
-    // 1 = side A, 2 = side B
-    for (i, &v) in sorted.iter().enumerate() {
-        mark[v] = if i < half { 1 } else { 2 };
-    }
-    let boundary = |side: u8, mark: &[u8]| -> Vec<usize> {
-        sorted
-            .iter()
-            .copied()
-            .filter(|&v| mark[v] == side && adj[v].iter().any(|&w| mark[w] == 3 - side))
-            .collect()
-    };
-    let ba = boundary(1, mark);
-    let bb = boundary(2, mark);
-    let sep = if ba.len() <= bb.len() { ba } else { bb };
-    for &v in &sep {
-        mark[v] = 4;
-    }
-    let a: Vec<usize> = sorted.iter().copied().filter(|&v| mark[v] == 1).collect();
-    let b: Vec<usize> = sorted.iter().copied().filter(|&v| mark[v] == 2).collect();
-    for &v in &set {
-        mark[v] = 0;
-    }
-    if a.is_empty() || b.is_empty() {
-        return order_leaf(adj, &set, mark, order);
-    }
-    dissect(adj, coords, leaf, a, mark, order)?;
-    dissect(adj, coords, leaf, b, mark, order)?;
-    order_leaf(adj, &sep, mark, order)
-}
-
-/// AMD on the subgraph induced by `set`, appended to `order`.
-fn order_leaf(
-    adj: &[Vec<usize>],
-    set: &[usize],
-    mark: &mut [u8],
-    order: &mut Vec<usize>,
-) -> Result<(), MechanicsError> {
-    if set.len() <= 2 {
-        order.extend_from_slice(set);
-        return Ok(());
-    }
-    let mut local = std::collections::HashMap::with_capacity(set.len());
-    for (i, &v) in set.iter().enumerate() {
-        local.insert(v, i);
-        mark[v] = 5;
-    }
-    let sub: Vec<Vec<usize>> = set
-        .iter()
-        .map(|&v| {
-            adj[v]
-                .iter()
-                .filter_map(|w| local.get(w).copied())
-                .collect()
-        })
-        .collect();
-    for &v in set {
-        mark[v] = 0;
-    }
-    let p = amd_order(&sub)?;
-    order.extend(p.into_iter().map(|i| set[i]));
-    Ok(())
+    crate::ordering::geometric_nested_dissection(adjacency, coords, leaf)
 }
 
 /// Euclidean norm.

@@ -226,15 +226,37 @@ pub enum NewtonKind {
     Modified,
 }
 
+/// The starting point of a load step's Newton iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Predictor {
+    /// The linearised (consistent) predictor: one solve with the prescribed increments on the
+    /// right-hand side, `K_fc du_c`, from the last converged state (the first iteration of a
+    /// displacement-driven step); without prescribed increments Newton starts from the last
+    /// converged state.
+    #[default]
+    Linearised,
+    /// Linear extrapolation in the load factor from the last two converged states,
+    /// `z = z_n + (dlam_new / dlam_n) (z_n - z_(n-1))`, prescribed dofs at their new values; no
+    /// solve. The first step (one converged state) and a prediction that inverts an element
+    /// fall back to the linearised predictor.
+    Extrapolate,
+}
+
 /// Fill-reducing ordering of the factorisation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Ordering {
     /// Approximate minimum degree on the node graph.
-    #[default]
     Amd,
     /// Geometric nested dissection of the node graph (coordinate bisection, AMD on the leaves).
     NestedDissection,
+    /// Nested dissection of the node graph by METIS's multilevel bisection with minimum vertex
+    /// separators, AMD on leaves of [`crate::ordering::MULTILEVEL_LEAF_NODES`] nodes. The
+    /// default: 0.81x (level 2), 0.53x (level 3) and 0.44x (level 4) the flops of AMD on the
+    /// phantom (docs/performance.md).
+    #[default]
+    MultilevelNestedDissection,
 }
 
 /// How the Newton tangent is computed.
@@ -298,6 +320,17 @@ pub struct SolverSettings {
     /// Initial number of load steps (the first step is `1 / load_steps`). Default 4.
     #[serde(default = "default_steps")]
     pub load_steps: usize,
+    /// The first load increment, overriding `1 / load_steps` (e.g. the `largest_step` of a
+    /// previous similar solve). Default none.
+    #[serde(default)]
+    pub initial_step: Option<f64>,
+    /// Load factors in (0, 1) that steps must land on exactly (outputs at intermediate loads;
+    /// their states are returned in `Solution::checkpoints`). Default none.
+    #[serde(default)]
+    pub must_points: Vec<f64>,
+    /// How each load step's Newton iteration starts. Default linearised.
+    #[serde(default)]
+    pub predictor: Predictor,
     /// Smallest load step before giving up. Default 1e-4.
     #[serde(default = "default_min_step")]
     pub min_step: f64,
@@ -316,8 +349,9 @@ pub struct SolverSettings {
     #[serde(default)]
     pub newton: NewtonKind,
     /// Fill-reducing ordering of the mesh nodes for the factorisation (each node then expanded to
-    /// its unknowns). Default AMD: on the phantom (levels 2 and 3, up to 24k unknowns) the geometric
-    /// nested dissection gave 20-45 % more factor entries (docs/mechanics.md).
+    /// its unknowns). Default the multilevel nested dissection (METIS bisection): on the phantom
+    /// it needs 0.81x, 0.53x and 0.44x the flops of AMD at levels 2, 3 and 4
+    /// (docs/performance.md).
     #[serde(default)]
     pub ordering: Ordering,
     /// Run the sparse factorisation on the thread pool too. Faster on large meshes, but faer's
@@ -337,6 +371,9 @@ impl Default for SolverSettings {
             line_search: true,
             tangent: TangentKind::Analytic,
             load_steps: default_steps(),
+            initial_step: None,
+            must_points: Vec::new(),
+            predictor: Predictor::default(),
             min_step: default_min_step(),
             max_step: default_max_step(),
             quadrature: None,
@@ -349,6 +386,13 @@ impl Default for SolverSettings {
 }
 
 impl SolverSettings {
+    /// The first load increment: `initial_step`, else `1 / load_steps`, capped by `max_step`.
+    pub fn first_step(&self) -> f64 {
+        self.initial_step
+            .unwrap_or(1.0 / self.load_steps as f64)
+            .min(self.max_step)
+    }
+
     fn validate(&self) -> Result<(), MechanicsError> {
         let bad = |name: &str, value: String, reason: &str| MechanicsError::InvalidParameter {
             name: name.into(),
@@ -391,6 +435,22 @@ impl SolverSettings {
                 self.max_step.to_string(),
                 "must be in (0, 1]",
             ));
+        }
+        if let Some(h) = self.initial_step
+            && !(h.is_finite() && h >= self.min_step && h <= 1.0)
+        {
+            return Err(bad(
+                "initial_step",
+                h.to_string(),
+                "must be in [min_step, 1]",
+            ));
+        }
+        if let Some(m) = self
+            .must_points
+            .iter()
+            .find(|m| !(m.is_finite() && **m > 0.0 && **m < 1.0))
+        {
+            return Err(bad("must_points", m.to_string(), "must be in (0, 1)"));
         }
         if let Some(q) = self.quadrature
             && (q == 0 || q > 16)

@@ -23,7 +23,7 @@ use crate::assembly::{Assembled, Assembler, split_displacement};
 use crate::contribution::{Contribution, ContributionContext};
 use crate::dofs::{CONSTRAINED, PressureLayout};
 use crate::linsolve::{LdltSolver, norm};
-use crate::problem::Problem;
+use crate::problem::{NewtonKind, Predictor, Problem};
 use crate::state::State;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -88,6 +88,127 @@ pub struct SolveReport {
     pub assembly_time_s: f64,
     /// Time in numeric factorisation and solves \[s\].
     pub solve_time_s: f64,
+    /// Time and work per stage of the solve (a finer split of the two times above).
+    #[serde(default)]
+    pub stages: StageStatistics,
+    /// The largest accepted load increment (a good `initial_step` for a similar solve).
+    #[serde(default)]
+    pub largest_step: f64,
+}
+
+/// Time and work per stage of a solve, for profiling (`docs/performance.md`). Times are wall
+/// times \[s\] on the calling thread; the assembly times include the contributions' time.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct StageStatistics {
+    /// Assemblies with the tangent.
+    pub tangent_assemblies: usize,
+    /// Time in assemblies with the tangent \[s\].
+    pub tangent_assembly_s: f64,
+    /// Residual-only assemblies (line-search trials, predictor checks).
+    pub residual_assemblies: usize,
+    /// Time in residual-only assemblies \[s\].
+    pub residual_assembly_s: f64,
+    /// Time in the contributions (contact) within those assemblies \[s\].
+    pub contributions_s: f64,
+    /// Fill-reducing ordering of the node graph \[s\] (once per solve).
+    pub ordering_s: f64,
+    /// Symbolic analysis of the factorisation \[s\] (once per solve).
+    pub analysis_s: f64,
+    /// Numeric factorisations.
+    pub factorisations: usize,
+    /// Time in numeric factorisations (including the scaling) \[s\].
+    pub factorisation_s: f64,
+    /// Linear solves (triangular solves with iterative refinement).
+    pub linear_solves: usize,
+    /// Time in linear solves \[s\].
+    pub linear_solve_s: f64,
+    /// Floating-point operations of one numeric factorisation (`sum_j c_j (c_j + 1)` over the
+    /// columns of `L`, `c_j` its off-diagonal entries; [`crate::linsolve::FactorStatistics`]).
+    pub factor_flops: f64,
+    /// Supernodes of the factor (0 for a simplicial factorisation).
+    pub supernodes: usize,
+}
+
+/// Augmentation passes of the contributions per load step before the step is cut back.
+const MAX_AUGMENTATIONS: usize = 50;
+
+/// Modified Newton reuses the factorisation while each iteration multiplies the displacement
+/// residual by at most this factor.
+const MODIFIED_NEWTON_CONTRACTION: f64 = 0.25;
+
+/// The solve's progress across load steps.
+struct StepRun {
+    report: SolveReport,
+    /// Current unknowns (the last converged state between steps).
+    z: Vec<f64>,
+    /// Last converged load factor.
+    lam: f64,
+    /// The converged state before the last one (load factor and unknowns), for the predictor.
+    previous: Option<(f64, Vec<f64>)>,
+    /// The first load increment (the cap of the growth after a cut-back).
+    dlam0: f64,
+    /// The next load increment.
+    dlam: f64,
+    /// Accepted steps.
+    step: usize,
+    last_residual: Option<Vec<f64>>,
+    checkpoints: Vec<State>,
+}
+
+/// How a step's Newton iteration starts.
+enum Begin {
+    /// The linearised predictor with these increments of the prescribed dofs.
+    Linearised(Vec<f64>),
+    /// From the current unknowns, whose residual is already known.
+    Residual(Vec<f64>),
+    /// From the current unknowns.
+    Plain,
+}
+
+/// The iteration state of one Newton solve.
+struct NewtonState {
+    it: usize,
+    /// Residual over all unknowns at the current iterate.
+    current: Vec<f64>,
+    energy_norm: f64,
+    alpha: f64,
+    /// `|R_u|` of the iterates checked so far.
+    history: Vec<f64>,
+    /// Non-monotone line-search acceptances.
+    nonmonotone: usize,
+    /// Whether a factorisation of this Newton solve exists (modified Newton).
+    factor_fresh: bool,
+}
+
+impl NewtonState {
+    fn new(current: Vec<f64>) -> Self {
+        Self {
+            it: 0,
+            current,
+            energy_norm: 0.0,
+            alpha: 1.0,
+            history: Vec::new(),
+            nonmonotone: 0,
+            factor_fresh: false,
+        }
+    }
+}
+
+/// The next load factor from `lam` with increment `dlam`: capped at 1 and at the first
+/// must-point beyond `lam`.
+fn next_load_factor(lam: f64, dlam: f64, must_points: &[f64]) -> f64 {
+    let mut next = (lam + dlam).min(1.0);
+    for &m in must_points {
+        if m > lam + 1e-12 && m < next {
+            next = m;
+        }
+    }
+    next
+}
+
+fn report_time(report: &mut SolveReport, t0: Instant) {
+    report.wall_time_s = t0.elapsed().as_secs_f64();
 }
 
 /// What the solver tells an observer (progress bars, logs).
@@ -125,6 +246,8 @@ pub struct Solution {
     pub report: SolveReport,
     /// Residual over all unknowns at the converged state (reactions on constrained rows).
     pub residual: Vec<f64>,
+    /// The converged states at the settings' `must_points`, in load order.
+    pub checkpoints: Vec<State>,
 }
 
 /// A failed solve: the error and the last converged state.
@@ -138,83 +261,7 @@ pub struct SolveFailure {
     pub report: SolveReport,
 }
 
-/// The elimination order of the free unknowns: AMD on the graph of mesh nodes (two nodes are
-/// adjacent when they share an element), each node expanded to its displacement unknowns and
-/// then its pressure unknown (an element pressure goes after the element's last node). A
-/// pressure is thus never eliminated before the displacements it constrains, so its pivot is a
-/// (non-zero) Schur complement instead of the zero diagonal of the saddle point.
-///
-/// The node graph is ordered by `problem.settings.ordering`; [`node_block_ordering_with`] takes
-/// it explicitly.
-pub fn node_block_ordering(
-    problem: &Problem,
-    layout: &crate::dofs::DofLayout,
-) -> Result<Vec<usize>, MechanicsError> {
-    node_block_ordering_with(problem, layout, problem.settings.ordering)
-}
-
-/// [`node_block_ordering`] with the node-graph ordering given (to compare orderings on one
-/// problem, e.g. in the benchmarks).
-pub fn node_block_ordering_with(
-    problem: &Problem,
-    layout: &crate::dofs::DofLayout,
-    ordering: crate::problem::Ordering,
-) -> Result<Vec<usize>, MechanicsError> {
-    let mesh = &problem.mesh;
-    let nn = mesh.n_nodes();
-    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nn];
-    for el in mesh.elements() {
-        for &a in el {
-            for &b in el {
-                if a != b {
-                    adj[a].push(b);
-                }
-            }
-        }
-    }
-    for a in adj.iter_mut() {
-        a.sort_unstable();
-        a.dedup();
-    }
-    let order = match ordering {
-        crate::problem::Ordering::Amd => crate::linsolve::amd_order(&adj)?,
-        crate::problem::Ordering::NestedDissection => {
-            let pos: Vec<[f64; 3]> = mesh
-                .node_positions()
-                .iter()
-                .map(|p| [p.x, p.y, p.z])
-                .collect();
-            crate::linsolve::nested_dissection_order(&adj, &pos, 64)?
-        }
-    };
-    let mut rank = vec![0usize; nn];
-    for (k, &n) in order.iter().enumerate() {
-        rank[n] = k;
-    }
-    let mut keyed: Vec<(usize, u8, usize)> = Vec::with_capacity(layout.n_free);
-    for (k, &f) in layout.free_index.iter().enumerate() {
-        if f == CONSTRAINED {
-            continue;
-        }
-        let key = if k < layout.n_u {
-            (rank[mesh.dofs()[k / 3].node], 0u8, k)
-        } else {
-            let i = k - layout.n_u;
-            let r = match layout.pressure {
-                PressureLayout::Nodal => rank[i],
-                _ => mesh.elements()[i]
-                    .iter()
-                    .map(|&n| rank[n])
-                    .max()
-                    .unwrap_or(0),
-            };
-            (r, 1u8, k)
-        };
-        keyed.push((key.0, key.1, f as usize));
-    }
-    keyed.sort_unstable();
-    Ok(keyed.into_iter().map(|(_, _, f)| f).collect())
-}
+pub use crate::ordering::{node_block_ordering, node_block_ordering_with};
 
 /// Reject a problem whose boundary conditions (and contributions) leave a rigid-body motion
 /// free, naming the free motions, before any factorisation.
@@ -486,6 +533,35 @@ impl<'p> Solver<'p> {
         f(&mut self.contributions, &ctx)
     }
 
+    /// [`Assembler::assemble`] with its time and count recorded in `report`.
+    fn assemble_timed(
+        &mut self,
+        z: &[f64],
+        lambda: f64,
+        tangent: bool,
+        lift: Option<&[f64]>,
+        report: &mut SolveReport,
+    ) -> Result<Assembled, MechanicsError> {
+        let t = Instant::now();
+        let a =
+            self.assembler
+                .assemble(self.problem, z, lambda, tangent, lift, &self.contributions);
+        let dt = t.elapsed().as_secs_f64();
+        report.assembly_time_s += dt;
+        let st = &mut report.stages;
+        if tangent {
+            st.tangent_assemblies += 1;
+            st.tangent_assembly_s += dt;
+        } else {
+            st.residual_assemblies += 1;
+            st.residual_assembly_s += dt;
+        }
+        if let Ok(a) = &a {
+            st.contributions_s += a.contributions_time_s;
+        }
+        a
+    }
+
     fn norms(&self, r: &[f64]) -> (f64, f64) {
         let l = &self.assembler.layout;
         let (mut su, mut sp) = (0.0, 0.0);
@@ -523,8 +599,14 @@ impl<'p> Solver<'p> {
                 self.lu = Some(crate::linsolve::LuSolver::analyse(&self.assembler.matrix)?);
             }
             let lu = self.lu.as_mut().expect("analysed");
+            let tf = Instant::now();
             lu.factorize(&self.assembler.matrix, upper)?;
+            timing.stages.factorisations += 1;
+            timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
+            let ts = Instant::now();
             lu.solve(rhs, 4)?;
+            timing.stages.linear_solves += 1;
+            timing.stages.linear_solve_s += ts.elapsed().as_secs_f64();
             timing.solve_time_s += t.elapsed().as_secs_f64();
             return Ok(());
         }
@@ -542,6 +624,8 @@ impl<'p> Solver<'p> {
                 Some(s)
             };
             let ordering = node_block_ordering(self.problem, l)?;
+            timing.stages.ordering_s += t.elapsed().as_secs_f64();
+            let ta = Instant::now();
             let threads = if self.problem.settings.parallel_factorization {
                 self.assembler.threads()
             } else {
@@ -549,12 +633,22 @@ impl<'p> Solver<'p> {
             };
             let solver =
                 LdltSolver::analyse(&self.assembler.matrix, signs, Some(ordering), threads)?;
-            timing.factor_entries = solver.factor_len();
+            timing.stages.analysis_s += ta.elapsed().as_secs_f64();
+            let stats = solver.statistics();
+            timing.factor_entries = stats.entries;
+            timing.stages.factor_flops = stats.flops;
+            timing.stages.supernodes = stats.supernodes;
             self.linear = Some(solver);
         }
         let lin = self.linear.as_mut().expect("analysed");
+        let tf = Instant::now();
         lin.factorize(&self.assembler.matrix)?;
+        timing.stages.factorisations += 1;
+        timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
+        let ts = Instant::now();
         lin.solve(&self.assembler.matrix, rhs, 4)?;
+        timing.stages.linear_solves += 1;
+        timing.stages.linear_solve_s += ts.elapsed().as_secs_f64();
         timing.solve_time_s += t.elapsed().as_secs_f64();
         Ok(())
     }
@@ -570,6 +664,8 @@ impl<'p> Solver<'p> {
             lu.solve(rhs, 4)?;
         } else if let Some(lin) = self.linear.as_mut() {
             lin.solve(&self.assembler.matrix, rhs, 4)?;
+            timing.stages.linear_solves += 1;
+            timing.stages.linear_solve_s += t.elapsed().as_secs_f64();
         } else {
             return Err(MechanicsError::LinearSolver(
                 "no factorisation to reuse".into(),
@@ -610,166 +706,251 @@ impl<'p> Solver<'p> {
     ) -> Result<Solution, Box<SolveFailure>> {
         let t0 = Instant::now();
         let settings = self.problem.settings.clone();
-        let mut report = SolveReport {
-            free_unknowns: self.assembler.layout.n_free,
-            ..Default::default()
+        let mut run = StepRun {
+            report: SolveReport {
+                free_unknowns: self.assembler.layout.n_free,
+                ..Default::default()
+            },
+            z: self.unknowns_of(&start),
+            lam: start.load_factor,
+            previous: None,
+            dlam0: settings.first_step(),
+            dlam: settings.first_step(),
+            step: 0,
+            last_residual: None,
+            checkpoints: Vec::new(),
         };
-        let mut z = self.unknowns_of(&start);
-        let mut lam = start.load_factor;
-        let dlam0 = (1.0 / settings.load_steps as f64).min(settings.max_step);
-        let mut dlam = dlam0;
-        let mut step = 0usize;
-        let prescribed: Vec<(usize, f64)> = self
-            .assembler
-            .layout
-            .prescribed
-            .iter()
-            .map(|(&k, &v)| (k, v))
-            .collect();
-        let mut last_residual: Option<Vec<f64>> = None;
-        let fail =
-            |error: MechanicsError, z: &[f64], lam: f64, report: &mut SolveReport, s: &Self| {
-                report.wall_time_s = t0.elapsed().as_secs_f64();
-                Box::new(SolveFailure {
-                    error,
-                    last_converged: s.state_of(z, lam),
-                    report: report.clone(),
-                })
-            };
-        while lam < 1.0 - 1e-12 {
-            let lam_new = (lam + dlam).min(1.0);
-            let z_old = z.clone();
-            let mut lift = vec![0.0; z.len()];
-            let mut any_lift = false;
-            for &(k, v) in &prescribed {
-                let target = lam_new * v;
-                lift[k] = target - z_old[k];
-                any_lift |= lift[k] != 0.0;
-                z[k] = target;
-            }
-            observer(&SolverEvent::StepStarted {
-                step: step + 1,
-                load_factor: lam_new,
-            });
-            let begin = self.ctx_call(&z_old, lam_new, |cs, ctx| {
-                for c in cs.iter_mut() {
-                    c.begin_step(ctx)?;
-                }
-                Ok::<(), MechanicsError>(())
-            });
-            let outcome = begin.and_then(|_| {
-                self.solve_step(
-                    &mut z,
-                    &z_old,
-                    lam_new,
-                    step + 1,
-                    if any_lift { Some(lift) } else { None },
-                    &mut report,
-                    observer,
-                )
-            });
-            match outcome {
-                Ok((its, augs, residual)) => {
-                    let end = self.ctx_call(&z, lam_new, |cs, ctx| {
-                        for c in cs.iter_mut() {
-                            c.end_step(ctx)?;
-                        }
-                        Ok::<(), MechanicsError>(())
-                    });
-                    if let Err(e) = end {
-                        return Err(fail(e, &z_old, lam, &mut report, self));
-                    }
-                    step += 1;
-                    lam = lam_new;
-                    let sr = StepReport {
-                        step,
-                        load_factor: lam,
-                        iterations: its,
-                        augmentations: augs,
-                    };
-                    observer(&SolverEvent::StepConverged(&sr));
-                    report.steps.push(sr);
-                    last_residual = Some(residual);
-                    dlam = grown_step(dlam, dlam0, its, &settings);
-                }
-                Err(e) => {
-                    z = z_old;
-                    for c in self.contributions.iter_mut() {
-                        c.reject_step();
-                    }
-                    if let MechanicsError::Interrupted { .. } = e {
-                        return Err(fail(
-                            MechanicsError::Interrupted {
-                                last_converged: lam,
-                            },
-                            &z,
-                            lam,
-                            &mut report,
-                            self,
-                        ));
-                    }
-                    if !e.is_recoverable() {
-                        return Err(fail(e, &z, lam, &mut report, self));
-                    }
-                    report.cutbacks += 1;
-                    observer(&SolverEvent::CutBack {
-                        load_factor: lam_new,
-                        reason: e.to_string(),
-                    });
-                    dlam *= 0.5;
-                    if dlam < settings.min_step {
-                        let err = MechanicsError::StepTooSmall {
-                            min_step: settings.min_step,
-                            attempted: lam_new,
-                            last_converged: lam,
-                            reason: e.to_string(),
-                        };
-                        return Err(fail(err, &z, lam, &mut report, self));
-                    }
-                }
+        while run.lam < 1.0 - 1e-12 {
+            let lam_new = next_load_factor(run.lam, run.dlam, &settings.must_points);
+            if let Err(error) = self.attempt_step(&mut run, lam_new, observer) {
+                report_time(&mut run.report, t0);
+                return Err(self.failure(error, &run));
             }
         }
-        let residual = match last_residual {
+        let residual = match run.last_residual.take() {
             Some(r) => r,
             None => match self.assembler.assemble(
                 self.problem,
-                &z,
-                lam,
+                &run.z,
+                run.lam,
                 false,
                 None,
                 &self.contributions,
             ) {
                 Ok(a) => a.residual,
-                Err(e) => return Err(fail(e, &z, lam, &mut report, self)),
+                Err(e) => {
+                    report_time(&mut run.report, t0);
+                    return Err(self.failure(e, &run));
+                }
             },
         };
-        report.wall_time_s = t0.elapsed().as_secs_f64();
+        report_time(&mut run.report, t0);
         Ok(Solution {
-            state: self.state_of(&z, 1.0f64.min(lam.max(start.load_factor))),
-            report,
+            state: self.state_of(&run.z, 1.0f64.min(run.lam.max(start.load_factor))),
+            report: run.report,
             residual,
+            checkpoints: run.checkpoints,
         })
     }
 
+    /// The failure of a solve: the error with the last converged state and the history.
+    fn failure(&self, error: MechanicsError, run: &StepRun) -> Box<SolveFailure> {
+        Box::new(SolveFailure {
+            error,
+            last_converged: self.state_of(&run.z, run.lam),
+            report: run.report.clone(),
+        })
+    }
+
+    /// One attempt at the step from `run.lam` to `lam_new`: accepted (the run advances, the
+    /// step may grow) or cut back (the run is restored, the step halved). `Err` ends the solve.
+    fn attempt_step(
+        &mut self,
+        run: &mut StepRun,
+        lam_new: f64,
+        observer: &mut Observer<'_>,
+    ) -> Result<(), MechanicsError> {
+        let z_old = run.z.clone();
+        observer(&SolverEvent::StepStarted {
+            step: run.step + 1,
+            load_factor: lam_new,
+        });
+        let outcome = self
+            .ctx_call(&z_old, lam_new, |cs, ctx| {
+                for c in cs.iter_mut() {
+                    c.begin_step(ctx)?;
+                }
+                Ok::<(), MechanicsError>(())
+            })
+            .and_then(|_| {
+                let begin = self.step_start(run, lam_new)?;
+                self.solve_step(run, &z_old, lam_new, begin, observer)
+            });
+        match outcome {
+            Ok((its, augs, residual)) => {
+                self.ctx_call(&run.z, lam_new, |cs, ctx| {
+                    for c in cs.iter_mut() {
+                        c.end_step(ctx)?;
+                    }
+                    Ok::<(), MechanicsError>(())
+                })
+                .inspect_err(|_| run.z = z_old.clone())?;
+                self.accept_step(run, z_old, lam_new, its, augs, residual, observer);
+                Ok(())
+            }
+            Err(e) => {
+                run.z = z_old;
+                self.cut_back(run, lam_new, e, observer)
+            }
+        }
+    }
+
+    /// Book-keeping of an accepted step: report, predictor history, checkpoint, next step.
     #[allow(clippy::too_many_arguments)]
+    fn accept_step(
+        &mut self,
+        run: &mut StepRun,
+        z_old: Vec<f64>,
+        lam_new: f64,
+        its: usize,
+        augs: usize,
+        residual: Vec<f64>,
+        observer: &mut Observer<'_>,
+    ) {
+        let settings = &self.problem.settings;
+        run.step += 1;
+        run.report.largest_step = run.report.largest_step.max(lam_new - run.lam);
+        run.previous = Some((run.lam, z_old));
+        run.lam = lam_new;
+        let sr = StepReport {
+            step: run.step,
+            load_factor: run.lam,
+            iterations: its,
+            augmentations: augs,
+        };
+        observer(&SolverEvent::StepConverged(&sr));
+        run.report.steps.push(sr);
+        run.last_residual = Some(residual);
+        if settings
+            .must_points
+            .iter()
+            .any(|&m| (m - run.lam).abs() < 1e-12)
+        {
+            run.checkpoints.push(self.state_of(&run.z, run.lam));
+        }
+        run.dlam = grown_step(run.dlam, run.dlam0, its, settings);
+    }
+
+    /// A failed step: unrecoverable errors and interrupts end the solve; otherwise the step is
+    /// halved, down to `min_step`.
+    fn cut_back(
+        &mut self,
+        run: &mut StepRun,
+        lam_new: f64,
+        e: MechanicsError,
+        observer: &mut Observer<'_>,
+    ) -> Result<(), MechanicsError> {
+        for c in self.contributions.iter_mut() {
+            c.reject_step();
+        }
+        if let MechanicsError::Interrupted { .. } = e {
+            return Err(MechanicsError::Interrupted {
+                last_converged: run.lam,
+            });
+        }
+        if !e.is_recoverable() {
+            return Err(e);
+        }
+        run.report.cutbacks += 1;
+        observer(&SolverEvent::CutBack {
+            load_factor: lam_new,
+            reason: e.to_string(),
+        });
+        run.dlam *= 0.5;
+        let min_step = self.problem.settings.min_step;
+        if run.dlam < min_step {
+            return Err(MechanicsError::StepTooSmall {
+                min_step,
+                attempted: lam_new,
+                last_converged: run.lam,
+                reason: e.to_string(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The start of a step's Newton iteration: the prescribed dofs move to their values at
+    /// `lam_new`; with [`Predictor::Extrapolate`] and two converged states the free unknowns
+    /// are extrapolated linearly in the load factor (falling back to the linearised predictor
+    /// when the extrapolated state inverts an element), otherwise the linearised (consistent)
+    /// predictor `K_fc du_c` is used.
+    fn step_start(&mut self, run: &mut StepRun, lam_new: f64) -> Result<Begin, MechanicsError> {
+        let z_old = run.z.clone();
+        let mut lift = vec![0.0; z_old.len()];
+        let mut any_lift = false;
+        for (&k, &v) in &self.assembler.layout.prescribed {
+            let target = lam_new * v;
+            lift[k] = target - z_old[k];
+            any_lift |= lift[k] != 0.0;
+        }
+        if self.problem.settings.predictor == Predictor::Extrapolate
+            && let Some((lam_prev, z_prev)) = &run.previous
+            && run.lam - lam_prev > 0.0
+        {
+            let ratio = (lam_new - run.lam) / (run.lam - lam_prev);
+            let z_pred: Vec<f64> = z_old
+                .iter()
+                .zip(z_prev)
+                .map(|(a, b)| a + ratio * (a - b))
+                .collect();
+            let mut z_pred = z_pred;
+            for (&k, &v) in &self.assembler.layout.prescribed {
+                z_pred[k] = lam_new * v;
+            }
+            match self.assemble_timed(&z_pred, lam_new, false, None, &mut run.report) {
+                Ok(a) => {
+                    run.z = z_pred;
+                    return Ok(Begin::Residual(a.residual));
+                }
+                Err(e) if e.is_recoverable() => {}
+                Err(e) => return Err(e),
+            }
+        }
+        for (&k, &v) in &self.assembler.layout.prescribed {
+            run.z[k] = lam_new * v;
+        }
+        Ok(if any_lift {
+            Begin::Linearised(lift)
+        } else {
+            Begin::Plain
+        })
+    }
+
     fn solve_step(
         &mut self,
-        z: &mut Vec<f64>,
+        run: &mut StepRun,
         z_old: &[f64],
         lambda: f64,
-        step: usize,
-        lift: Option<Vec<f64>>,
-        report: &mut SolveReport,
+        begin: Begin,
         observer: &mut Observer<'_>,
     ) -> Result<(usize, usize, Vec<f64>), MechanicsError> {
         let mut total_its = 0usize;
         let mut augs = 0usize;
-        let mut lift = lift;
+        let mut begin = begin;
+        let step = run.step + 1;
         loop {
-            let (its, residual) =
-                self.newton(z, z_old, lambda, step, lift.take(), report, observer)?;
+            let b = std::mem::replace(&mut begin, Begin::Plain);
+            let (its, residual) = self.newton(
+                &mut run.z,
+                z_old,
+                lambda,
+                step,
+                b,
+                &mut run.report,
+                observer,
+            )?;
             total_its += its;
-            let again = self.ctx_call(z, lambda, |cs, ctx| {
+            let again = self.ctx_call(&run.z, lambda, |cs, ctx| {
                 let mut again = false;
                 for c in cs.iter_mut() {
                     again |= c.augment(ctx)?;
@@ -780,16 +961,20 @@ impl<'p> Solver<'p> {
                 return Ok((total_its, augs, residual));
             }
             augs += 1;
-            if augs > 50 {
+            if augs > MAX_AUGMENTATIONS {
                 return Err(MechanicsError::Diverged {
                     load_factor: lambda,
                     iterations: total_its,
-                    reason: "augmentations did not settle within 50 passes".into(),
+                    reason: format!(
+                        "augmentations did not settle within {MAX_AUGMENTATIONS} passes"
+                    ),
                 });
             }
         }
     }
 
+    /// Newton iterations at load factor `lambda` from `begin` until convergence (or stagnation
+    /// below the stall tolerance); returns the iterations and the residual.
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &mut self,
@@ -797,225 +982,238 @@ impl<'p> Solver<'p> {
         z_old: &[f64],
         lambda: f64,
         step: usize,
-        lift: Option<Vec<f64>>,
+        begin: Begin,
         report: &mut SolveReport,
         observer: &mut Observer<'_>,
     ) -> Result<(usize, Vec<f64>), MechanicsError> {
-        let problem = self.problem;
-        let settings = &problem.settings;
-        let mut it = 0usize;
-        let mut energy_norm = 0.0;
-        let mut alpha = 1.0;
-        let mut nonmonotone = 0usize;
-        let mut current: Vec<f64>;
-        let record = |s: &Self, it: usize, r: &[f64], en: f64, a: f64, report: &mut SolveReport| {
-            let (ru, rp) = s.norms(r);
-            let rep = IterationReport {
-                step,
-                iteration: it,
-                load_factor: lambda,
-                residual_displacement: ru,
-                residual_pressure: rp,
-                energy_norm: en,
-                line_search: a,
-            };
-            report.iterations.push(rep.clone());
-            rep
+        let mut ns = match begin {
+            Begin::Linearised(lift) => {
+                self.linearised_predictor(z, z_old, lambda, &lift, report)?
+            }
+            Begin::Residual(r) => NewtonState::new(r),
+            Begin::Plain => NewtonState::new(
+                self.assemble_timed(z, lambda, false, None, report)?
+                    .residual,
+            ),
         };
-        if let Some(lift) = lift {
-            // consistent predictor from the converged state with the prescribed increments
-            let mut z_pred = z_old.to_vec();
-            let t = Instant::now();
-            let a = self.assembler.assemble(
-                problem,
-                &z_pred,
-                lambda,
-                true,
-                Some(&lift),
-                &self.contributions,
-            )?;
-            report.assembly_time_s += t.elapsed().as_secs_f64();
-            let mut rhs: Vec<f64> = self.assembler.free_part(&a.residual);
-            rhs.iter_mut().for_each(|v| *v = -*v);
-            let r0 = rhs.clone();
-            self.factor_and_solve(&mut rhs, report)?;
-            energy_norm = rhs.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
-            self.apply_update(&mut z_pred, &rhs, 1.0);
-            for (k, d) in lift.iter().enumerate() {
-                if *d != 0.0 {
-                    z_pred[k] += d;
-                }
-            }
-            let t = Instant::now();
-            let a = self.assembler.assemble(
-                problem,
-                &z_pred,
-                lambda,
-                false,
-                None,
-                &self.contributions,
-            )?;
-            report.assembly_time_s += t.elapsed().as_secs_f64();
-            *z = z_pred;
-            current = a.residual;
-            it = 1;
-            report.newton_iterations += 1;
-        } else {
-            let t = Instant::now();
-            current = self
-                .assembler
-                .assemble(problem, z, lambda, false, None, &self.contributions)?
-                .residual;
-            report.assembly_time_s += t.elapsed().as_secs_f64();
-        }
-        let debug = std::env::var("MAMMA_DEBUG_NEWTON").is_ok();
-        let mut history: Vec<f64> = Vec::new();
-        let mut factor_fresh_for_step = false;
         loop {
-            let rep = record(self, it, &current, energy_norm, alpha, report);
-            if debug {
-                eprintln!(
-                    "newton: lambda {lambda:.5} it {it} |R_u| {:.3e} |R_p| {:.3e} alpha {alpha:.3} energy {energy_norm:.3e}",
-                    rep.residual_displacement, rep.residual_pressure
-                );
+            self.record_iteration(step, lambda, &ns, report, observer);
+            if self.finished(&mut ns, lambda, report)? {
+                return Ok((ns.it, ns.current));
             }
-            observer(&SolverEvent::Iteration(&rep));
-            if self.converged(&current) && it > 0 {
-                return Ok((it, current));
-            }
-            if self.converged(&current) && it == 0 {
-                return Ok((0, current));
-            }
-            // stagnation: no halving of |R_u| over the last three iterations, residual small
-            let (ru, rp) = self.norms(&current);
-            history.push(ru);
-            let st = settings.stall_tolerance;
-            if st > 0.0
-                && history.len() >= 4
-                && ru > 0.5 * history[history.len() - 4]
-                && ru <= st * self.force_scale
-                && rp <= st * self.volume_scale
-            {
-                report.stagnated_steps += 1;
-                return Ok((it, current));
-            }
-            if let Some(flag) = &self.interrupt
-                && flag.load(Ordering::Relaxed)
-            {
-                return Err(MechanicsError::Interrupted {
-                    last_converged: f64::NAN,
-                });
-            }
-            if it >= settings.max_iterations {
-                let (ru, rp) = self.norms(&current);
-                return Err(MechanicsError::Diverged {
-                    load_factor: lambda,
-                    iterations: it,
-                    reason: format!(
-                        "residual still {ru:.3e} N / {rp:.3e} m^3 after {it} iterations"
-                    ),
-                });
-            }
-            // modified Newton: keep the last factorisation while it still contracts the residual
-            // by 4x per iteration (no tangent assembly, no factorisation)
-            let reuse = settings.newton == crate::problem::NewtonKind::Modified
-                && factor_fresh_for_step
-                && history.len() >= 2
-                && history[history.len() - 1] < 0.25 * history[history.len() - 2];
-            let residual_now = if reuse {
-                current.clone()
-            } else {
-                let t = Instant::now();
-                let a =
-                    self.assembler
-                        .assemble(problem, z, lambda, true, None, &self.contributions)?;
-                report.assembly_time_s += t.elapsed().as_secs_f64();
-                a.residual
-            };
-            let mut dz: Vec<f64> = self.assembler.free_part(&residual_now);
-            dz.iter_mut().for_each(|v| *v = -*v);
-            let r0 = dz.clone();
-            if reuse {
-                self.solve_only(&mut dz, report)?;
-                report.reused_factorisations += 1;
-            } else {
-                self.factor_and_solve(&mut dz, report)?;
-                factor_fresh_for_step = true;
-            }
-            energy_norm = dz.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
-            let m0 = self.merit(&residual_now);
-            alpha = 1.0;
-            let mut accepted: Option<(Vec<f64>, Vec<f64>)> = None;
-            // the best trial so far (smallest merit), used when no trial decreases the merit:
-            // contact activity changes make the residual non-smooth, and a monotone line search
-            // then stalls at a kink although the full step is good
-            let mut best: Option<(f64, f64, Vec<f64>, Vec<f64>)> = None;
-            let mut last_err: Option<MechanicsError> = None;
-            // up to 6 residual evaluations; trials that fail recoverably (an inverted Gauss
-            // point: the step is too long, not wrong) do not count, down to alpha = 2^-11
-            let tries = if settings.line_search { 6 } else { 1 };
-            let max_trials = if settings.line_search { 12 } else { 1 };
-            let mut evaluated = 0usize;
-            for _ in 0..max_trials {
-                if evaluated >= tries {
-                    break;
-                }
-                let mut z_try = z.clone();
-                self.apply_update(&mut z_try, &dz, alpha);
-                let t = Instant::now();
-                let r = self.assembler.assemble(
-                    problem,
-                    &z_try,
-                    lambda,
-                    false,
-                    None,
-                    &self.contributions,
-                );
-                report.assembly_time_s += t.elapsed().as_secs_f64();
-                match r {
-                    Ok(r) => {
-                        evaluated += 1;
-                        let m = self.merit(&r.residual);
-                        if !settings.line_search || m <= (1.0 - 1e-4 * alpha) * m0 || m0 == 0.0 {
-                            accepted = Some((z_try, r.residual));
-                            break;
-                        }
-                        if best.as_ref().is_none_or(|b| m < b.0) {
-                            best = Some((m, alpha, z_try, r.residual));
-                        }
-                    }
-                    Err(e) if e.is_recoverable() => last_err = Some(e),
-                    Err(e) => return Err(e),
-                }
-                alpha *= 0.5;
-            }
-            if accepted.is_none()
-                && let Some((m, a, zt, r)) = best
-                && m.is_finite()
-                && m <= 1e2 * m0
-            {
-                nonmonotone += 1;
-                if nonmonotone <= 3 {
-                    alpha = a;
-                    accepted = Some((zt, r));
-                }
-            }
-            it += 1;
-            report.newton_iterations += 1;
-            match accepted {
-                Some((zt, r)) => {
-                    *z = zt;
-                    current = r;
-                }
-                None => {
-                    return Err(last_err.unwrap_or(MechanicsError::Diverged {
-                        load_factor: lambda,
-                        iterations: it,
-                        reason: "line search found no decrease of the residual".into(),
-                    }));
-                }
+            let (dz, m0) = self.newton_direction(z, lambda, &mut ns, report)?;
+            self.line_search(z, &dz, m0, lambda, &mut ns, report)?;
+        }
+    }
+
+    /// The consistent predictor from the converged state with the prescribed increments `lift`:
+    /// one solve with `K_fc du_c` on the right-hand side (counted as the step's first iteration).
+    fn linearised_predictor(
+        &mut self,
+        z: &mut Vec<f64>,
+        z_old: &[f64],
+        lambda: f64,
+        lift: &[f64],
+        report: &mut SolveReport,
+    ) -> Result<NewtonState, MechanicsError> {
+        let mut z_pred = z_old.to_vec();
+        let a = self.assemble_timed(&z_pred, lambda, true, Some(lift), report)?;
+        let mut rhs: Vec<f64> = self.assembler.free_part(&a.residual);
+        rhs.iter_mut().for_each(|v| *v = -*v);
+        let r0 = rhs.clone();
+        self.factor_and_solve(&mut rhs, report)?;
+        let energy_norm = rhs.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
+        self.apply_update(&mut z_pred, &rhs, 1.0);
+        for (k, d) in lift.iter().enumerate() {
+            if *d != 0.0 {
+                z_pred[k] += d;
             }
         }
+        let a = self.assemble_timed(&z_pred, lambda, false, None, report)?;
+        *z = z_pred;
+        report.newton_iterations += 1;
+        let mut ns = NewtonState::new(a.residual);
+        ns.it = 1;
+        ns.energy_norm = energy_norm;
+        Ok(ns)
+    }
+
+    fn record_iteration(
+        &self,
+        step: usize,
+        lambda: f64,
+        ns: &NewtonState,
+        report: &mut SolveReport,
+        observer: &mut Observer<'_>,
+    ) {
+        let (ru, rp) = self.norms(&ns.current);
+        let rep = IterationReport {
+            step,
+            iteration: ns.it,
+            load_factor: lambda,
+            residual_displacement: ru,
+            residual_pressure: rp,
+            energy_norm: ns.energy_norm,
+            line_search: ns.alpha,
+        };
+        observer(&SolverEvent::Iteration(&rep));
+        report.iterations.push(rep);
+    }
+
+    /// Whether the iteration is done: converged, or stagnated below the stall tolerance (the
+    /// displacement residual has not halved over the last three iterations). Errors for an
+    /// interrupt and for too many iterations.
+    fn finished(
+        &self,
+        ns: &mut NewtonState,
+        lambda: f64,
+        report: &mut SolveReport,
+    ) -> Result<bool, MechanicsError> {
+        if self.converged(&ns.current) {
+            return Ok(true);
+        }
+        let settings = &self.problem.settings;
+        let (ru, rp) = self.norms(&ns.current);
+        ns.history.push(ru);
+        let h = &ns.history;
+        let st = settings.stall_tolerance;
+        if st > 0.0
+            && h.len() >= 4
+            && ru > 0.5 * h[h.len() - 4]
+            && ru <= st * self.force_scale
+            && rp <= st * self.volume_scale
+        {
+            report.stagnated_steps += 1;
+            return Ok(true);
+        }
+        if let Some(flag) = &self.interrupt
+            && flag.load(Ordering::Relaxed)
+        {
+            return Err(MechanicsError::Interrupted {
+                last_converged: f64::NAN,
+            });
+        }
+        if ns.it >= settings.max_iterations {
+            return Err(MechanicsError::Diverged {
+                load_factor: lambda,
+                iterations: ns.it,
+                reason: format!(
+                    "residual still {ru:.3e} N / {rp:.3e} m^3 after {} iterations",
+                    ns.it
+                ),
+            });
+        }
+        Ok(false)
+    }
+
+    /// The Newton direction `dz = -K^-1 R` over the free unknowns and the merit of `R`. Modified
+    /// Newton keeps the last factorisation while it still contracts the residual by 4x per
+    /// iteration (no tangent assembly, no factorisation).
+    fn newton_direction(
+        &mut self,
+        z: &[f64],
+        lambda: f64,
+        ns: &mut NewtonState,
+        report: &mut SolveReport,
+    ) -> Result<(Vec<f64>, f64), MechanicsError> {
+        let h = &ns.history;
+        let reuse = self.problem.settings.newton == NewtonKind::Modified
+            && ns.factor_fresh
+            && h.len() >= 2
+            && h[h.len() - 1] < MODIFIED_NEWTON_CONTRACTION * h[h.len() - 2];
+        let residual_now = if reuse {
+            ns.current.clone()
+        } else {
+            self.assemble_timed(z, lambda, true, None, report)?.residual
+        };
+        let mut dz: Vec<f64> = self.assembler.free_part(&residual_now);
+        dz.iter_mut().for_each(|v| *v = -*v);
+        let r0 = dz.clone();
+        if reuse {
+            self.solve_only(&mut dz, report)?;
+            report.reused_factorisations += 1;
+        } else {
+            self.factor_and_solve(&mut dz, report)?;
+            ns.factor_fresh = true;
+        }
+        ns.energy_norm = dz.iter().zip(&r0).map(|(a, b)| a * b).sum::<f64>().abs();
+        Ok((dz, self.merit(&residual_now)))
+    }
+
+    /// Backtracking line search along `dz` on the merit `m0` of the current residual: up to 6
+    /// residual evaluations (trials that invert an element do not count, down to
+    /// `alpha = 2^-11`). When no trial decreases the merit (contact activity changes make the
+    /// residual non-smooth, and a monotone search then stalls at a kink although the full step
+    /// is good) the best trial is taken if it is within 100x of `m0`, at most three times per
+    /// step. Updates `z` and `ns`.
+    fn line_search(
+        &mut self,
+        z: &mut Vec<f64>,
+        dz: &[f64],
+        m0: f64,
+        lambda: f64,
+        ns: &mut NewtonState,
+        report: &mut SolveReport,
+    ) -> Result<(), MechanicsError> {
+        let settings = &self.problem.settings;
+        let (tries, max_trials) = if settings.line_search {
+            (6, 12)
+        } else {
+            (1, 1)
+        };
+        let line_search = settings.line_search;
+        let mut alpha = 1.0;
+        let mut accepted: Option<(Vec<f64>, Vec<f64>)> = None;
+        let mut best: Option<(f64, f64, Vec<f64>, Vec<f64>)> = None;
+        let mut last_err: Option<MechanicsError> = None;
+        let mut evaluated = 0usize;
+        for _ in 0..max_trials {
+            if evaluated >= tries {
+                break;
+            }
+            let mut z_try = z.clone();
+            self.apply_update(&mut z_try, dz, alpha);
+            match self.assemble_timed(&z_try, lambda, false, None, report) {
+                Ok(r) => {
+                    evaluated += 1;
+                    let m = self.merit(&r.residual);
+                    if !line_search || m <= (1.0 - 1e-4 * alpha) * m0 || m0 == 0.0 {
+                        accepted = Some((z_try, r.residual));
+                        break;
+                    }
+                    if best.as_ref().is_none_or(|b| m < b.0) {
+                        best = Some((m, alpha, z_try, r.residual));
+                    }
+                }
+                Err(e) if e.is_recoverable() => last_err = Some(e),
+                Err(e) => return Err(e),
+            }
+            alpha *= 0.5;
+        }
+        if accepted.is_none()
+            && let Some((m, a, zt, r)) = best
+            && m.is_finite()
+            && m <= 1e2 * m0
+        {
+            ns.nonmonotone += 1;
+            if ns.nonmonotone <= 3 {
+                alpha = a;
+                accepted = Some((zt, r));
+            }
+        }
+        ns.it += 1;
+        report.newton_iterations += 1;
+        ns.alpha = alpha;
+        let (zt, r) = accepted.ok_or_else(|| {
+            last_err.unwrap_or(MechanicsError::Diverged {
+                load_factor: lambda,
+                iterations: ns.it,
+                reason: "line search found no decrease of the residual".into(),
+            })
+        })?;
+        *z = zt;
+        ns.current = r;
+        Ok(())
     }
 
     fn apply_update(&self, z: &mut [f64], dz_free: &[f64], alpha: f64) {
