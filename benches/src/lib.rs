@@ -321,50 +321,12 @@ pub fn nested_dissection_ordering(problem: &Problem, layout: &DofLayout) -> Vec<
 }
 
 /// Size of the sparse `LDL^T` factor of `a` under `ordering` (the symbolic analysis that
-/// `LdltSolver::analyse` does): `(stored entries of L, supernodes, flops)`, with the flop count
-/// `sum_j c_j (c_j + 1)` over the columns of `L` (`c_j` off-diagonal entries of column `j`: the
-/// rank-one updates, a multiply-add counted as two flops; `n^3 / 3` for a dense matrix).
-/// `supernodes` is 0 when faer chose the simplicial factorisation.
+/// `LdltSolver::analyse` does): `(stored entries of L, supernodes, flops)`, the flop count of
+/// [`mamma_mechanics::linsolve::FactorStatistics`]. `supernodes` is 0 when faer chose the
+/// simplicial factorisation.
 pub fn factor_statistics(a: &SymmetricMatrix, ordering: &[usize]) -> (usize, usize, f64) {
-    use faer::sparse::SymbolicSparseColMatRef;
-    use faer::sparse::linalg::cholesky::{
-        CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
-    };
-    let mut inv = vec![0usize; ordering.len()];
-    for (k, &i) in ordering.iter().enumerate() {
-        inv[i] = k;
-    }
-    let sym = SymbolicSparseColMatRef::new_checked(a.n, a.n, &a.col_ptr, None, &a.row_idx);
-    let perm = faer::perm::PermRef::new_checked(ordering, &inv, a.n);
-    let s = factorize_symbolic_cholesky(
-        sym,
-        faer::Side::Lower,
-        SymmetricOrdering::Custom(perm),
-        CholeskySymbolicParams::default(),
-    )
-    .expect("symbolic analysis");
-    let flops_of = |c: usize| (c * (c + 1)) as f64;
-    match s.raw() {
-        SymbolicCholeskyRaw::Simplicial(l) => {
-            let cp = l.col_ptr();
-            let flops = (0..a.n).map(|j| flops_of(cp[j + 1] - cp[j] - 1)).sum();
-            (s.len_val(), 0, flops)
-        }
-        SymbolicCholeskyRaw::Supernodal(l) => {
-            let (begin, end, rows) = (
-                l.supernode_begin(),
-                l.supernode_end(),
-                l.col_ptr_for_row_idx(),
-            );
-            let mut flops = 0.0;
-            for sn in 0..l.n_supernodes() {
-                let w = end[sn] - begin[sn];
-                let m = rows[sn + 1] - rows[sn];
-                flops += (0..w).map(|k| flops_of(w - 1 - k + m)).sum::<f64>();
-            }
-            (s.len_val(), l.n_supernodes(), flops)
-        }
-    }
+    let s = mamma_mechanics::linsolve::symbolic_statistics(a, ordering).expect("symbolic analysis");
+    (s.entries, s.supernodes, s.flops)
 }
 
 #[cfg(test)]
