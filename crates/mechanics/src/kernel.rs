@@ -102,8 +102,9 @@ pub struct Workspace {
     grads: Vec<[f64; 3]>,
     /// Reference gradients of all points, `nf x 3 ngp`: column `3 g + A` holds `dN_f/dX_A`.
     gstack: Mat<f64>,
-    /// Per component pair of [`COMPONENT_PAIRS`]: `3 ngp x nf`, row `3 g + A`, column `h`:
-    /// `sum_B AA_(iA)(jB) dN_h/dX_B dV` at point `g`.
+    /// Per component pair of [`COMPONENT_PAIRS`]: `nf x 3 ngp`, row `h`, column `3 g + A`:
+    /// `sum_B AA_(iA)(jB) dN_h/dX_B dV` at point `g` (stored as `W^T`: point-wise writes are
+    /// contiguous).
     wstack: Vec<Mat<f64>>,
     /// Per component pair: `K_ij = G W_ij` (`nf x nf`).
     kblocks: Vec<Mat<f64>>,
@@ -125,7 +126,7 @@ impl Workspace {
             x0: vec![Vector3::zeros(); t.nf],
             grads: vec![[0.0; 3]; t.nf],
             gstack: Mat::zeros(t.nf, 3 * t.ngp),
-            wstack: vec![Mat::zeros(3 * t.ngp, t.nf); COMPONENT_PAIRS.len()],
+            wstack: vec![Mat::zeros(t.nf, 3 * t.ngp); COMPONENT_PAIRS.len()],
             kblocks: vec![Mat::zeros(t.nf, t.nf); COMPONENT_PAIRS.len()],
             cvec: vec![0.0; nu],
             r: vec![0.0; nl],
@@ -212,7 +213,11 @@ pub fn element_kernel(
     ws.r.iter_mut().for_each(|v| *v = 0.0);
     let tangent = mode == KernelMode::Tangent;
     if tangent {
-        ws.k.fill(0.0);
+        // the displacement block is overwritten by `finish_tangent`; the pressure columns
+        // accumulate the coupling and the pressure-pressure block is zero
+        let nu = 3 * t.nf;
+        ws.k.columns_mut(nu, t.np).fill(0.0);
+        ws.k.view_mut((nu, 0), (t.np, nu)).fill(0.0);
     }
     let mut energy = 0.0;
     for g in 0..t.ngp {
@@ -376,17 +381,19 @@ fn stack_tangent_point(
 ) {
     let nf = t.nf;
     let aa = first_elasticity(point, s, d);
-    for h in 0..nf {
-        let gr = ws.grads[h];
-        for a in 0..3 {
-            ws.gstack[(h, 3 * g + a)] = gr[a];
+    for a in 0..3 {
+        let col = ws.gstack.col_as_slice_mut(3 * g + a);
+        for (c, gr) in col.iter_mut().zip(&ws.grads) {
+            *c = gr[a];
         }
-        for (pair, &(i, j)) in COMPONENT_PAIRS.iter().enumerate() {
-            let w = &mut ws.wstack[pair];
-            for a in 0..3 {
-                let row = &aa[3 * i + a];
-                w[(3 * g + a, h)] =
-                    row[3 * j] * gr[0] + row[3 * j + 1] * gr[1] + row[3 * j + 2] * gr[2];
+    }
+    for (pair, &(i, j)) in COMPONENT_PAIRS.iter().enumerate() {
+        let w = &mut ws.wstack[pair];
+        for a in 0..3 {
+            let row = &aa[3 * i + a][3 * j..3 * j + 3];
+            let col = w.col_as_slice_mut(3 * g + a);
+            for (c, gr) in col.iter_mut().zip(&ws.grads) {
+                *c = row[0] * gr[0] + row[1] * gr[1] + row[2] * gr[2];
             }
         }
     }
@@ -403,9 +410,12 @@ fn stack_tangent_point(
         }
     }
     let nv = &t.pn[g * t.np..(g + 1) * t.np];
+    let nl = ws.k.nrows();
+    let k = ws.k.as_mut_slice();
     for m in 0..t.np {
-        for c in 0..nu {
-            ws.k[(c, nu + m)] += ws.cvec[c] * nv[m];
+        let col = &mut k[(nu + m) * nl..(nu + m) * nl + nu];
+        for (kc, cv) in col.iter_mut().zip(&ws.cvec) {
+            *kc += cv * nv[m];
         }
     }
 }
@@ -426,18 +436,28 @@ fn finish_tangent(t: &KernelTables, ws: &mut Workspace) {
             Accum::Replace,
             ws.gstack.as_ref(),
             BlockStructure::Rectangular,
-            ws.wstack[pair].as_ref(),
+            ws.wstack[pair].as_ref().transpose(),
             BlockStructure::Rectangular,
             1.0,
             Par::Seq,
         );
+        // K[(3f + i), (3h + j)] and its transpose, each written down the columns of ws.k
         let kb = &ws.kblocks[pair];
+        let nl = ws.k.nrows();
+        let k = ws.k.as_mut_slice();
         for h in 0..nf {
             let f0 = if i == j { h } else { 0 };
-            for f in f0..nf {
-                let v = kb[(f, h)];
-                ws.k[(3 * f + i, 3 * h + j)] = v;
-                ws.k[(3 * h + j, 3 * f + i)] = v;
+            let col = &kb.col_as_slice(h)[f0..];
+            let out = &mut k[(3 * h + j) * nl..(3 * h + j + 1) * nl];
+            for (f, &v) in (f0..nf).zip(col) {
+                out[3 * f + i] = v;
+            }
+        }
+        for f in 0..nf {
+            let h1 = if i == j { f + 1 } else { nf };
+            let out = &mut k[(3 * f + i) * nl..(3 * f + i + 1) * nl];
+            for h in 0..h1 {
+                out[3 * h + j] = kb[(f, h)];
             }
         }
     }
