@@ -12,14 +12,16 @@
 //! * `assembly/<tangent|residual>-<n>t/L<level>`: one `Assembler::assemble(problem, z, 1, tangent,
 //!   None, &[])` inside a rayon pool of `n` = 1 or 2 threads; `assembly/tangent-converged-2t/L1`
 //!   is the same at the converged prone state, to check that the state does not matter.
-//! * `ldlt/ordering/L<level>`: `solver::node_block_ordering` (AMD on the node graph);
+//! * `ldlt/ordering/L<level>`: `solver::node_block_ordering` (the default ordering: METIS
+//!   nested dissection of the node graph);
 //!   `ldlt/analyse/L<level>`: `LdltSolver::analyse` with it (symbolic factorisation, workspaces);
 //!   `ldlt/factorize/L<level>`: the numeric factorisation (scaling + faer's supernodal `LDL^T`,
 //!   sequential as the solver does by default); `ldlt/factorize-par2/L<level>`: the same with
 //!   `parallel_factorization` (2 threads); `ldlt/solve/L<level>`: one solve with up to 4
 //!   iterative refinement steps, as in the solver. The setup prints the factor's size and flop
-//!   count, and the same for the experimental nested-dissection ordering
-//!   [`mamma_benches::nested_dissection_ordering`] (what a different ordering would gain).
+//!   count, and the same for the geometric nested-dissection ordering
+//!   [`mamma_benches::nested_dissection_ordering`] (what a different ordering would gain;
+//!   `crates/mechanics/examples/profile_factor.rs` compares all three with AMD).
 //! * `newton/iteration/L<level>`: tangent assembly + factorisation + solve + the update + one
 //!   residual assembly at the updated point (the step length the line search would accept first,
 //!   found once in setup), 2 threads for assembly as the CLI's default.
@@ -192,7 +194,7 @@ fn linear(c: &mut Criterion) {
             flops * 1e-9
         );
         eprintln!(
-            "L{}: nested dissection: nnz(L) = {nd_len} ({:.1}x), {nd_supernodes} supernodes, {:.3} GFLOP per factorisation (AMD / ND flops = {:.2})",
+            "L{}: geometric nested dissection: nnz(L) = {nd_len} ({:.1}x), {nd_supernodes} supernodes, {:.3} GFLOP per factorisation (default / geometric flops = {:.2})",
             lv.level,
             nd_len as f64 / asm.matrix.nnz() as f64,
             nd_flops * 1e-9,

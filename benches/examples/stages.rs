@@ -84,6 +84,7 @@ fn main() {
     if let Some(file) = state_out {
         let mut full = out.clone();
         full["skin"] = json!(skin_sample(&prepared.problem, &sol.state));
+        full["iterations"] = json!(sol.report.iterations);
         std::fs::write(&file, full.to_string()).expect("write the state file");
     }
 }
