@@ -7,6 +7,7 @@
 //! target/release/examples/stages examples/scenes/phantom-ml.toml --set mesh.level=2 \
 //!     --set solver.load_steps=1 --state /tmp/ml-L2.json
 //! target/release/examples/stages --compare /tmp/a.json /tmp/b.json
+//! target/release/examples/stages --plot out.svg REFERENCE.json LABEL=RUN.json...
 //! ```
 //!
 //! `--set TABLE.KEY=VALUE` overrides a scene field (TOML value syntax: numbers, `true`,
@@ -30,6 +31,10 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("--compare") {
         compare(&args[1], &args[2]);
+        return;
+    }
+    if args.first().map(String::as_str) == Some("--plot") {
+        plot(&args[1], &args[2], &args[3..]);
         return;
     }
     let (path, sets, state_out) = parse_args(&args);
@@ -195,4 +200,174 @@ fn compare(a: &str, b: &str) {
             "skin_points": points(&a, "skin").len(),
         })
     );
+}
+
+/// The P2-P1 Taylor-Hood reference solves of issue 17 (measured on this machine, 2 threads,
+/// wall time): `(label, time [s], plate-force error [relative])`.
+const P2P1_REFERENCE: [(&str, f64, f64); 3] = [
+    ("P2-P1 ML h=15mm", 3.5, 7e-4),
+    ("P2-P1 ML h=10mm", 12.0, 3e-4),
+    ("P2-P1 CC h=10mm", 19.0, 1e-4),
+];
+
+/// A log-log SVG of CPU time against the plate-force error and the largest tracked-point error,
+/// both relative to `reference` (the finest solve of the scene), one labelled marker per run.
+fn plot(out: &str, reference: &str, runs: &[String]) {
+    let read = |f: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(f).expect("read")).expect("JSON")
+    };
+    let refs: Vec<Value> = reference.split(',').map(read).collect();
+    let mut pts: Vec<(String, f64, f64, f64)> = Vec::new();
+    for r in runs {
+        let (label, file) = r.split_once('=').expect("LABEL=FILE");
+        let v = read(file);
+        let rf = refs
+            .iter()
+            .find(|x| x["plates"][0]["name"] == v["plates"][0]["name"])
+            .expect("a reference of the same plate");
+        let f = |x: &Value| x["plates"][0]["normal_force"].as_f64().unwrap_or(f64::NAN);
+        let force_err = ((f(&v) - f(rf)) / f(rf)).abs();
+        let point_err = v["points"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .zip(rf["points"].as_array().into_iter().flatten())
+            .map(|(p, q)| {
+                (0..3)
+                    .map(|c| {
+                        (p["deformed"][c].as_f64().unwrap_or(0.0)
+                            - q["deformed"][c].as_f64().unwrap_or(0.0))
+                        .powi(2)
+                    })
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        let cpu = v["process_cpu_s"].as_f64().unwrap_or(f64::NAN);
+        pts.push((label.to_string(), cpu, force_err, point_err * 1e3));
+    }
+    let mut svg = String::from(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"960\" height=\"420\" font-family=\"sans-serif\" font-size=\"11\">\n",
+    );
+    let force: Vec<(String, f64, f64)> = pts
+        .iter()
+        .map(|p| (p.0.clone(), p.1, p.2))
+        .chain(P2P1_REFERENCE.iter().map(|r| (r.0.to_string(), r.1, r.2)))
+        .collect();
+    let points: Vec<(String, f64, f64)> = pts.iter().map(|p| (p.0.clone(), p.1, p.3)).collect();
+    panel(
+        &mut svg,
+        0.0,
+        "plate-force error vs finest level",
+        "relative force error",
+        &force,
+    );
+    panel(
+        &mut svg,
+        480.0,
+        "tracked-point error vs finest level",
+        "largest point error [mm]",
+        &points,
+    );
+    svg.push_str("</svg>\n");
+    std::fs::write(out, svg).expect("write the SVG");
+}
+
+/// One log-log panel at horizontal offset `x0`: axes with decade ticks, one marker and label
+/// per point (`after` runs filled, `before` runs open, P2-P1 squares).
+fn panel(svg: &mut String, x0: f64, title: &str, ylabel: &str, pts: &[(String, f64, f64)]) {
+    use std::fmt::Write;
+    let (w, h, left, top) = (400.0, 320.0, x0 + 60.0, 40.0);
+    let finite: Vec<&(String, f64, f64)> = pts
+        .iter()
+        .filter(|p| p.1 > 0.0 && p.2 > 0.0 && p.1.is_finite() && p.2.is_finite())
+        .collect();
+    let decade = |v: f64, up: bool| {
+        if up {
+            v.log10().ceil()
+        } else {
+            v.log10().floor()
+        }
+    };
+    let (tx0, tx1) = (
+        decade(
+            finite.iter().map(|p| p.1).fold(f64::INFINITY, f64::min),
+            false,
+        ),
+        decade(finite.iter().map(|p| p.1).fold(0.0, f64::max), true),
+    );
+    let (ty0, ty1) = (
+        decade(
+            finite.iter().map(|p| p.2).fold(f64::INFINITY, f64::min),
+            false,
+        ),
+        decade(finite.iter().map(|p| p.2).fold(0.0, f64::max), true),
+    );
+    let sx = |t: f64| left + (t.log10() - tx0) / (tx1 - tx0).max(1.0) * w;
+    let sy = |e: f64| top + h - (e.log10() - ty0) / (ty1 - ty0).max(1.0) * h;
+    let _ = writeln!(
+        svg,
+        "<text x=\"{}\" y=\"20\" font-size=\"13\">{title}</text>",
+        left
+    );
+    let _ = writeln!(
+        svg,
+        "<rect x=\"{left}\" y=\"{top}\" width=\"{w}\" height=\"{h}\" fill=\"none\" stroke=\"black\"/>"
+    );
+    for d in (tx0 as i32)..=(tx1 as i32) {
+        let x = sx(10f64.powi(d));
+        let _ = writeln!(
+            svg,
+            "<line x1=\"{x}\" y1=\"{top}\" x2=\"{x}\" y2=\"{}\" stroke=\"#ddd\"/><text x=\"{x}\" y=\"{}\" text-anchor=\"middle\">1e{d}</text>",
+            top + h,
+            top + h + 14.0
+        );
+    }
+    for d in (ty0 as i32)..=(ty1 as i32) {
+        let y = sy(10f64.powi(d));
+        let _ = writeln!(
+            svg,
+            "<line x1=\"{left}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{}\" text-anchor=\"end\">1e{d}</text>",
+            left + w,
+            left - 4.0,
+            y + 4.0
+        );
+    }
+    let _ = writeln!(
+        svg,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">CPU time of the solve [s] (P2-P1: wall time)</text>",
+        left + w / 2.0,
+        top + h + 32.0
+    );
+    let _ = writeln!(
+        svg,
+        "<text x=\"{}\" y=\"{}\" transform=\"rotate(-90 {} {})\" text-anchor=\"middle\">{ylabel}</text>",
+        x0 + 14.0,
+        top + h / 2.0,
+        x0 + 14.0,
+        top + h / 2.0
+    );
+    for p in finite {
+        let (x, y) = (sx(p.1), sy(p.2));
+        let shape = if p.0.starts_with("P2-P1") {
+            format!(
+                "<rect x=\"{}\" y=\"{}\" width=\"8\" height=\"8\" fill=\"#2a7\"/>",
+                x - 4.0,
+                y - 4.0
+            )
+        } else if p.0.starts_with("after") {
+            format!("<circle cx=\"{x}\" cy=\"{y}\" r=\"4\" fill=\"#c33\"/>")
+        } else {
+            format!(
+                "<circle cx=\"{x}\" cy=\"{y}\" r=\"4\" fill=\"none\" stroke=\"#36c\" stroke-width=\"1.5\"/>"
+            )
+        };
+        let _ = writeln!(
+            svg,
+            "{shape}<text x=\"{}\" y=\"{}\">{}</text>",
+            x + 6.0,
+            y - 4.0,
+            p.0
+        );
+    }
 }
