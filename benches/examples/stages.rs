@@ -316,22 +316,11 @@ fn panel(svg: &mut String, x0: f64, title: &str, ylabel: &str, pts: &[(String, f
     );
     for d in (tx0 as i32)..=(tx1 as i32) {
         let x = sx(10f64.powi(d));
-        let _ = writeln!(
-            svg,
-            "<line x1=\"{x}\" y1=\"{top}\" x2=\"{x}\" y2=\"{}\" stroke=\"#ddd\"/><text x=\"{x}\" y=\"{}\" text-anchor=\"middle\">1e{d}</text>",
-            top + h,
-            top + h + 14.0
-        );
+        grid_line(svg, [x, top, x, top + h], [x, top + h + 14.0], "middle", d);
     }
     for d in (ty0 as i32)..=(ty1 as i32) {
         let y = sy(10f64.powi(d));
-        let _ = writeln!(
-            svg,
-            "<line x1=\"{left}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{}\" text-anchor=\"end\">1e{d}</text>",
-            left + w,
-            left - 4.0,
-            y + 4.0
-        );
+        grid_line(svg, [left, y, left + w, y], [left - 4.0, y + 4.0], "end", d);
     }
     let _ = writeln!(
         svg,
@@ -370,4 +359,15 @@ fn panel(svg: &mut String, x0: f64, title: &str, ylabel: &str, pts: &[(String, f
             p.0
         );
     }
+}
+
+/// A grid line of a decade `10^d` with its label at `at`.
+fn grid_line(svg: &mut String, line: [f64; 4], at: [f64; 2], anchor: &str, d: i32) {
+    use std::fmt::Write;
+    let [x1, y1, x2, y2] = line;
+    let _ = writeln!(
+        svg,
+        "<line x1=\"{x1}\" y1=\"{y1}\" x2=\"{x2}\" y2=\"{y2}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{}\" text-anchor=\"{anchor}\">1e{d}</text>",
+        at[0], at[1]
+    );
 }

@@ -1,7 +1,7 @@
 //! The finite-difference tangent option (element-local central differences) reaches the same
 //! solution as the analytic tangent; its cost is printed (the criterion bench in benches/ measures
 //! the element-level ratio).
-use mamma_hermite::{BoxSpec, ElementKind, PhantomPart, PhantomSpec};
+use mamma_hermite::{BoxSpec, ElementKind};
 use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 use std::time::Instant;
@@ -38,17 +38,7 @@ fn finite_difference_tangent_reaches_the_analytic_solution() {
         out.push((sol, dt));
     }
     // compare fields at points (raw derivative dofs carry scale factors)
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let mut d: f64 = 0.0;
-    for e in 0..mesh.n_elements() {
-        for xi in [[0.5, 0.5, 0.5], [0.1, 0.9, 0.3], [1.0, 1.0, 1.0]] {
-            let ua = mesh.eval(&out[0].0.state.displacement, e, xi);
-            let ub = mesh.eval(&out[1].0.state.displacement, e, xi);
-            d = d.max((ua - ub).norm());
-        }
-    }
+    let d = common::field_distance(1, &out[0].0.state, &out[1].0.state);
     println!(
         "max |u_analytic - u_fd| = {d:.2e} m; wall-time ratio FD / analytic = {:.1}",
         out[1].1 / out[0].1

@@ -6,22 +6,8 @@ use mamma_mechanics::*;
 
 mod common;
 
-/// Largest distance between the displacement fields of two solutions at points of every
-/// element of the level-1 quarter phantom \[m\] (fields, not raw dofs: see
-/// `tests/modified_newton.rs`).
 fn field_distance(a: &State, b: &State) -> f64 {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let mut d: f64 = 0.0;
-    for e in 0..mesh.n_elements() {
-        for xi in [[0.5, 0.5, 0.5], [0.1, 0.9, 0.3], [1.0, 1.0, 1.0]] {
-            let ua = mesh.eval(&a.displacement, e, xi);
-            let ub = mesh.eval(&b.displacement, e, xi);
-            d = d.max((ua - ub).norm());
-        }
-    }
-    d
+    common::field_distance(1, a, b)
 }
 
 fn solve(settings: SolverSettings) -> Solution {

@@ -42,3 +42,23 @@ pub fn gravity_phantom(
     )
     .unwrap()
 }
+
+/// Largest distance between two displacement fields on the level-`level` quarter phantom at three
+/// points of every element \[m\]: fields, not raw dofs (the derivative dofs carry scale factors;
+/// the triple cross derivatives at the core corner weigh ~5e-6, so a force-based tolerance
+/// leaves their values loose while the field itself is determined).
+#[allow(dead_code)] // not every test binary that includes this module compares fields
+pub fn field_distance(level: usize, a: &State, b: &State) -> f64 {
+    let mesh = PhantomSpec::level(PhantomPart::Quarter, level)
+        .build(ElementKind::Hermite)
+        .unwrap();
+    let mut d: f64 = 0.0;
+    for e in 0..mesh.n_elements() {
+        for xi in [[0.5, 0.5, 0.5], [0.1, 0.9, 0.3], [1.0, 1.0, 1.0]] {
+            let ua = mesh.eval(&a.displacement, e, xi);
+            let ub = mesh.eval(&b.displacement, e, xi);
+            d = d.max((ua - ub).norm());
+        }
+    }
+    d
+}
