@@ -354,6 +354,30 @@ where
     (g(-2.0 * h) - g(2.0 * h) + (g(h) - g(-h)) * 8.0) * (1.0 / (12.0 * h))
 }
 
+/// Jacobian `J[(i, j)] = d f_i / d x_j` of a vector function at `x` by the five-point
+/// (fourth-order) central difference with step `h` in every component: the harness's stencil
+/// for derivatives outside the constitutive laws (contact laws, element residuals). `h` must
+/// keep the stencil `x_j +- 2h` inside one smooth branch of `f`.
+pub fn fd_jacobian(
+    f: impl Fn(&[f64]) -> nalgebra::DVector<f64>,
+    x: &[f64],
+    h: f64,
+) -> nalgebra::DMatrix<f64> {
+    let cols: Vec<nalgebra::DVector<f64>> = (0..x.len())
+        .map(|j| {
+            five_point(
+                |t| {
+                    let mut y = x.to_vec();
+                    y[j] += t;
+                    f(&y)
+                },
+                h,
+            )
+        })
+        .collect();
+    nalgebra::DMatrix::from_columns(&cols)
+}
+
 /// Initial FD step for the state `c`: `rel * lambda_min(C)` (in units of E).
 pub fn fd_step(c: &Matrix3<f64>, rel: f64) -> f64 {
     rel * c.symmetric_eigenvalues().min()
