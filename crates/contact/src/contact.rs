@@ -2,58 +2,80 @@
 //!
 //! # Formulation
 //!
-//! Contact is enforced at the Gauss points of the skin faces (not at nodes: Hermite node values
-//! do not bound the surface), integrated over the **reference** skin area `dA0`:
+//! Contact is enforced at the points of a [`ContactRule`] on each contact face: by default the
+//! Bernstein control net of the face's trace (the surface lies in its convex hull, so a net that
+//! does not penetrate a plate means a surface that does not; [`crate::points`]), optionally at
+//! Gauss points. Each point carries a reference-area weight `w` and obeys the augmented-
+//! Lagrangian Coulomb law of [`crate::law`]: normal traction `t_N = <lambda_N - eps_N g>`,
+//! trial tangential traction `t_T* = lambda_T - eps_T P_T (x - x_old)` with its return map onto
+//! `|t_T| <= mu t_N`. The force on the body is `sum w (t_N n + t_T)` and the residual gets
+//! `-w (t_N n + t_T) R_f` (`R_f` the point's row of the element functions).
 //!
-//! * normal traction (per reference area) `t_N = <lambda_N - eps_N g>`, `<.>` the positive part,
-//!   with `lambda_N` the augmented-Lagrangian multiplier of the point (0 at the start) and
-//!   `eps_N` the penalty \[Pa/m\]; energy `(<lambda_N - eps_N g>^2 - lambda_N^2) / (2 eps_N)`;
-//! * after Newton converges, Uzawa updates `lambda_N <- t_N` are repeated until the largest
-//!   penetration is below the tolerance, so that the result does not depend on the penalty
-//!   (frictionless scenes augment only at the last load step, since their end state does not
-//!   depend on the path). Point-wise constraints can contradict each other on a face only partly
-//!   in contact (a cubic face cannot be flat on part of itself): that part of the penetration no
-//!   displacement can remove, and the augmentation stops when a pass reduces the penetration by
-//!   less than 30 %, reporting `tolerance_met = false`; it shrinks with refinement;
-//! * friction (only when `mu > 0`): trial tangential traction
-//!   `t_T* = t_T,old - eps_T P_T (x - x_old)`, stick if `|t_T*| <= mu t_N`, otherwise slip with
-//!   `t_T = mu t_N t_T*/|t_T*|` (return map), history `(x_old, t_T,old)` updated when a step is
-//!   accepted;
-//! * force on the body `(t_N n + t_T) dA0`; the residual gets `-(t_N n + t_T) N_f dA0`.
+//! After Newton converges the multipliers are augmented, `lambda_N <- t_N`, `lambda_T <- t_T`
+//! (Uzawa on the Alart-Curnier fixed point), until both the penetration and the residual stick
+//! slip `|Delta lambda_T| / eps_T` are below `tolerance`: stick is then exact to the tolerance
+//! and the result does not depend on the penalties. Frictionless scenes augment only at the last
+//! load step (their end state does not depend on the path), frictional ones at every step. A
+//! step whose points keep switching between stick and slip without settling (chattering) is
+//! rejected, so the solver cuts it back; [`ContactSet::stats`] counts them.
 //!
-//! Linearisation: normal `eps_N n (x) n N_f N_h dA0` on points with `lambda_N - eps_N g >= 0`
-//! (touching points count as active, so a plate that has just touched already stiffens the
-//! system), stick `eps_T P_T N_f N_h dA0`; slip
-//! `[mu t_N eps_T / |t_T*| (P_T - tau (x) tau) + mu eps_N tau (x) n] N_f N_h dA0`, whose second
-//! term (the slip traction follows the normal one) is not symmetric: a frictional scene then
-//! declares itself non-symmetric and the solver factorises with sparse LU (quadratic convergence).
-//! `symmetric_friction = true` drops that term and keeps LDL^T (linear convergence while points
-//! slip).
+//! Linearisation (per point, `K = -d traction/dx`, [`crate::law`]): normal `eps_N n n^T`, stick
+//! `eps_T P_T`, slip `mu t_N eps_T / |t_T*| (P_T - tau tau^T) + mu eps_N tau n^T`; the last term is
+//! not symmetric, so a frictional scene declares itself non-symmetric and the solver factorises
+//! with sparse LU (quadratic convergence). `symmetric_friction = true` drops it.
 //!
-//! Penalty: `eps_N = factor * mu0 / h` with `h` the mean skin-face diameter and `factor` 1000 by
-//! default (a traction of `mu0` penetrates `h / 1000` before augmentation).
+//! Penalty: `eps_N = factor * mu0 / h` with `h` the mean contact-face diameter and `factor` 1000
+//! by default (a traction of `mu0` penetrates `h / 1000` before augmentation).
 
 use crate::ContactError;
+use crate::law::{Penalties, PointInput, PointResponse, respond};
 use crate::plate::{Plate, PlateSpec};
-use mamma_hermite::{BoundaryFace, FaceQuadrature, LocalFace, MAX_FUNCTIONS};
+use crate::points::{
+    ContactRule, FaceRule, PointStatus, apply, control_net_rule, gauss_rule, trace_degree,
+};
+use mamma_hermite::{BoundaryFace, LocalFace, MAX_FUNCTIONS};
 use mamma_mechanics::{Contribution, ContributionContext, ElementSink, MechanicsError, Problem};
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Vector;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use serde::{Deserialize, Serialize};
 
+/// Default normal penalty factor: `eps_N = 1000 mu0 / h`, a traction of `mu0` penetrates
+/// `h / 1000` before augmentation.
+const DEFAULT_PENALTY_FACTOR: f64 = 1000.0;
+/// Default penetration (and residual stick slip) tolerance \[m\]: 1 um.
+const DEFAULT_TOLERANCE: f64 = 1e-6;
+/// An augmentation pass that reduces the constraint error by less than this factor has stalled.
+const STALL_RATIO: f64 = 0.7;
+/// Factor by which `penalty_growth` raises the penalties per stall.
+const GROWTH_PER_STALL: f64 = 10.0;
+/// Points that switched between stick and slip at least this many times in one step chatter.
+const CHATTER_SWITCHES: u32 = 4;
+
 fn default_factor() -> f64 {
-    1000.0
+    DEFAULT_PENALTY_FACTOR
 }
 fn default_tolerance() -> f64 {
-    1e-6
+    DEFAULT_TOLERANCE
 }
 fn default_surfaces() -> Vec<String> {
     vec!["skin".into()]
 }
 fn default_points() -> usize {
     4
+}
+fn default_subdivisions() -> usize {
+    1
+}
+fn default_max_aug() -> usize {
+    30
+}
+fn one() -> f64 {
+    1.0
+}
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 /// Contact settings of a scene.
@@ -63,6 +85,17 @@ pub struct ContactSettings {
     /// Face sets that can touch the plates. Default `["skin"]`.
     #[serde(default = "default_surfaces")]
     pub surfaces: Vec<String>,
+    /// Where contact is enforced on a face. Default [`ContactRule::ControlNet`].
+    #[serde(default)]
+    pub rule: ContactRule,
+    /// Control net: sub-squares per direction of each face (1 = the face's own net: 4 x 4
+    /// control points on a Hermite face, the 4 nodes on a trilinear one; `m`: `(3m+1)^2`
+    /// distinct points, the net's distance from the surface falls as `m^-2`). Default 1.
+    #[serde(default = "default_subdivisions")]
+    pub subdivisions: usize,
+    /// Gauss rule: points per direction on each face. Default 4.
+    #[serde(default = "default_points")]
+    pub points: usize,
     /// Penalty factor: `eps_N = factor * mu0 / h`. Default 1000.
     #[serde(default = "default_factor")]
     pub penalty_factor: f64,
@@ -72,15 +105,12 @@ pub struct ContactSettings {
     /// Tangential penalty over the normal one. Default 1.
     #[serde(default = "one")]
     pub tangential_ratio: f64,
-    /// Largest penetration accepted after augmentation \[m\]. Default 1e-6 (0.001 mm).
+    /// Largest penetration, and largest residual stick slip of a load step, accepted after
+    /// augmentation \[m\]. Default 1e-6 (0.001 mm).
     #[serde(default = "default_tolerance")]
     pub tolerance: f64,
-    /// Gauss points per direction on each skin face. Default 4.
-    #[serde(default = "default_points")]
-    pub points: usize,
-    /// Augment at every load step (needed for friction, whose history depends on the path);
-    /// otherwise only the last step is augmented, since the frictionless end state does not
-    /// depend on intermediate multipliers. Default false (frictional plates always augment).
+    /// Augment at every load step (frictional plates always do, their history depends on the
+    /// path); otherwise only the last step is augmented. Default false.
     #[serde(default)]
     pub augment_every_step: bool,
     /// Largest number of augmentations per load step. Default 30.
@@ -91,38 +121,26 @@ pub struct ContactSettings {
     /// tangent with a sparse LU solve, quadratic convergence.
     #[serde(default)]
     pub symmetric_friction: bool,
-    /// Largest factor by which the normal (and tangential) penalty may be raised at the last
-    /// load step when the augmentation stalls above `tolerance` (a pass reduces the penetration
-    /// by less than 30 %): the penalty is multiplied by 10 per stall until this factor is
-    /// reached. The Uzawa contraction per pass is about `k / (k + eps_N)`, `k` the body's
-    /// normal stiffness, which grows with the compression; raising `eps_N` restores it. Earlier
-    /// load steps, and a retried last step, use the initial penalty. Default 1 (never raised);
-    /// 100 brings the level-1 ML phantom from 1.5e-5 m to 1.1e-6 m (docs/contact.md).
+    /// Largest factor by which the penalties may be raised when the augmentation stalls above
+    /// `tolerance` (a pass reduces the constraint error by less than 30 %): x10 per stall until
+    /// this factor is reached. The Uzawa contraction per pass is about `k / (k + eps_N)`, `k` the
+    /// body's normal stiffness, which grows with the compression. A retried step starts again
+    /// from the initial penalty. Default 1 (never raised).
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub penalty_growth: f64,
-}
-
-fn default_max_aug() -> usize {
-    30
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-fn is_one(v: &f64) -> bool {
-    *v == 1.0
 }
 
 impl Default for ContactSettings {
     fn default() -> Self {
         Self {
             surfaces: default_surfaces(),
+            rule: ContactRule::default(),
+            subdivisions: default_subdivisions(),
+            points: default_points(),
             penalty_factor: default_factor(),
             penalty: None,
             tangential_ratio: 1.0,
             tolerance: default_tolerance(),
-            points: default_points(),
             augment_every_step: false,
             max_augmentations: default_max_aug(),
             symmetric_friction: false,
@@ -131,19 +149,84 @@ impl Default for ContactSettings {
     }
 }
 
-/// Per-point friction history.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct History {
-    x_old: Vector3<f64>,
-    t_old: Vector3<f64>,
-    initialised: bool,
+impl ContactSettings {
+    /// Check every field; the first invalid one is named.
+    fn validate(&self) -> Result<(), ContactError> {
+        let bad = |field: &'static str, reason: &'static str| {
+            Err(ContactError::InvalidSetting { field, reason })
+        };
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !positive(self.penalty_factor) {
+            return bad("penalty_factor", "must be finite and > 0");
+        }
+        if self.penalty.is_some_and(|p| !positive(p)) {
+            return bad("penalty", "must be finite and > 0");
+        }
+        if !positive(self.tolerance) {
+            return bad("tolerance", "must be finite and > 0");
+        }
+        if !positive(self.tangential_ratio) {
+            return bad("tangential_ratio", "must be finite and > 0");
+        }
+        if !(self.penalty_growth.is_finite() && self.penalty_growth >= 1.0) {
+            return bad("penalty_growth", "must be finite and >= 1");
+        }
+        if self.points == 0 || self.points > 16 {
+            return bad("points", "must be between 1 and 16");
+        }
+        if self.subdivisions == 0 || self.subdivisions > 8 {
+            return bad("subdivisions", "must be between 1 and 8");
+        }
+        Ok(())
+    }
 }
 
-/// Per plate state.
-#[derive(Clone, Debug, Default)]
-struct PlateState {
-    multipliers: Vec<f64>,
-    history: Vec<History>,
+/// Per enforcement point and plate: multipliers and the friction history.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PointState {
+    /// Normal multiplier \[Pa\].
+    lambda_n: f64,
+    /// Tangential multiplier (the converged tangential traction at the start of the step,
+    /// then augmented) \[Pa\].
+    lambda_t: Vector3<f64>,
+    /// Position at the start of the step \[m\].
+    x_old: Vector3<f64>,
+    /// Whether `x_old` has been set.
+    initialised: bool,
+    /// Accumulated tangential slip over the accepted steps \[m\].
+    slip: f64,
+    /// Status at the last evaluation of an augmentation pass, and how often it switched
+    /// between stick and slip in the current step.
+    status: PointStatus,
+    switches: u32,
+}
+
+impl Default for PointState {
+    fn default() -> Self {
+        Self {
+            lambda_n: 0.0,
+            lambda_t: Vector3::zeros(),
+            x_old: Vector3::zeros(),
+            initialised: false,
+            slip: 0.0,
+            status: PointStatus::Open,
+            switches: 0,
+        }
+    }
+}
+
+/// Counters of the augmentation, over the whole solve.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct AugmentationStats {
+    /// Augmentation passes that updated the multipliers.
+    pub passes: usize,
+    /// Load steps rejected because points chattered between stick and slip.
+    pub chattering_steps: usize,
+    /// Times the penalty was raised after a stall.
+    pub penalty_raises: usize,
+    /// Constraint error (largest of penetration and residual stick slip, m) after each pass of
+    /// the last load step.
+    pub last_step_errors: Vec<f64>,
 }
 
 /// Summary of one plate at a converged state.
@@ -160,25 +243,34 @@ pub struct PlateReport {
     pub tangential_force: f64,
     /// Deformed skin area in contact \[m^2\].
     pub contact_area: f64,
-    /// Largest penetration at a contact point \[m\] (0 when separated).
+    /// Deformed area of the sticking points \[m^2\] (all of `contact_area` when frictionless).
+    pub stick_area: f64,
+    /// Deformed area of the slipping points \[m^2\].
+    pub slip_area: f64,
+    /// Largest accumulated tangential slip of a point in contact \[m\].
+    pub max_slip: f64,
+    /// Largest penetration of the surface \[m\], checked on a `CHECK_GRID x CHECK_GRID` grid
+    /// of every contact face under the plate (0 when separated).
     pub max_penetration: f64,
-    /// Whether the augmentation brought the penetration below the tolerance (false when it
-    /// stalled above it, see [`ContactSettings::tolerance`]).
+    /// Largest penetration at the enforcement points \[m\].
+    pub point_penetration: f64,
+    /// Whether the surface penetration (`max_penetration`) is within the tolerance.
     pub tolerance_met: bool,
-    /// Number of contact points in contact.
+    /// Number of enforcement points in contact.
     pub active_points: usize,
     /// Plate centre at the state \[m\].
     pub position: [f64; 3],
 }
 
-/// Contact pressure at one skin Gauss point (for output).
+/// Contact pressure at one enforcement point (for output).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactPoint {
     /// Element.
     pub element: usize,
-    /// Element reference coordinates.
+    /// Element reference coordinates of the point's place on the face.
     pub xi: [f64; 3],
-    /// Deformed position \[m\].
+    /// Deformed position of the enforcement point \[m\] (a control point lies on or outside the
+    /// surface).
     pub x: [f64; 3],
     /// Normal contact pressure on the deformed surface \[Pa\].
     pub pressure: f64,
@@ -186,32 +278,81 @@ pub struct ContactPoint {
     pub plate: usize,
 }
 
+/// The contact state at one place of a contact face, for output (VTU): interpolated from the
+/// enforcement points of the face.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SurfaceTraction {
+    /// Status of the nearest enforcement point in contact with a plate (open if none).
+    pub status: PointStatus,
+    /// Normal traction on the deformed surface \[Pa\] (>= 0).
+    pub normal: f64,
+    /// Tangential traction on the deformed surface \[Pa\] (3-vector).
+    pub tangential: [f64; 3],
+    /// Accumulated tangential slip \[m\].
+    pub slip: f64,
+}
+
+/// The contact state at one enforcement point, for output (VTU point data) and tests.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointSample {
+    /// Plate index.
+    pub plate: usize,
+    /// Element.
+    pub element: usize,
+    /// Local face of the element.
+    pub face: LocalFace,
+    /// Face coordinates of the point's place on the face (Greville abscissae of a control point).
+    pub st: [f64; 2],
+    /// Deformed position of the enforcement point \[m\].
+    pub x: [f64; 3],
+    /// Open, stick or slip.
+    pub status: PointStatus,
+    /// Normal traction on the deformed surface \[Pa\].
+    pub normal: f64,
+    /// Tangential traction on the deformed surface \[Pa\] (3-vector).
+    pub tangential: [f64; 3],
+    /// Accumulated tangential slip relative to the plate, up to this state \[m\].
+    pub slip: f64,
+    /// Gap \[m\] (negative: penetration).
+    pub gap: f64,
+}
+
+/// What the plates' points add up to over one plate.
+#[derive(Clone, Debug, Default)]
+struct PlateTally {
+    force: Vector3<f64>,
+    area: f64,
+    stick_area: f64,
+    slip_area: f64,
+    max_slip: f64,
+    penetration: f64,
+    active: usize,
+}
+
 /// Rigid plates against the skin.
 pub struct ContactSet {
     plates: Vec<Plate>,
     faces: Vec<BoundaryFace>,
-    quad: Vec<FaceQuadrature>,
-    basis: Vec<Vec<f64>>,
-    /// Reference area weight `dA0 * w` per face and point.
-    da0: Vec<Vec<f64>>,
-    eps_n: f64,
-    eps_t: f64,
-    /// The initial penalties (`eps_n`, `eps_t` are raised by `penalty_growth` at most).
-    eps_n0: f64,
-    eps_t0: f64,
+    /// Enforcement points per local face (`LocalFace::index`).
+    rules: Vec<FaceRule>,
+    /// Reference-area weight per contact face and point \[m^2\].
+    weights: Vec<Vec<f64>>,
+    eps: Penalties,
+    /// The initial penalties (`eps` is raised by `penalty_growth` at most).
+    eps0: Penalties,
     penalty_growth: f64,
     tolerance: f64,
     npts: usize,
     every_step: bool,
     max_augmentations: usize,
-    consistent_slip: bool,
-    /// Augmentations in the current step and the worst penetration after each.
+    /// Constraint error after each augmentation of the current step.
     passes: Vec<f64>,
-    /// Whether the last accepted state met the penetration tolerance.
+    /// Whether the last accepted state met the constraint tolerance.
     met: bool,
     depth: f64,
-    state: Vec<PlateState>,
-    saved: Vec<PlateState>,
+    state: Vec<Vec<PointState>>,
+    saved: Vec<Vec<PointState>>,
+    stats: AugmentationStats,
 }
 
 impl std::fmt::Debug for ContactSet {
@@ -219,15 +360,39 @@ impl std::fmt::Debug for ContactSet {
         f.debug_struct("ContactSet")
             .field("plates", &self.plates)
             .field("faces", &self.faces.len())
-            .field("eps_n", &self.eps_n)
+            .field("points_per_face", &self.npts)
+            .field("eps_n", &self.eps.normal)
             .finish()
     }
 }
 
+/// The enforcement points of every local face for `settings` on `mesh`.
+fn face_rules(
+    mesh: &mamma_hermite::Mesh,
+    settings: &ContactSettings,
+) -> Result<Vec<FaceRule>, ContactError> {
+    let basis = mesh.basis();
+    let nf = mesh.n_element_functions();
+    LocalFace::ALL
+        .iter()
+        .map(|&face| match settings.rule {
+            ContactRule::ControlNet => control_net_rule(
+                basis,
+                nf,
+                face,
+                trace_degree(mesh.kind()),
+                settings.subdivisions,
+            ),
+            ContactRule::Gauss => gauss_rule(basis, nf, face, settings.points),
+        })
+        .collect::<Result<_, _>>()
+        .map_err(ContactError::Mesh)
+}
+
 impl ContactSet {
     /// Set up contact of `plates` with the problem's surfaces. Fails if a plate starts inside the
-    /// body (a skin point under the rectangle with `g < -tolerance` at load factor 0) or if two
-    /// facing plates would pass through each other.
+    /// body (a surface point under the rectangle with `g < -tolerance` at load factor 0) or if
+    /// two facing plates would pass through each other.
     pub fn new(
         problem: &Problem,
         plates: &[PlateSpec],
@@ -236,30 +401,7 @@ impl ContactSet {
         if plates.is_empty() {
             return Err(ContactError::NoPlates);
         }
-        let bad = |field: &'static str, reason: &'static str| ContactError::InvalidSetting {
-            field,
-            reason,
-        };
-        if !(settings.penalty_factor.is_finite() && settings.penalty_factor > 0.0) {
-            return Err(bad("penalty_factor", "must be finite and > 0"));
-        }
-        if let Some(p) = settings.penalty
-            && !(p.is_finite() && p > 0.0)
-        {
-            return Err(bad("penalty", "must be finite and > 0"));
-        }
-        if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
-            return Err(bad("tolerance", "must be finite and > 0"));
-        }
-        if !(settings.tangential_ratio.is_finite() && settings.tangential_ratio > 0.0) {
-            return Err(bad("tangential_ratio", "must be finite and > 0"));
-        }
-        if !(settings.penalty_growth.is_finite() && settings.penalty_growth >= 1.0) {
-            return Err(bad("penalty_growth", "must be finite and >= 1"));
-        }
-        if settings.points == 0 || settings.points > 16 {
-            return Err(bad("points", "must be between 1 and 16"));
-        }
+        settings.validate()?;
         let specs = plates;
         let mut plates: Vec<Plate> = specs.iter().map(Plate::new).collect::<Result<_, _>>()?;
         let mesh = &problem.mesh;
@@ -269,44 +411,26 @@ impl ContactSet {
         }
         faces.sort_unstable();
         faces.dedup();
-        let quad: Vec<FaceQuadrature> = LocalFace::ALL
+        let rules = face_rules(mesh, settings)?;
+        let weights: Vec<Vec<f64>> = faces
             .iter()
-            .map(|f| FaceQuadrature::gauss(*f, settings.points))
-            .collect::<Result<_, _>>()
-            .map_err(ContactError::Mesh)?;
-        let basis_fn = mesh.basis();
-        let nf = mesh.n_element_functions();
-        let basis: Vec<Vec<f64>> = quad
-            .iter()
-            .map(|q| {
-                let mut v = vec![0.0; q.points.len() * nf];
-                for (g, xi) in q.points.iter().enumerate() {
-                    basis_fn.values_into(*xi, &mut v[g * nf..(g + 1) * nf]);
-                }
-                v
+            .map(|bf| {
+                rules[bf.face.index()]
+                    .weights(|st| mesh.face_normal(mesh.geometry(), bf.element, bf.face, st).1)
             })
             .collect();
-        let mut da0 = Vec::with_capacity(faces.len());
-        let mut diam = 0.0;
-        for bf in &faces {
-            let q = &quad[bf.face.index()];
-            let w: Vec<f64> = q
-                .face_points
-                .iter()
-                .zip(&q.weights)
-                .map(|(st, w)| {
-                    mesh.face_normal(mesh.geometry(), bf.element, bf.face, *st)
-                        .1
-                        * w
-                })
-                .collect();
-            diam += w.iter().sum::<f64>().sqrt();
-            da0.push(w);
-        }
-        let h = diam / faces.len().max(1) as f64;
+        let h = weights
+            .iter()
+            .map(|w| w.iter().sum::<f64>().sqrt())
+            .sum::<f64>()
+            / faces.len().max(1) as f64;
         let mu = problem.material.shear_modulus();
-        let eps_n = settings.penalty.unwrap_or(settings.penalty_factor * mu / h);
-        let eps_t = settings.tangential_ratio * eps_n;
+        let normal = settings.penalty.unwrap_or(settings.penalty_factor * mu / h);
+        let eps = Penalties {
+            normal,
+            tangential: settings.tangential_ratio * normal,
+            consistent_slip: !settings.symmetric_friction,
+        };
         let (lo, hi) = (0..mesh.n_elements()).fold(
             (
                 Vector3::repeat(f64::INFINITY),
@@ -317,72 +441,69 @@ impl ContactSet {
                 (lo.inf(&a), hi.sup(&b))
             },
         );
-        let depth = 2.0 * (hi - lo).norm();
-        let npts = settings.points * settings.points;
-        // plates that start touching: shift to the closest contact point
-        for (p, spec) in plates.iter_mut().zip(specs) {
-            if spec.start_touching {
-                let mut min_gap = f64::INFINITY;
-                for bf in &faces {
-                    for xi in &quad[bf.face.index()].points {
-                        let x = mesh.point(bf.element, *xi);
-                        if p.covers(&x, 0.0) {
-                            min_gap = min_gap.min(p.gap(&x, 0.0));
-                        }
-                    }
-                }
-                if min_gap.is_finite() {
-                    p.shift_start(min_gap);
-                }
-            }
-        }
-        let state: Vec<PlateState> = plates
-            .iter()
-            .map(|_| PlateState {
-                multipliers: vec![0.0; faces.len() * npts],
-                history: vec![History::default(); faces.len() * npts],
-            })
-            .collect();
-        let set = Self {
-            plates,
+        let npts = rules[0].len();
+        let state = vec![vec![PointState::default(); faces.len() * npts]; plates.len()];
+        let mut set = Self {
+            plates: Vec::new(),
             faces,
-            quad,
-            basis,
-            da0,
-            eps_n,
-            eps_t,
-            eps_n0: eps_n,
-            eps_t0: eps_t,
+            rules,
+            weights,
+            eps,
+            eps0: eps,
             penalty_growth: settings.penalty_growth,
             tolerance: settings.tolerance,
             npts,
             every_step: settings.augment_every_step,
             max_augmentations: settings.max_augmentations,
-            consistent_slip: !settings.symmetric_friction,
             passes: Vec::new(),
             met: true,
-            depth,
+            depth: 2.0 * (hi - lo).norm(),
             saved: state.clone(),
             state,
+            stats: AugmentationStats::default(),
         };
+        // plates that start touching: shift to the closest surface point of the check grid
+        for (p, spec) in plates.iter_mut().zip(specs) {
+            if spec.start_touching {
+                let min_gap = set.closest_gap(problem, p);
+                if min_gap.is_finite() {
+                    p.shift_start(min_gap);
+                }
+            }
+        }
+        set.plates = plates;
         set.check_initial(problem)?;
         Ok(set)
     }
 
-    fn check_initial(&self, problem: &Problem) -> Result<(), ContactError> {
+    /// The reference surface points of the check grid on every contact face.
+    fn reference_check_points(&self, problem: &Problem) -> Vec<Vector3<f64>> {
         let mesh = &problem.mesh;
+        let nf = mesh.n_element_functions();
+        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
+        let mut out = Vec::new();
+        for bf in &self.faces {
+            mesh.gather_into(bf.element, mesh.geometry(), &mut coef[..nf]);
+            let check = &self.rules[bf.face.index()].check;
+            out.extend(check.chunks(nf).map(|row| apply(row, &coef[..nf])));
+        }
+        out
+    }
+
+    /// Smallest gap at load factor 0 of a reference surface point under `plate` (infinite if
+    /// none is under it).
+    fn closest_gap(&self, problem: &Problem, plate: &Plate) -> f64 {
+        self.reference_check_points(problem)
+            .iter()
+            .filter(|x| plate.covers(x, 0.0))
+            .map(|x| plate.gap(x, 0.0))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    fn check_initial(&self, problem: &Problem) -> Result<(), ContactError> {
         let size = self.depth / 2.0;
         for p in &self.plates {
-            let mut worst = 0.0f64;
-            for bf in &self.faces {
-                let q = &self.quad[bf.face.index()];
-                for xi in &q.points {
-                    let x = mesh.point(bf.element, *xi);
-                    if p.covers(&x, 0.0) {
-                        worst = worst.min(p.gap(&x, 0.0));
-                    }
-                }
-            }
+            let worst = self.closest_gap(problem, p).min(0.0);
             if worst < -1e-9 * size.max(1e-3) - self.tolerance {
                 return Err(ContactError::StartsInside {
                     plate: p.name.clone(),
@@ -390,7 +511,11 @@ impl ContactSet {
                 });
             }
         }
-        // facing plates must not cross
+        self.check_crossing()
+    }
+
+    /// Facing plates must not pass through each other.
+    fn check_crossing(&self) -> Result<(), ContactError> {
         for (i, a) in self.plates.iter().enumerate() {
             for b in &self.plates[i + 1..] {
                 if a.n.dot(&b.n) < -0.999 {
@@ -412,6 +537,16 @@ impl ContactSet {
     /// The plates.
     pub fn plates(&self) -> &[Plate] {
         &self.plates
+    }
+
+    /// Counters of the augmentation so far.
+    pub fn stats(&self) -> &AugmentationStats {
+        &self.stats
+    }
+
+    /// Enforcement points per contact face.
+    pub fn points_per_face(&self) -> usize {
+        self.npts
     }
 
     /// Boundary faces that are **not** contact surfaces and pass through a plate in the geometry
@@ -498,11 +633,6 @@ impl ContactSet {
         out
     }
 
-    /// Normal penalty \[Pa/m\].
-    pub fn normal_penalty(&self) -> f64 {
-        self.eps_n
-    }
-
     /// Candidate faces of plate `pi` in the geometry `x` (broad phase with a parry3d BVH of the
     /// exact element boxes against the plate's region box).
     fn candidates(
@@ -534,171 +664,273 @@ impl ContactSet {
         c
     }
 
-    /// Evaluate contact at the state in `ctx`: sink contributions (if given), energy, reports
-    /// and points.
-    fn evaluate(
+    /// Normal penalty \[Pa/m\].
+    pub fn normal_penalty(&self) -> f64 {
+        self.eps.normal
+    }
+
+    /// The law's input at point `idx` of plate `pi` at position `x`.
+    fn input_of(&self, pi: usize, idx: usize, x: &Vector3<f64>) -> PointInput {
+        let s = &self.state[pi][idx];
+        PointInput {
+            lambda_n: s.lambda_n,
+            lambda_t: s.lambda_t,
+            x_old: if s.initialised { s.x_old } else { *x },
+        }
+    }
+
+    /// Visit every enforcement point of plate `pi` on its candidate faces at the state in
+    /// `ctx`: `f(face index, point index, position, response)`.
+    fn visit_points(
         &self,
         ctx: &ContributionContext<'_>,
-        mut sink: Option<&mut ElementSink>,
-        mut points: Option<&mut Vec<ContactPoint>>,
-    ) -> (f64, Vec<PlateReport>) {
-        let problem = ctx.problem;
-        let mesh = &problem.mesh;
+        pi: usize,
+        mut f: impl FnMut(usize, usize, &Vector3<f64>, &PointResponse),
+    ) {
+        let mesh = &ctx.problem.mesh;
         let nf = mesh.n_element_functions();
-        let lambda = ctx.load_factor;
-        let mut energy = 0.0;
-        let mut reports = Vec::new();
+        let plate = &self.plates[pi];
         let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
-        for (pi, plate) in self.plates.iter().enumerate() {
-            let st = &self.state[pi];
-            let mut force = Vector3::zeros();
-            let mut area = 0.0;
-            let mut pen = 0.0f64;
-            let mut active = 0usize;
-            let frictional = plate.friction > 0.0;
-            for fi in self.candidates(problem, ctx.geometry, pi, lambda) {
-                let bf = self.faces[fi];
-                let q = &self.quad[bf.face.index()];
-                let basis = &self.basis[bf.face.index()];
-                mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
-                let mut r = vec![0.0; 3 * nf];
-                let mut k = if ctx.tangent && sink.is_some() {
-                    Some(DMatrix::zeros(3 * nf, 3 * nf))
-                } else {
-                    None
-                };
-                let mut touched = false;
-                for g in 0..q.points.len() {
-                    let nv = &basis[g * nf..(g + 1) * nf];
-                    let x: Vector3<f64> = (0..nf).map(|f| coef[f] * nv[f]).sum();
-                    if !plate.covers(&x, lambda) {
-                        continue;
-                    }
-                    let gap = plate.gap(&x, lambda);
-                    let idx = fi * self.npts + g;
-                    let lam_n = st.multipliers[idx];
-                    let tn_trial = lam_n - self.eps_n * gap;
-                    if tn_trial < 0.0 {
-                        continue;
-                    }
-                    touched = true;
-                    let da = self.da0[fi][g];
-                    let tn = tn_trial;
-                    energy += (tn * tn - lam_n * lam_n) / (2.0 * self.eps_n) * da;
-                    let mut traction = plate.n * tn;
-                    // friction
-                    let mut stick = true;
-                    let mut slip_coef = 0.0;
-                    let mut tau = Vector3::zeros();
-                    if frictional {
-                        let h = st.history[idx];
-                        let (x_old, t_old) = if h.initialised {
-                            (h.x_old, h.t_old)
-                        } else {
-                            (x, Vector3::zeros())
-                        };
-                        let trial =
-                            plate.tangential(&t_old) - plate.tangential(&(x - x_old)) * self.eps_t;
-                        let limit = plate.friction * tn;
-                        let norm = trial.norm();
-                        if norm <= limit || norm == 0.0 {
-                            traction += trial;
-                        } else {
-                            stick = false;
-                            tau = trial / norm;
-                            traction += tau * limit;
-                            slip_coef = limit * self.eps_t / norm;
-                        }
-                    }
-                    if gap < 0.0 {
-                        pen = pen.max(-gap);
-                    }
-                    if tn > 0.0 {
-                        active += 1;
-                        let (_, dacur) =
-                            mesh.face_normal(ctx.geometry, bf.element, bf.face, q.face_points[g]);
-                        area += dacur * q.weights[g];
-                    }
-                    force -= traction * da;
-                    if let Some(points) = points.as_deref_mut() {
-                        let (_, dacur) =
-                            mesh.face_normal(ctx.geometry, bf.element, bf.face, q.face_points[g]);
-                        points.push(ContactPoint {
-                            element: bf.element,
-                            xi: q.points[g],
-                            x: [x.x, x.y, x.z],
-                            pressure: tn * da / (dacur * q.weights[g]),
-                            plate: pi,
-                        });
-                    }
-                    for f in 0..nf {
-                        for i in 0..3 {
-                            r[3 * f + i] -= traction[i] * nv[f] * da;
-                        }
-                    }
-                    if let Some(k) = k.as_mut() {
-                        // 3x3 point stiffness
-                        let mut kp = plate.n * plate.n.transpose() * self.eps_n;
-                        if frictional {
-                            let pt = nalgebra::Matrix3::identity() - plate.n * plate.n.transpose();
-                            if stick {
-                                kp += pt * self.eps_t;
-                            } else {
-                                kp += (pt - tau * tau.transpose()) * slip_coef;
-                                if self.consistent_slip {
-                                    // the slip traction mu t_N tau depends on the gap through
-                                    // t_N = lambda - eps_N g: -d(mu t_N tau)/dx = mu eps_N tau n^T
-                                    kp += tau * plate.n.transpose() * (plate.friction * self.eps_n);
-                                }
-                            }
-                        }
-                        for b in 0..nf {
-                            let wb = nv[b] * da;
-                            if wb == 0.0 {
-                                continue;
-                            }
-                            for a in 0..nf {
-                                let w = nv[a] * wb;
-                                for j in 0..3 {
-                                    for i in 0..3 {
-                                        k[(3 * a + i, 3 * b + j)] += kp[(i, j)] * w;
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
-                if touched && let Some(s) = sink.as_deref_mut() {
-                    s.add(bf.element, r, k);
+        for fi in self.candidates(ctx.problem, ctx.geometry, pi, ctx.load_factor) {
+            let bf = self.faces[fi];
+            let rule = &self.rules[bf.face.index()];
+            mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
+            for k in 0..rule.len() {
+                let x = apply(&rule.rows[k * nf..(k + 1) * nf], &coef[..nf]);
+                let idx = fi * self.npts + k;
+                let input = self.input_of(pi, idx, &x);
+                let r = respond(plate, ctx.load_factor, &x, &input, &self.eps, None);
+                f(fi, k, &x, &r);
+            }
+        }
+    }
+
+    /// Deformed over reference area density at face coordinates `st` of contact face `fi`.
+    fn area_ratio(&self, ctx: &ContributionContext<'_>, fi: usize, st: [f64; 2]) -> f64 {
+        let mesh = &ctx.problem.mesh;
+        let bf = self.faces[fi];
+        let (_, da) = mesh.face_normal(ctx.geometry, bf.element, bf.face, st);
+        let (_, da0) = mesh.face_normal(mesh.geometry(), bf.element, bf.face, st);
+        da / da0
+    }
+
+    /// Add the point terms `-w t R_f` (residual) and `w K R_a R_b` (tangent) of one point.
+    fn add_point_terms(
+        row: &[f64],
+        w: f64,
+        traction: &Vector3<f64>,
+        kp: Option<&Matrix3<f64>>,
+        r: &mut [f64],
+        k: Option<&mut DMatrix<f64>>,
+    ) {
+        for (f, &nv) in row.iter().enumerate() {
+            if nv != 0.0 {
+                for i in 0..3 {
+                    r[3 * f + i] -= traction[i] * nv * w;
                 }
             }
-            let n_force = -plate.n.dot(&force);
-            let t_force = plate.tangential(&force).norm();
-            let pos = plate.position(lambda);
-            reports.push(PlateReport {
-                name: plate.name.clone(),
-                force: [force.x, force.y, force.z],
-                normal_force: n_force,
-                tangential_force: t_force,
-                contact_area: area,
-                max_penetration: pen,
-                tolerance_met: self.met,
-                active_points: active,
-                position: [pos.x, pos.y, pos.z],
-            });
         }
-        (energy, reports)
+        let (Some(kp), Some(k)) = (kp, k) else {
+            return;
+        };
+        for (b, &nb) in row.iter().enumerate() {
+            if nb == 0.0 {
+                continue;
+            }
+            for (a, &na) in row.iter().enumerate() {
+                let wab = na * nb * w;
+                if wab == 0.0 {
+                    continue;
+                }
+                for j in 0..3 {
+                    for i in 0..3 {
+                        k[(3 * a + i, 3 * b + j)] += kp[(i, j)] * wab;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Residual and tangent of plate `pi` on contact face `fi` (`None` when no point of the face
+    /// is in contact); adds to `energy` and, when given, to the plate's `tally`.
+    fn face_terms(
+        &self,
+        ctx: &ContributionContext<'_>,
+        pi: usize,
+        fi: usize,
+        want_tangent: bool,
+        energy: &mut f64,
+        mut tally: Option<&mut PlateTally>,
+    ) -> Option<(Vec<f64>, Option<DMatrix<f64>>)> {
+        let mesh = &ctx.problem.mesh;
+        let nf = mesh.n_element_functions();
+        let plate = &self.plates[pi];
+        let bf = self.faces[fi];
+        let rule = &self.rules[bf.face.index()];
+        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
+        mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
+        let mut r = vec![0.0; 3 * nf];
+        let mut k = want_tangent.then(|| DMatrix::zeros(3 * nf, 3 * nf));
+        let mut touched = false;
+        for p in 0..rule.len() {
+            let row = &rule.rows[p * nf..(p + 1) * nf];
+            let x = apply(row, &coef[..nf]);
+            let idx = fi * self.npts + p;
+            let input = self.input_of(pi, idx, &x);
+            let mut kp = Matrix3::zeros();
+            let resp = respond(plate, ctx.load_factor, &x, &input, &self.eps, Some(&mut kp));
+            if resp.status == PointStatus::Open {
+                continue;
+            }
+            touched = true;
+            let w = self.weights[fi][p];
+            *energy += resp.energy * w;
+            let traction = resp.traction(plate);
+            Self::add_point_terms(row, w, &traction, Some(&kp), &mut r, k.as_mut());
+            if let Some(t) = tally.as_deref_mut() {
+                let area = w * self.area_ratio(ctx, fi, rule.st[p]);
+                t.force -= traction * w;
+                t.area += area;
+                match resp.status {
+                    PointStatus::Slip => t.slip_area += area,
+                    _ => t.stick_area += area,
+                }
+                t.max_slip = t.max_slip.max(self.state[pi][idx].slip + resp.slip);
+                t.penetration = t.penetration.max(-resp.gap);
+                t.active += 1;
+            }
+        }
+        touched.then_some((r, k))
+    }
+
+    /// Largest penetration of the surface behind plate `pi`, on the check grid of its candidate
+    /// faces \[m\].
+    fn surface_penetration(&self, ctx: &ContributionContext<'_>, pi: usize) -> f64 {
+        let mesh = &ctx.problem.mesh;
+        let nf = mesh.n_element_functions();
+        let plate = &self.plates[pi];
+        let lambda = ctx.load_factor;
+        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
+        let mut worst = 0.0f64;
+        for fi in self.candidates(ctx.problem, ctx.geometry, pi, lambda) {
+            let bf = self.faces[fi];
+            mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
+            for row in self.rules[bf.face.index()].check.chunks(nf) {
+                let x = apply(row, &coef[..nf]);
+                if plate.covers(&x, lambda) {
+                    worst = worst.max(-plate.gap(&x, lambda));
+                }
+            }
+        }
+        worst
+    }
+
+    /// The report of plate `pi` from its tally.
+    fn report_of(&self, ctx: &ContributionContext<'_>, pi: usize, t: &PlateTally) -> PlateReport {
+        let plate = &self.plates[pi];
+        let surface = self.surface_penetration(ctx, pi);
+        let pos = plate.position(ctx.load_factor);
+        PlateReport {
+            name: plate.name.clone(),
+            force: [t.force.x, t.force.y, t.force.z],
+            normal_force: -plate.n.dot(&t.force),
+            tangential_force: plate.tangential(&t.force).norm(),
+            contact_area: t.area,
+            stick_area: t.stick_area,
+            slip_area: t.slip_area,
+            max_slip: t.max_slip,
+            max_penetration: surface,
+            point_penetration: t.penetration,
+            tolerance_met: self.met && surface <= self.tolerance * (1.0 + 1e-9),
+            active_points: t.active,
+            position: [pos.x, pos.y, pos.z],
+        }
+    }
+
+    /// Energy and element terms of every plate at the state in `ctx` into `sink`.
+    fn assemble_into(&self, ctx: &ContributionContext<'_>, sink: &mut ElementSink) -> f64 {
+        let mut energy = 0.0;
+        for pi in 0..self.plates.len() {
+            for fi in self.candidates(ctx.problem, ctx.geometry, pi, ctx.load_factor) {
+                if let Some((r, k)) = self.face_terms(ctx, pi, fi, ctx.tangent, &mut energy, None) {
+                    sink.add(self.faces[fi].element, r, k);
+                }
+            }
+        }
+        energy
     }
 
     /// Reports of every plate at the state in `ctx` (with the current multipliers).
     pub fn plate_reports(&self, ctx: &ContributionContext<'_>) -> Vec<PlateReport> {
-        self.evaluate(ctx, None, None).1
+        (0..self.plates.len())
+            .map(|pi| {
+                let mut tally = PlateTally::default();
+                let mut energy = 0.0;
+                for fi in self.candidates(ctx.problem, ctx.geometry, pi, ctx.load_factor) {
+                    self.face_terms(ctx, pi, fi, false, &mut energy, Some(&mut tally));
+                }
+                self.report_of(ctx, pi, &tally)
+            })
+            .collect()
+    }
+
+    /// The contact state at face coordinates `st` of the contact face `(element, face)`, summed
+    /// over plates: tractions interpolated from the face's enforcement points (Bernstein
+    /// functions of the control net, Lagrange polynomials through Gauss points) and turned into
+    /// tractions on the deformed surface. `None` when the face is not a contact surface.
+    pub fn traction_at(
+        &self,
+        ctx: &ContributionContext<'_>,
+        element: usize,
+        face: LocalFace,
+        st: [f64; 2],
+    ) -> Option<SurfaceTraction> {
+        let fi = self
+            .faces
+            .binary_search(&BoundaryFace { element, face })
+            .ok()?;
+        let mesh = &ctx.problem.mesh;
+        let nf = mesh.n_element_functions();
+        let rule = &self.rules[face.index()];
+        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
+        mesh.gather_into(element, ctx.geometry, &mut coef[..nf]);
+        let to_current = 1.0 / self.area_ratio(ctx, fi, st);
+        let mut out = SurfaceTraction {
+            status: PointStatus::Open,
+            normal: 0.0,
+            tangential: [0.0; 3],
+            slip: 0.0,
+        };
+        let mut nearest = 0.0;
+        let mut tangential = Vector3::zeros();
+        for (pi, plate) in self.plates.iter().enumerate() {
+            let mut normal = 0.0;
+            for (k, w) in rule.interpolation(st) {
+                let x = apply(&rule.rows[k * nf..(k + 1) * nf], &coef[..nf]);
+                let idx = fi * self.npts + k;
+                let input = self.input_of(pi, idx, &x);
+                let r = respond(plate, ctx.load_factor, &x, &input, &self.eps, None);
+                if r.status == PointStatus::Open {
+                    continue;
+                }
+                normal += w * r.t_n;
+                tangential += r.t_t * w;
+                out.slip += w * (self.state[pi][idx].slip + r.slip);
+                if w > nearest {
+                    nearest = w;
+                    out.status = r.status;
+                }
+            }
+            out.normal += normal.max(0.0) * to_current;
+        }
+        tangential *= to_current;
+        out.tangential = [tangential.x, tangential.y, tangential.z];
+        Some(out)
     }
 
     /// Normal contact pressure \[Pa\] on the deformed surface at face coordinates `st` of the
-    /// contact face `(element, face)`, summed over plates: the Gauss-point values interpolated by
-    /// the tensor Lagrange polynomial through the Gauss points, clipped at 0. `None` when the face
-    /// is not a contact surface.
+    /// contact face `(element, face)`, summed over plates (see [`ContactSet::traction_at`]).
+    /// `None` when the face is not a contact surface.
     pub fn pressure_at(
         &self,
         ctx: &ContributionContext<'_>,
@@ -706,58 +938,128 @@ impl ContactSet {
         face: LocalFace,
         st: [f64; 2],
     ) -> Option<f64> {
-        let fi = self
-            .faces
-            .binary_search(&BoundaryFace { element, face })
-            .ok()?;
-        let mesh = &ctx.problem.mesh;
-        let nf = mesh.n_element_functions();
-        let q = &self.quad[face.index()];
-        let basis = &self.basis[face.index()];
-        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
-        mesh.gather_into(element, ctx.geometry, &mut coef[..nf]);
-        let n = (q.points.len() as f64).sqrt().round() as usize;
-        let abscissae: Vec<f64> = (0..n).map(|i| q.face_points[i][0]).collect();
-        let lag = |x: f64| -> Vec<f64> {
-            (0..n)
-                .map(|i| {
-                    (0..n)
-                        .filter(|&j| j != i)
-                        .map(|j| (x - abscissae[j]) / (abscissae[i] - abscissae[j]))
-                        .product()
-                })
-                .collect()
-        };
-        let (ls, lt) = (lag(st[0]), lag(st[1]));
-        let mut total = 0.0;
-        for (pi, plate) in self.plates.iter().enumerate() {
-            let mut value = 0.0;
-            for g in 0..q.points.len() {
-                let nv = &basis[g * nf..(g + 1) * nf];
-                let x: Vector3<f64> = (0..nf).map(|f| coef[f] * nv[f]).sum();
-                if !plate.covers(&x, ctx.load_factor) {
-                    continue;
-                }
-                let tn = (self.state[pi].multipliers[fi * self.npts + g]
-                    - self.eps_n * plate.gap(&x, ctx.load_factor))
-                .max(0.0);
-                if tn == 0.0 {
-                    continue;
-                }
-                let (_, da) = mesh.face_normal(ctx.geometry, element, face, q.face_points[g]);
-                let (_, da0) = mesh.face_normal(mesh.geometry(), element, face, q.face_points[g]);
-                value += ls[g % n] * lt[g / n] * tn * da0 / da;
-            }
-            total += value.max(0.0);
-        }
-        Some(total)
+        self.traction_at(ctx, element, face, st).map(|t| t.normal)
     }
 
-    /// Contact pressure at every skin Gauss point in contact.
+    /// Contact pressure at every enforcement point in contact.
     pub fn contact_points(&self, ctx: &ContributionContext<'_>) -> Vec<ContactPoint> {
         let mut pts = Vec::new();
-        self.evaluate(ctx, None, Some(&mut pts));
+        for pi in 0..self.plates.len() {
+            self.visit_points(ctx, pi, |fi, k, x, r| {
+                if r.status == PointStatus::Open {
+                    return;
+                }
+                let bf = self.faces[fi];
+                let st = self.rules[bf.face.index()].st[k];
+                pts.push(ContactPoint {
+                    element: bf.element,
+                    xi: bf.face.xi(st),
+                    x: [x.x, x.y, x.z],
+                    pressure: r.t_n / self.area_ratio(ctx, fi, st),
+                    plate: pi,
+                });
+            });
+        }
         pts
+    }
+
+    /// Every enforcement point of the candidate faces of each plate at the state in `ctx`
+    /// (open ones included), plate by plate.
+    pub fn point_samples(&self, ctx: &ContributionContext<'_>) -> Vec<PointSample> {
+        let mut out = Vec::new();
+        for pi in 0..self.plates.len() {
+            self.visit_points(ctx, pi, |fi, k, x, r| {
+                let bf = self.faces[fi];
+                let st = self.rules[bf.face.index()].st[k];
+                let to_current = 1.0 / self.area_ratio(ctx, fi, st);
+                let t = r.t_t * to_current;
+                let past = self.state[pi][fi * self.npts + k].slip;
+                out.push(PointSample {
+                    plate: pi,
+                    element: bf.element,
+                    face: bf.face,
+                    st,
+                    x: [x.x, x.y, x.z],
+                    status: r.status,
+                    normal: r.t_n * to_current,
+                    tangential: [t.x, t.y, t.z],
+                    slip: past
+                        + if r.status == PointStatus::Open {
+                            0.0
+                        } else {
+                            r.slip
+                        },
+                    gap: r.gap,
+                });
+            });
+        }
+        out
+    }
+
+    /// The multipliers of one augmentation pass, `lambda <- t`, with the constraint error before
+    /// it (largest penetration and residual stick slip of a point in contact, m) and the number
+    /// of points that chatter between stick and slip.
+    fn augmented(&self, ctx: &ContributionContext<'_>) -> (Vec<Vec<PointState>>, f64, usize) {
+        let mut updated = self.state.clone();
+        let mut error = 0.0f64;
+        let mut chattering = 0usize;
+        for (pi, new) in updated.iter_mut().enumerate() {
+            // points off every candidate face separate: their multipliers drop to 0
+            for s in new.iter_mut() {
+                s.lambda_n = 0.0;
+                s.lambda_t = Vector3::zeros();
+            }
+            self.visit_points(ctx, pi, |fi, k, _x, r| {
+                let s = &mut new[fi * self.npts + k];
+                let old = self.state[pi][fi * self.npts + k];
+                if r.status != PointStatus::Open {
+                    error = error
+                        .max(-r.gap)
+                        .max((r.t_t - old.lambda_t).norm() / self.eps.tangential);
+                }
+                s.lambda_n = r.t_n;
+                s.lambda_t = r.t_t;
+                let switched = matches!(
+                    (old.status, r.status),
+                    (PointStatus::Stick, PointStatus::Slip)
+                        | (PointStatus::Slip, PointStatus::Stick)
+                );
+                s.status = r.status;
+                s.switches = old.switches + u32::from(switched);
+                if s.switches >= CHATTER_SWITCHES {
+                    chattering += 1;
+                }
+            });
+        }
+        (updated, error, chattering)
+    }
+
+    /// Whether any plate is frictional.
+    fn frictional(&self) -> bool {
+        self.plates.iter().any(|p| p.friction > 0.0)
+    }
+
+    /// Set the start-of-step position of every point to the state in `ctx`: all of them
+    /// (`overwrite`, at the end of a step) or those not yet initialised (the friction history
+    /// starts at the first converged state).
+    fn set_positions(&mut self, ctx: &ContributionContext<'_>, overwrite: bool) {
+        let mesh = &ctx.problem.mesh;
+        let nf = mesh.n_element_functions();
+        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
+        for (fi, bf) in self.faces.iter().enumerate() {
+            let rule = &self.rules[bf.face.index()];
+            mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
+            for k in 0..rule.len() {
+                let x = apply(&rule.rows[k * nf..(k + 1) * nf], &coef[..nf]);
+                for st in self.state.iter_mut() {
+                    let s = &mut st[fi * self.npts + k];
+                    if overwrite || !s.initialised {
+                        s.x_old = x;
+                        s.initialised = true;
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -778,163 +1080,86 @@ impl Contribution for ContactSet {
         ctx: &ContributionContext<'_>,
         sink: &mut ElementSink,
     ) -> Result<f64, MechanicsError> {
-        Ok(self.evaluate(ctx, Some(sink), None).0)
+        Ok(self.assemble_into(ctx, sink))
     }
 
     fn begin_step(&mut self, ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
         self.saved = self.state.clone();
         self.passes.clear();
-        self.eps_n = self.eps_n0;
-        self.eps_t = self.eps_t0;
-        // friction history starts at the first converged state
-        if self.plates.iter().any(|p| p.friction > 0.0) {
-            let mesh = &ctx.problem.mesh;
-            let nf = mesh.n_element_functions();
-            let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
-            for fi in 0..self.faces.len() {
-                let bf = self.faces[fi];
-                let q = &self.quad[bf.face.index()];
-                let basis = &self.basis[bf.face.index()];
-                mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
-                for g in 0..q.points.len() {
-                    let nv = &basis[g * nf..(g + 1) * nf];
-                    let x: Vector3<f64> = (0..nf).map(|f| coef[f] * nv[f]).sum();
-                    for st in self.state.iter_mut() {
-                        let h = &mut st.history[fi * self.npts + g];
-                        if !h.initialised {
-                            *h = History {
-                                x_old: x,
-                                t_old: Vector3::zeros(),
-                                initialised: true,
-                            };
-                        }
-                    }
-                }
-            }
+        self.eps = self.eps0;
+        if self.frictional() {
+            self.set_positions(ctx, false);
         }
         Ok(())
     }
 
     fn augment(&mut self, ctx: &ContributionContext<'_>) -> Result<bool, MechanicsError> {
-        let problem = ctx.problem;
-        let mesh = &problem.mesh;
-        let nf = mesh.n_element_functions();
         let lambda = ctx.load_factor;
-        let frictional = self.plates.iter().any(|p| p.friction > 0.0);
+        let frictional = self.frictional();
         if !(self.every_step || frictional || lambda >= 1.0 - 1e-12) {
             return Ok(false);
         }
-        let mut worst = 0.0f64;
-        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
-        let mut updated = Vec::with_capacity(self.plates.len());
-        for pi in 0..self.plates.len() {
-            let cands = self.candidates(problem, ctx.geometry, pi, lambda);
-            let plate = self.plates[pi].clone();
-            let mut new = vec![0.0; self.state[pi].multipliers.len()];
-            for fi in cands {
-                let bf = self.faces[fi];
-                let q = &self.quad[bf.face.index()];
-                let basis = &self.basis[bf.face.index()];
-                mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
-                for g in 0..q.points.len() {
-                    let nv = &basis[g * nf..(g + 1) * nf];
-                    let x: Vector3<f64> = (0..nf).map(|f| coef[f] * nv[f]).sum();
-                    if !plate.covers(&x, lambda) {
-                        continue;
-                    }
-                    let gap = plate.gap(&x, lambda);
-                    let idx = fi * self.npts + g;
-                    let tn = (self.state[pi].multipliers[idx] - self.eps_n * gap).max(0.0);
-                    new[idx] = tn;
-                    if tn > 0.0 {
-                        worst = worst.max(-gap);
-                    }
-                }
-            }
-            updated.push(new);
+        let (updated, error, chattering) = self.augmented(ctx);
+        // stalled: less than 30 % reduction per pass (the penalty is too soft for the compressed
+        // body); raise the penalty when allowed, otherwise stop and report the tolerance unmet.
+        // The multipliers the equilibrium was computed with are kept when stopping, so that
+        // reported forces equal the equilibrium tractions.
+        let stalled = self
+            .passes
+            .last()
+            .is_some_and(|&prev| error > STALL_RATIO * prev);
+        self.passes.push(error);
+        self.stats.last_step_errors = self.passes.clone();
+        let exhausted = self.passes.len() > self.max_augmentations;
+        if error > self.tolerance && chattering > 0 && (stalled || exhausted) {
+            self.stats.chattering_steps += 1;
+            return Err(MechanicsError::Diverged {
+                load_factor: lambda,
+                iterations: self.passes.len(),
+                reason: format!(
+                    "{chattering} contact points chatter between stick and slip (constraint error {error:.3e} m)"
+                ),
+            });
         }
-        if std::env::var("MAMMA_DEBUG_UZAWA").is_ok() {
-            eprintln!("uzawa: lambda {lambda:.4} worst penetration {worst:.3e}");
-        }
-        // Stop when the penetration is within the tolerance; also when augmentation has stalled
-        // (less than 30 % reduction per pass: what is left is the part of the point-wise
-        // penetration no displacement of the discrete surface can remove, e.g. on a face only
-        // partly in contact) or after the pass limit; the report then says the tolerance was not
-        // met. The multipliers the equilibrium was computed with are kept, so that reported forces
-        // equal the equilibrium tractions.
-        let stalled = self.passes.last().is_some_and(|&prev| worst > 0.7 * prev);
-        self.passes.push(worst);
-        // a stall at the last load step: raise the penalty (up to `penalty_growth`) and go on
-        let room = self.eps_n * 10.0 <= self.eps_n0 * self.penalty_growth * (1.0 + 1e-12);
-        let raise = stalled
-            && worst > self.tolerance
-            && room
-            && lambda >= 1.0 - 1e-12
-            && self.passes.len() <= self.max_augmentations;
-        if raise {
-            self.eps_n *= 10.0;
-            self.eps_t *= 10.0;
-            if std::env::var("MAMMA_DEBUG_UZAWA").is_ok() {
-                eprintln!("uzawa: stalled, penalty raised to {:.3e} Pa/m", self.eps_n);
-            }
-        } else if worst <= self.tolerance || stalled || self.passes.len() > self.max_augmentations {
-            self.met = worst <= self.tolerance;
+        let room = self.eps.normal * GROWTH_PER_STALL
+            <= self.eps0.normal * self.penalty_growth * (1.0 + 1e-12);
+        if stalled && error > self.tolerance && room && !exhausted {
+            self.eps.normal *= GROWTH_PER_STALL;
+            self.eps.tangential *= GROWTH_PER_STALL;
+            self.stats.penalty_raises += 1;
+        } else if error <= self.tolerance || stalled || exhausted {
+            self.met = error <= self.tolerance;
             return Ok(false);
         }
-        for (st, new) in self.state.iter_mut().zip(updated) {
-            st.multipliers = new;
-        }
+        self.state = updated;
+        self.stats.passes += 1;
         Ok(true)
     }
 
     fn end_step(&mut self, ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
-        // friction history: positions and tangential tractions of the accepted state
-        let problem = ctx.problem;
-        let mesh = &problem.mesh;
-        let nf = mesh.n_element_functions();
-        let lambda = ctx.load_factor;
-        let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
-        for pi in 0..self.plates.len() {
-            let plate = self.plates[pi].clone();
-            if plate.friction == 0.0 {
-                continue;
-            }
-            for fi in 0..self.faces.len() {
-                let bf = self.faces[fi];
-                let q = &self.quad[bf.face.index()];
-                let basis = &self.basis[bf.face.index()];
-                mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
-                for g in 0..q.points.len() {
-                    let nv = &basis[g * nf..(g + 1) * nf];
-                    let x: Vector3<f64> = (0..nf).map(|f| coef[f] * nv[f]).sum();
-                    let idx = fi * self.npts + g;
-                    let h = self.state[pi].history[idx];
-                    let tn = (self.state[pi].multipliers[idx] - self.eps_n * plate.gap(&x, lambda))
-                        .max(0.0);
-                    let t_new = if tn > 0.0 && plate.covers(&x, lambda) {
-                        let (x_old, t_old) = if h.initialised {
-                            (h.x_old, h.t_old)
-                        } else {
-                            (x, Vector3::zeros())
-                        };
-                        let trial =
-                            plate.tangential(&t_old) - plate.tangential(&(x - x_old)) * self.eps_t;
-                        let limit = plate.friction * tn;
-                        if trial.norm() <= limit {
-                            trial
-                        } else {
-                            trial * (limit / trial.norm())
-                        }
-                    } else {
-                        Vector3::zeros()
-                    };
-                    self.state[pi].history[idx] = History {
-                        x_old: x,
-                        t_old: t_new,
-                        initialised: true,
-                    };
+        // friction history: positions, tangential tractions and slip of the accepted state
+        if self.frictional() {
+            let mut next = self.state.clone();
+            for (pi, new) in next.iter_mut().enumerate() {
+                let mut seen = vec![false; new.len()];
+                self.visit_points(ctx, pi, |fi, k, _x, r| {
+                    let idx = fi * self.npts + k;
+                    let s = &mut new[idx];
+                    seen[idx] = true;
+                    s.lambda_t = r.t_t;
+                    if r.status != PointStatus::Open {
+                        s.slip += r.slip;
+                    }
+                });
+                for (s, seen) in new.iter_mut().zip(seen) {
+                    s.switches = 0;
+                    if !seen {
+                        s.lambda_t = Vector3::zeros();
+                    }
                 }
             }
+            self.state = next;
+            self.set_positions(ctx, true);
         }
         self.saved = self.state.clone();
         Ok(())
@@ -943,8 +1168,7 @@ impl Contribution for ContactSet {
     fn reject_step(&mut self) {
         self.state = self.saved.clone();
         self.passes.clear();
-        self.eps_n = self.eps_n0;
-        self.eps_t = self.eps_t0;
+        self.eps = self.eps0;
     }
 
     fn as_any(&self) -> Option<&dyn std::any::Any> {
@@ -952,7 +1176,7 @@ impl Contribution for ContactSet {
     }
 
     fn symmetric(&self) -> bool {
-        !(self.consistent_slip && self.plates.iter().any(|p| p.friction > 0.0))
+        !(self.eps.consistent_slip && self.frictional())
     }
 
     fn resisted_translations(&self) -> Vec<Vector3<f64>> {

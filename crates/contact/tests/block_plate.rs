@@ -1,7 +1,8 @@
 //! Frictionless plate compressing the seed-sized block: the homogeneous solution.
+mod common;
+
 use mamma_contact::*;
 use mamma_hermite::{BoxSpec, ElementKind};
-use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 
 fn problem(n: [usize; 3], kind: ElementKind) -> Problem {
@@ -20,16 +21,7 @@ fn problem(n: [usize; 3], kind: ElementKind) -> Problem {
             component: None,
         },
     ];
-    Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(426.0).unwrap()),
-        Incompressibility::Mixed,
-        bcs,
-        None,
-        vec![],
-        SolverSettings::default(),
-    )
-    .unwrap()
+    common::benchmark_problem(mesh, bcs, SolverSettings::default())
 }
 
 fn plate() -> PlateSpec {

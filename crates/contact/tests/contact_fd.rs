@@ -1,11 +1,13 @@
 //! Contact contributions to residual and tangent against finite differences: the residual is the
 //! gradient of the contact energy (frictionless), the tangent the Jacobian of the residual
 //! (frictionless and sticking friction), on a curved Hermite skin pressed into a tilted plate.
+mod common;
+
 use mamma_contact::*;
 use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
-use mamma_material::NeoHookean;
+use mamma_material::testing::fd_jacobian;
 use mamma_mechanics::*;
-use nalgebra::Vector3;
+use nalgebra::{DVector, Vector3};
 
 /// Energy, global residual, global tangent and the touched unknowns with their weights.
 type Evaluated = (
@@ -15,20 +17,11 @@ type Evaluated = (
     Vec<(usize, f64)>,
 );
 
-fn setup(friction: f64) -> (Problem, ContactSet) {
+fn setup(friction: f64, rule: ContactRule) -> (Problem, ContactSet) {
     let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
         .build(ElementKind::Hermite)
         .unwrap();
-    let p = Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(426.0).unwrap()),
-        Incompressibility::Mixed,
-        vec![],
-        None,
-        vec![],
-        SolverSettings::default(),
-    )
-    .unwrap();
+    let p = common::benchmark_problem(mesh, vec![], SolverSettings::default());
     // a tilted plate touching the side of the phantom, moving 4 mm in
     let n = Vector3::new(-1.0, -0.2, -0.1).normalize();
     let plate = PlateSpec {
@@ -46,12 +39,21 @@ fn setup(friction: f64) -> (Problem, ContactSet) {
         to: None,
         start_touching: false,
     };
-    let c = ContactSet::new(&p, &[plate], &ContactSettings::default()).unwrap();
+    let settings = ContactSettings {
+        rule,
+        ..Default::default()
+    };
+    let c = ContactSet::new(&p, &[plate], &settings).unwrap();
     (p, c)
 }
 
-fn eval(p: &Problem, c: &ContactSet, u: &[Vector3<f64>], tangent: bool) -> Evaluated {
-    // global residual over displacement unknowns by scattering the element entries
+/// Call `f` with the contribution context of displacement `u` at load factor 1.
+fn at_state<R>(
+    p: &Problem,
+    u: &[Vector3<f64>],
+    tangent: bool,
+    f: impl FnOnce(&ContributionContext<'_>) -> R,
+) -> R {
     let layout = DofLayout::new(p).unwrap();
     let x: Vec<Vector3<f64>> = p
         .mesh
@@ -60,16 +62,20 @@ fn eval(p: &Problem, c: &ContactSet, u: &[Vector3<f64>], tangent: bool) -> Evalu
         .zip(u)
         .map(|(a, b)| a + b)
         .collect();
-    let ctx = ContributionContext {
+    f(&ContributionContext {
         problem: p,
         layout: &layout,
         displacement: u,
         geometry: &x,
         load_factor: 1.0,
         tangent,
-    };
+    })
+}
+
+fn eval(p: &Problem, c: &ContactSet, u: &[Vector3<f64>], tangent: bool) -> Evaluated {
+    // global residual over displacement unknowns by scattering the element entries
     let mut sink = ElementSink::default();
-    let e = c.assemble(&ctx, &mut sink).unwrap();
+    let e = at_state(p, u, tangent, |ctx| c.assemble(ctx, &mut sink).unwrap());
     let n = 3 * p.mesh.n_dofs();
     let mut r = vec![0.0; n];
     let mut k = if tangent {
@@ -113,12 +119,20 @@ fn eval(p: &Problem, c: &ContactSet, u: &[Vector3<f64>], tangent: bool) -> Evalu
     (e, r, k, touched)
 }
 
+fn reports(p: &Problem, c: &ContactSet, u: &[Vector3<f64>]) -> Vec<PlateReport> {
+    at_state(p, u, false, |ctx| c.plate_reports(ctx))
+}
+
 #[test]
 fn contact_residual_and_tangent_match_finite_differences() {
     // (friction, slip): frictionless; sticking friction; slipping friction (consistent,
     // non-symmetric tangent)
-    for (friction, slip) in [(0.0, false), (0.5, false), (0.5, true)] {
-        let (p, mut c) = setup(friction);
+    let cases = [(0.0, false), (0.5, false), (0.5, true)];
+    for (rule, (friction, slip)) in [ContactRule::ControlNet, ContactRule::Gauss]
+        .into_iter()
+        .flat_map(|r| cases.map(|c| (r, c)))
+    {
+        let (p, mut c) = setup(friction, rule);
         // frictionless: a smooth displacement field (a bit of compression along x);
         // with friction: a rigid motion along the plate normal, so every point sticks
         let n = c.plates()[0].n;
@@ -137,43 +151,49 @@ fn contact_residual_and_tangent_match_finite_differences() {
             })
             .collect();
         // the friction history starts from the undeformed state
-        {
-            let layout = DofLayout::new(&p).unwrap();
-            let u0 = vec![Vector3::zeros(); p.mesh.n_dofs()];
-            let x0 = p.mesh.geometry().to_vec();
-            let ctx = ContributionContext {
-                problem: &p,
-                layout: &layout,
-                displacement: &u0,
-                geometry: &x0,
-                load_factor: 1.0,
-                tangent: false,
-            };
-            c.begin_step(&ctx).unwrap();
-        }
+        let u0 = vec![Vector3::zeros(); p.mesh.n_dofs()];
+        at_state(&p, &u0, false, |ctx| c.begin_step(ctx).unwrap());
         let (_, r, k, touched) = eval(&p, &c, &u, true);
         let k = k.unwrap();
+        let rep = reports(&p, &c, &u).swap_remove(0);
+        // the branch under test is the one the points are in
+        if friction > 0.0 && slip {
+            assert!(rep.slip_area > 0.0, "{rule:?}: no point slips");
+        } else {
+            assert!(
+                rep.slip_area == 0.0 && rep.stick_area > 0.0,
+                "{rule:?}: {rep:?}"
+            );
+        }
         assert!(!touched.is_empty(), "plate must touch");
         let rmax = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let kmax = k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let h = 1e-8;
-        let (mut er, mut ek) = (0.0f64, 0.0f64);
-        for &(g, _) in touched.iter().step_by(7) {
+        // every 7th touched unknown, perturbed through the harness's five-point stencil
+        let probe: Vec<usize> = touched.iter().step_by(7).map(|t| t.0).collect();
+        let at = |y: &[f64]| {
             let mut up = u.clone();
-            up[g / 3][g % 3] += h;
-            let mut um = u.clone();
-            um[g / 3][g % 3] -= h;
-            let (ep, rp, _, _) = eval(&p, &c, &up, false);
-            let (em, rm, _, _) = eval(&p, &c, &um, false);
+            for (&g, v) in probe.iter().zip(y) {
+                up[g / 3][g % 3] = *v;
+            }
+            eval(&p, &c, &up, false)
+        };
+        let y0: Vec<f64> = probe.iter().map(|&g| u[g / 3][g % 3]).collect();
+        let h = 1e-8;
+        let fd_r = fd_jacobian(|y| DVector::from_element(1, at(y).0), &y0, h);
+        let fd_k = fd_jacobian(|y| DVector::from_vec(at(y).1), &y0, h);
+        let (mut er, mut ek) = (0.0f64, 0.0f64);
+        for (col, &g) in probe.iter().enumerate() {
             if friction == 0.0 {
-                er = er.max(((ep - em) / (2.0 * h) - r[g]).abs() / rmax);
+                er = er.max((fd_r[(0, col)] - r[g]).abs() / rmax);
             }
             for i in 0..r.len() {
-                ek = ek.max(((rp[i] - rm[i]) / (2.0 * h) - k[(i, g)]).abs() / kmax);
+                ek = ek.max((fd_k[(i, col)] - k[(i, g)]).abs() / kmax);
             }
         }
         println!(
-            "friction {friction}: {} touched unknowns, residual vs FD energy {er:.2e}, tangent vs FD residual {ek:.2e}",
+            "{rule:?}, friction {friction}, slip {slip}: stick area {:.3e}, slip area {:.3e} m^2, {} touched unknowns, residual vs FD energy {er:.2e}, tangent vs FD residual {ek:.2e}",
+            rep.stick_area,
+            rep.slip_area,
             touched.len()
         );
         assert!(er < 1e-6 && ek < 1e-5);

@@ -2,9 +2,10 @@
 //! (no symmetry constraint on the contact faces)
 //! bulges instead of sliding: with friction the contact-face points stay put within the stick
 //! tolerance while the mid-plane bulges; with mu = 0 they slide. The plate force rises with mu.
+mod common;
+
 use mamma_contact::*;
 use mamma_hermite::{BoxSpec, ElementKind};
-use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 use nalgebra::Vector3;
 
@@ -33,20 +34,15 @@ fn compress(mu: f64) -> Outcome {
             component: None,
         },
     ];
-    let p = Problem::new(
+    let p = common::benchmark_problem(
         mesh,
-        Box::new(NeoHookean::new(426.0).unwrap()),
-        Incompressibility::Mixed,
         bcs,
-        None,
-        vec![],
         SolverSettings {
             load_steps: 8,
             max_iterations: 60,
             ..Default::default()
         },
-    )
-    .unwrap();
+    );
     let plate = |name: &str, nx: f64, x: f64| PlateSpec {
         name: name.into(),
         normal: [nx, 0.0, 0.0],

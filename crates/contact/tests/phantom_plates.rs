@@ -1,9 +1,10 @@
 //! The quarter phantom compressed by a frictionless plate, ML (along x) and CC (along z), 37.5 %,
 //! chest wall sliding, symmetry planes, at the coarse level (the three-level study is in
 //! `docs/contact.md`, from the `phantom_contact` example).
+mod common;
+
 use mamma_contact::*;
 use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
-use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 
 fn phantom_problem(level: usize) -> Problem {
@@ -24,16 +25,7 @@ fn phantom_problem(level: usize) -> Problem {
             component: None,
         },
     ];
-    Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(426.0).unwrap()),
-        Incompressibility::Mixed,
-        bcs,
-        None,
-        vec![],
-        SolverSettings::default(),
-    )
-    .unwrap()
+    common::benchmark_problem(mesh, bcs, SolverSettings::default())
 }
 
 fn view_plate(view: &str) -> PlateSpec {

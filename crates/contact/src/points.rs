@@ -1,0 +1,349 @@
+//! Where contact is enforced on a face: the enforcement points of a [`ContactRule`], each a
+//! linear map of the element's coefficients with a reference-area weight, and the dense grid
+//! on which the penetration of the surface itself is checked.
+//!
+//! # The control-net rule (default)
+//!
+//! The trace of an element on a face is a polynomial of degree `p` per direction (`p = 3` for
+//! tricubic Hermite, `p = 1` for trilinear), so on each of `m x m` sub-squares of the face it
+//! has the Bernstein (Bezier) form
+//!
+//! ```text
+//! x(s, t) = sum_ij B_i(u) B_j(v) P_ij,     B_i(u) = C(p, i) u^i (1 - u)^(p - i) >= 0,
+//! ```
+//!
+//! `(u, v)` the sub-square's own coordinates. The control points `P_ij` are linear in the
+//! element coefficients, `P_ij = sum_f R_ij,f c_f`, with `R` found by interpolating each basis
+//! function at `(p + 1)^2` points of the sub-square (exact: the functions are polynomials of
+//! that degree). Because the `B_i B_j` are non-negative and sum to one, the surface lies in the
+//! convex hull of its control net: **if no control point penetrates a flat plate, no point of
+//! the surface does** (`g(s, t) = sum B_i B_j g(P_ij)`). Enforcing contact at the control points
+//! is therefore honest for the whole surface, and it cannot contradict itself on a face only
+//! partly in contact, as point-wise constraints at Gauss points of a cubic face do (the cubic
+//! dips through the plate between them). Each control point carries the weight
+//! `w_ij = int B_i B_j dA0` (reference area), which integrates a uniform traction exactly and
+//! makes the control-point forces a lumped mortar coupling with a positive multiplier basis.
+//! Subdividing (`m = 2, 3, ...`) moves the net towards the surface (the distance falls as
+//! `m^-2`); `m = 1` is the face's own net (`(p + 1)^2` points, 4 x 4 on a Hermite face, the 4
+//! nodes on a trilinear one).
+//!
+//! # The Gauss rule (kept as an option)
+//!
+//! `n x n` Gauss points of the face with `w = dA0 * weight` (the former law). Measured in
+//! docs/contact.md: on Hermite faces its frictional force depends on `n` and the augmentation
+//! stalls with 8 points.
+
+use mamma_hermite::{ElementKind, FaceQuadrature, GaussLegendre, LocalFace, MeshError};
+use nalgebra::{DMatrix, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Face points per direction of the dense grid on which the surface's own penetration is
+/// checked (issue 20 asks for at least 10 x 10 per contact face), corners and edges included.
+pub const CHECK_GRID: usize = 10;
+
+/// Where contact is enforced on each contact face.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactRule {
+    /// The Bernstein control net of the face's trace (`subdivisions` per direction): the
+    /// surface cannot pass through a plate when its control points do not.
+    #[default]
+    ControlNet,
+    /// `points x points` Gauss points of the face (the former law).
+    Gauss,
+}
+
+/// Status of an enforcement point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PointStatus {
+    /// Not in contact (positive trial pressure lacking, or outside the plate).
+    Open,
+    /// In contact, sticking (frictional plates) or frictionless.
+    Stick,
+    /// In contact, slipping at the Coulomb limit.
+    Slip,
+}
+
+/// The enforcement points of one local face of the reference element.
+#[derive(Clone, Debug)]
+pub(crate) struct FaceRule {
+    /// `rows[k * nf + f]`: point `k` is `sum_f rows[k nf + f] c_f`.
+    pub rows: Vec<f64>,
+    /// Face coordinates of each point (the Greville abscissae of a control point, the Gauss
+    /// point itself), for output.
+    pub st: Vec<[f64; 2]>,
+    /// Per point, the quadrature of its weight function on the face: `(st, value * weight)`;
+    /// the point's weight on a mesh face is `sum value * weight * dA0(st)`.
+    weight_quad: Vec<Vec<([f64; 2], f64)>>,
+    /// Per point, the sub-square `[s0, s1] x [t0, t1]` whose Bernstein function it is (`None`
+    /// for Gauss points), for interpolating point values on the face.
+    patch: Vec<Option<[f64; 4]>>,
+    /// Polynomial degree per direction of the trace (control net) or points per direction
+    /// (Gauss).
+    degree: usize,
+    /// Values of the element functions at the dense check grid, `CHECK_GRID^2 x nf`.
+    pub check: Vec<f64>,
+}
+
+impl FaceRule {
+    /// Number of enforcement points.
+    pub fn len(&self) -> usize {
+        self.st.len()
+    }
+
+    /// Reference-area weights of the points on a mesh face, `da0(st)` the reference area
+    /// density there.
+    pub fn weights(&self, mut da0: impl FnMut([f64; 2]) -> f64) -> Vec<f64> {
+        self.weight_quad
+            .iter()
+            .map(|q| q.iter().map(|(st, w)| w * da0(*st)).sum())
+            .collect()
+    }
+
+    /// Interpolation weights `(point, value)` of point values at face coordinates `st`: the
+    /// Bernstein functions of the sub-square holding `st` (control net), the tensor Lagrange
+    /// polynomials through the Gauss points (Gauss).
+    pub fn interpolation(&self, st: [f64; 2]) -> Vec<(usize, f64)> {
+        let p = self.degree;
+        let mut out = Vec::new();
+        if self.patch.first().is_some_and(|q| q.is_some()) {
+            // the first sub-square containing st (edges belong to both; either gives the same)
+            let holds =
+                |q: &[f64; 4]| (q[0]..=q[1]).contains(&st[0]) && (q[2]..=q[3]).contains(&st[1]);
+            let Some(first) = self
+                .patch
+                .iter()
+                .position(|q| q.as_ref().is_some_and(holds))
+            else {
+                return out;
+            };
+            let q = self.patch[first].expect("control-net patch");
+            let u = (st[0] - q[0]) / (q[1] - q[0]);
+            let v = (st[1] - q[2]) / (q[3] - q[2]);
+            for j in 0..=p {
+                for i in 0..=p {
+                    out.push((
+                        first + j * (p + 1) + i,
+                        bernstein(p, i, u) * bernstein(p, j, v),
+                    ));
+                }
+            }
+        } else {
+            let n = p;
+            let abscissae: Vec<f64> = (0..n).map(|i| self.st[i][0]).collect();
+            let lag = |x: f64, i: usize| -> f64 {
+                (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| (x - abscissae[j]) / (abscissae[i] - abscissae[j]))
+                    .product()
+            };
+            for g in 0..self.len() {
+                out.push((g, lag(st[0], g % n) * lag(st[1], g / n)));
+            }
+        }
+        out
+    }
+}
+
+/// Bernstein polynomial `B_i^p(u)`.
+pub(crate) fn bernstein(p: usize, i: usize, u: f64) -> f64 {
+    let binom = (0..i).fold(1.0, |b, k| b * (p - k) as f64 / (k + 1) as f64);
+    binom * u.powi(i as i32) * (1.0 - u).powi((p - i) as i32)
+}
+
+/// Polynomial degree per direction of an element's face trace.
+pub(crate) fn trace_degree(kind: ElementKind) -> usize {
+    match kind {
+        ElementKind::Hermite => 3,
+        ElementKind::Lagrange => 1,
+    }
+}
+
+/// Values of the `nf` element functions at face coordinates `st` of `face`.
+fn values_at(
+    basis: &dyn mamma_hermite::ElementBasis,
+    nf: usize,
+    face: LocalFace,
+    st: [f64; 2],
+) -> Vec<f64> {
+    let mut v = vec![0.0; nf];
+    basis.values_into(face.xi(st), &mut v);
+    v
+}
+
+/// The dense check grid of a face: element function values at `CHECK_GRID^2` points.
+fn check_grid(basis: &dyn mamma_hermite::ElementBasis, nf: usize, face: LocalFace) -> Vec<f64> {
+    let n = CHECK_GRID;
+    let mut out = Vec::with_capacity(n * n * nf);
+    for j in 0..n {
+        for i in 0..n {
+            let st = [i as f64 / (n - 1) as f64, j as f64 / (n - 1) as f64];
+            out.extend(values_at(basis, nf, face, st));
+        }
+    }
+    out
+}
+
+/// The Gauss rule of `face`: `n x n` points.
+pub(crate) fn gauss_rule(
+    basis: &dyn mamma_hermite::ElementBasis,
+    nf: usize,
+    face: LocalFace,
+    n: usize,
+) -> Result<FaceRule, MeshError> {
+    let q = FaceQuadrature::gauss(face, n)?;
+    let mut rows = Vec::with_capacity(q.points.len() * nf);
+    for st in &q.face_points {
+        rows.extend(values_at(basis, nf, face, *st));
+    }
+    Ok(FaceRule {
+        rows,
+        st: q.face_points.clone(),
+        weight_quad: q
+            .face_points
+            .iter()
+            .zip(&q.weights)
+            .map(|(st, w)| vec![(*st, *w)])
+            .collect(),
+        patch: vec![None; q.points.len()],
+        degree: n,
+        check: check_grid(basis, nf, face),
+    })
+}
+
+/// The control-net rule of `face` for traces of degree `p`, with `m x m` sub-squares.
+pub(crate) fn control_net_rule(
+    basis: &dyn mamma_hermite::ElementBasis,
+    nf: usize,
+    face: LocalFace,
+    p: usize,
+    m: usize,
+) -> Result<FaceRule, MeshError> {
+    // the Bernstein Vandermonde matrix at the equispaced nodes u_a = a / p, and its inverse
+    let nodes: Vec<f64> = (0..=p).map(|a| a as f64 / p as f64).collect();
+    let v = DMatrix::from_fn(p + 1, p + 1, |a, i| bernstein(p, i, nodes[a]));
+    let vinv = v
+        .try_inverse()
+        .expect("the Bernstein Vandermonde matrix at distinct nodes is invertible");
+    // weights: Gauss with p + 1 points per direction integrates B_i B_j times a smooth dA0
+    let gl = GaussLegendre::new((p + 1).max(2))?;
+    let (mut rows, mut st, mut weight_quad, mut patch) = (vec![], vec![], vec![], vec![]);
+    let h = 1.0 / m as f64;
+    for pj in 0..m {
+        for pi in 0..m {
+            let sq = [
+                pi as f64 * h,
+                (pi + 1) as f64 * h,
+                pj as f64 * h,
+                (pj + 1) as f64 * h,
+            ];
+            let at = |u: f64, w: f64| [sq[0] + h * u, sq[2] + h * w];
+            // function values at the (p+1)^2 interpolation nodes: vals[(a, b)][f]
+            let vals: Vec<Vec<f64>> = (0..(p + 1) * (p + 1))
+                .map(|ab| {
+                    values_at(
+                        basis,
+                        nf,
+                        face,
+                        at(nodes[ab % (p + 1)], nodes[ab / (p + 1)]),
+                    )
+                })
+                .collect();
+            for j in 0..=p {
+                for i in 0..=p {
+                    // coefficient (i, j) = sum_ab Vinv[i, a] Vinv[j, b] vals[a, b]
+                    let mut row = vec![0.0; nf];
+                    for (ab, val) in vals.iter().enumerate() {
+                        let c = vinv[(i, ab % (p + 1))] * vinv[(j, ab / (p + 1))];
+                        if c != 0.0 {
+                            row.iter_mut().zip(val).for_each(|(r, x)| *r += c * x);
+                        }
+                    }
+                    rows.extend(row);
+                    st.push(at(i as f64 / p as f64, j as f64 / p as f64));
+                    let mut wq = Vec::with_capacity(gl.len() * gl.len());
+                    for (b, (&y, &wy)) in gl.points.iter().zip(&gl.weights).enumerate() {
+                        let _ = b;
+                        for (&x, &wx) in gl.points.iter().zip(&gl.weights) {
+                            let value = bernstein(p, i, x) * bernstein(p, j, y);
+                            wq.push((at(x, y), value * wx * wy * h * h));
+                        }
+                    }
+                    weight_quad.push(wq);
+                    patch.push(Some(sq));
+                }
+            }
+        }
+    }
+    Ok(FaceRule {
+        rows,
+        st,
+        weight_quad,
+        patch,
+        degree: p,
+        check: check_grid(basis, nf, face),
+    })
+}
+
+/// The point `sum_f row[f] c_f`.
+pub(crate) fn apply(row: &[f64], coef: &[Vector3<f64>]) -> Vector3<f64> {
+    row.iter().zip(coef).map(|(r, c)| c * *r).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mamma_hermite::{BoxSpec, ElementKind};
+
+    /// The control net reproduces the surface: `sum B_i B_j P_ij = x(s, t)` at random face
+    /// points, on a curved Hermite element, for one and two subdivisions.
+    #[test]
+    fn control_net_reproduces_the_face_trace() {
+        let mesh = mamma_hermite::PhantomSpec::level(mamma_hermite::PhantomPart::Quarter, 1)
+            .build(ElementKind::Hermite)
+            .unwrap();
+        let nf = mesh.n_element_functions();
+        let mut coef = vec![Vector3::zeros(); nf];
+        let e = mesh.n_elements() - 1;
+        mesh.gather_into(e, mesh.geometry(), &mut coef);
+        for m in [1, 2] {
+            for face in LocalFace::ALL {
+                let rule = control_net_rule(mesh.basis(), nf, face, 3, m).unwrap();
+                let net: Vec<Vector3<f64>> = (0..rule.len())
+                    .map(|k| apply(&rule.rows[k * nf..(k + 1) * nf], &coef))
+                    .collect();
+                for st in [[0.1, 0.7], [0.5, 0.5], [0.93, 0.02], [1.0, 1.0]] {
+                    let x = mesh.point(e, face.xi(st));
+                    let y: Vector3<f64> = rule
+                        .interpolation(st)
+                        .iter()
+                        .map(|(k, w)| net[*k] * *w)
+                        .sum();
+                    assert!((x - y).norm() < 1e-13, "m {m} face {face:?} st {st:?}");
+                }
+            }
+        }
+    }
+
+    /// The weights of the control points of a face sum to its reference area (a uniform
+    /// traction is integrated exactly), on a box face with a known area.
+    #[test]
+    fn control_net_weights_sum_to_the_face_area() {
+        for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
+            let mesh = BoxSpec::seed_block([1, 1, 1]).build(kind).unwrap();
+            let nf = mesh.n_element_functions();
+            let face = LocalFace { axis: 0, side: 1 };
+            for m in [1, 3] {
+                let rule = control_net_rule(mesh.basis(), nf, face, trace_degree(kind), m).unwrap();
+                let w = rule.weights(|st| mesh.face_normal(mesh.geometry(), 0, face, st).1);
+                let area: f64 = w.iter().sum();
+                assert!(
+                    (area - 0.120 * 0.160).abs() < 1e-15,
+                    "{kind:?} m {m}: {area}"
+                );
+                assert!(w.iter().all(|w| *w > 0.0));
+            }
+        }
+    }
+}
