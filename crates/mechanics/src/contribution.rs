@@ -95,6 +95,20 @@ pub trait Contribution: Send + Sync {
         Ok(false)
     }
 
+    /// Between two Newton iterations of a load step, at the state in `ctx` whose displacement
+    /// residual is `residual` (its norm over the solver's force scale `mu0 V0^(2/3)`): update
+    /// internal variables early (augmented-Lagrangian multipliers interleaved with Newton rather
+    /// than after it has converged); return `true` if they changed, and the solver then
+    /// re-evaluates the residual before the next iteration. [`Contribution::augment`] is still
+    /// called when Newton converges. Default: nothing (`false`).
+    fn between_iterations(
+        &mut self,
+        _ctx: &ContributionContext<'_>,
+        _residual: f64,
+    ) -> Result<bool, MechanicsError> {
+        Ok(false)
+    }
+
     /// The step is accepted at the state in `ctx`.
     fn end_step(&mut self, _ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
         Ok(())

@@ -486,6 +486,24 @@ impl<'p> Solver<'p> {
         f(&mut self.contributions, &ctx)
     }
 
+    /// Let the contributions update their internal variables between Newton iterations
+    /// ([`Contribution::between_iterations`]); `true` if any changed.
+    fn between_iterations(
+        &mut self,
+        z: &[f64],
+        lambda: f64,
+        r: &[f64],
+    ) -> Result<bool, MechanicsError> {
+        let relative = self.norms(r).0 / self.force_scale;
+        self.ctx_call(z, lambda, |cs, ctx| {
+            let mut changed = false;
+            for c in cs.iter_mut() {
+                changed |= c.between_iterations(ctx, relative)?;
+            }
+            Ok(changed)
+        })
+    }
+
     fn norms(&self, r: &[f64]) -> (f64, f64) {
         let l = &self.assembler.layout;
         let (mut su, mut sp) = (0.0, 0.0);
@@ -1006,6 +1024,15 @@ impl<'p> Solver<'p> {
                 Some((zt, r)) => {
                     *z = zt;
                     current = r;
+                    if self.between_iterations(z, lambda, &current)? {
+                        let t = Instant::now();
+                        current = self
+                            .assembler
+                            .assemble(problem, z, lambda, false, None, &self.contributions)?
+                            .residual;
+                        report.assembly_time_s += t.elapsed().as_secs_f64();
+                        history.clear();
+                    }
                 }
                 None => {
                     return Err(last_err.unwrap_or(MechanicsError::Diverged {
