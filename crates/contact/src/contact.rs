@@ -50,6 +50,13 @@ const DEFAULT_TOLERANCE: f64 = 1e-6;
 const STALL_RATIO: f64 = 0.7;
 /// Factor by which `penalty_growth` raises the penalties per stall.
 const GROWTH_PER_STALL: f64 = 10.0;
+/// Default stick penalty over the normal one (`ContactSettings::tangential_ratio`).
+const DEFAULT_TANGENTIAL_RATIO: f64 = 0.1;
+/// Default relative Newton residual below which the multipliers are updated between Newton
+/// iterations (`ContactSettings::interleave_below`; measured in docs/contact.md).
+const DEFAULT_INTERLEAVE_BELOW: f64 = 1e-4;
+/// Newton must reduce its residual this many times between two interleaved updates.
+const INTERLEAVE_PROGRESS: f64 = 100.0;
 /// Points that switched between stick and slip at least this many times in one step chatter.
 const CHATTER_SWITCHES: u32 = 4;
 
@@ -67,6 +74,12 @@ fn default_points() -> usize {
 }
 fn default_subdivisions() -> usize {
     1
+}
+fn default_tangential_ratio() -> f64 {
+    DEFAULT_TANGENTIAL_RATIO
+}
+fn default_interleave() -> f64 {
+    DEFAULT_INTERLEAVE_BELOW
 }
 fn default_max_aug() -> usize {
     30
@@ -102,8 +115,10 @@ pub struct ContactSettings {
     /// Explicit normal penalty \[Pa/m\], overriding the factor.
     #[serde(default)]
     pub penalty: Option<f64>,
-    /// Tangential penalty over the normal one. Default 1.
-    #[serde(default = "one")]
+    /// Tangential penalty over the normal one. Default 0.1: with the tangential multipliers
+    /// augmented, the result does not depend on it; a softer stick penalty keeps Newton from
+    /// cutting back when points switch between stick and slip (docs/contact.md).
+    #[serde(default = "default_tangential_ratio")]
     pub tangential_ratio: f64,
     /// Largest penetration, and largest residual stick slip of a load step, accepted after
     /// augmentation \[m\]. Default 1e-6 (0.001 mm).
@@ -128,6 +143,12 @@ pub struct ContactSettings {
     /// from the initial penalty. Default 1 (never raised).
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub penalty_growth: f64,
+    /// Interleave the augmentation with Newton: update the multipliers between Newton
+    /// iterations once the relative displacement residual (over `mu0 V0^(2/3)`) is below this,
+    /// instead of only after Newton has converged (then each update restarts Newton). 0: never.
+    /// Default `DEFAULT_INTERLEAVE_BELOW`.
+    #[serde(default = "default_interleave")]
+    pub interleave_below: f64,
 }
 
 impl Default for ContactSettings {
@@ -139,12 +160,13 @@ impl Default for ContactSettings {
             points: default_points(),
             penalty_factor: default_factor(),
             penalty: None,
-            tangential_ratio: 1.0,
+            tangential_ratio: default_tangential_ratio(),
             tolerance: default_tolerance(),
             augment_every_step: false,
             max_augmentations: default_max_aug(),
             symmetric_friction: false,
             penalty_growth: 1.0,
+            interleave_below: default_interleave(),
         }
     }
 }
@@ -173,6 +195,9 @@ impl ContactSettings {
         }
         if self.points == 0 || self.points > 16 {
             return bad("points", "must be between 1 and 16");
+        }
+        if !(self.interleave_below.is_finite() && self.interleave_below >= 0.0) {
+            return bad("interleave_below", "must be finite and >= 0");
         }
         if self.subdivisions == 0 || self.subdivisions > 8 {
             return bad("subdivisions", "must be between 1 and 8");
@@ -218,8 +243,10 @@ impl Default for PointState {
 /// Counters of the augmentation, over the whole solve.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct AugmentationStats {
-    /// Augmentation passes that updated the multipliers.
+    /// Augmentation passes that updated the multipliers after Newton converged.
     pub passes: usize,
+    /// Multiplier updates between Newton iterations (interleaved).
+    pub interleaved: usize,
     /// Load steps rejected because points chattered between stick and slip.
     pub chattering_steps: usize,
     /// Times the penalty was raised after a stall.
@@ -347,6 +374,14 @@ pub struct ContactSet {
     max_augmentations: usize,
     /// Constraint error after each augmentation of the current step.
     passes: Vec<f64>,
+    /// Relative Newton residual below which multipliers are updated between iterations.
+    interleave_below: f64,
+    /// Multiplier updates between Newton iterations in the current step.
+    interleaved: usize,
+    /// Relative Newton residual at the last update between iterations: the next one waits until
+    /// Newton has reduced it `INTERLEAVE_PROGRESS` times (Newton must not chase multipliers that
+    /// change every iteration).
+    interleaved_at: f64,
     /// Whether the last accepted state met the constraint tolerance.
     met: bool,
     depth: f64,
@@ -456,6 +491,9 @@ impl ContactSet {
             every_step: settings.augment_every_step,
             max_augmentations: settings.max_augmentations,
             passes: Vec::new(),
+            interleave_below: settings.interleave_below,
+            interleaved: 0,
+            interleaved_at: f64::INFINITY,
             met: true,
             depth: 2.0 * (hi - lo).norm(),
             saved: state.clone(),
@@ -1034,6 +1072,13 @@ impl ContactSet {
         (updated, error, chattering)
     }
 
+    /// Whether the multipliers are augmented at load factor `lambda`: at every step with
+    /// friction or `augment_every_step`, otherwise at the last one only (a frictionless end
+    /// state does not depend on the path).
+    fn augments_at(&self, lambda: f64) -> bool {
+        self.every_step || self.frictional() || lambda >= 1.0 - 1e-12
+    }
+
     /// Whether any plate is frictional.
     fn frictional(&self) -> bool {
         self.plates.iter().any(|p| p.friction > 0.0)
@@ -1086,6 +1131,8 @@ impl Contribution for ContactSet {
     fn begin_step(&mut self, ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
         self.saved = self.state.clone();
         self.passes.clear();
+        self.interleaved = 0;
+        self.interleaved_at = f64::INFINITY;
         self.eps = self.eps0;
         if self.frictional() {
             self.set_positions(ctx, false);
@@ -1093,10 +1140,32 @@ impl Contribution for ContactSet {
         Ok(())
     }
 
+    fn between_iterations(
+        &mut self,
+        ctx: &ContributionContext<'_>,
+        residual: f64,
+    ) -> Result<bool, MechanicsError> {
+        if residual > self.interleave_below
+            || residual * INTERLEAVE_PROGRESS > self.interleaved_at
+            || !self.augments_at(ctx.load_factor)
+            || self.interleaved >= self.max_augmentations
+        {
+            return Ok(false);
+        }
+        let (updated, error, _) = self.augmented(ctx);
+        if error <= self.tolerance {
+            return Ok(false);
+        }
+        self.state = updated;
+        self.interleaved_at = residual;
+        self.interleaved += 1;
+        self.stats.interleaved += 1;
+        Ok(true)
+    }
+
     fn augment(&mut self, ctx: &ContributionContext<'_>) -> Result<bool, MechanicsError> {
         let lambda = ctx.load_factor;
-        let frictional = self.frictional();
-        if !(self.every_step || frictional || lambda >= 1.0 - 1e-12) {
+        if !self.augments_at(lambda) {
             return Ok(false);
         }
         let (updated, error, chattering) = self.augmented(ctx);
@@ -1133,6 +1202,8 @@ impl Contribution for ContactSet {
         }
         self.state = updated;
         self.stats.passes += 1;
+        // the restarted Newton may interleave again from its first small residual
+        self.interleaved_at = f64::INFINITY;
         Ok(true)
     }
 
@@ -1168,6 +1239,8 @@ impl Contribution for ContactSet {
     fn reject_step(&mut self) {
         self.state = self.saved.clone();
         self.passes.clear();
+        self.interleaved = 0;
+        self.interleaved_at = f64::INFINITY;
         self.eps = self.eps0;
     }
 

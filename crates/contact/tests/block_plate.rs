@@ -234,8 +234,9 @@ fn penalty_growth_meets_the_tolerance_at_90_percent() {
         );
         results.push((rel, pen, met));
     }
-    // without growth the augmentation stalls far above the tolerance
-    assert!(!results[0].2 && results[0].1 > 1e-5 && results[0].0 < -0.1);
+    // without growth the augmentation stalls above the tolerance (interleaved with Newton it
+    // gets to 5e-7 m and -1e-4 in the force; nested, it stalled at 8e-4 m and -18 %)
+    assert!(!results[0].2 && results[0].1 > 1e-8);
     // with it the tolerance is met and the force is the homogeneous one
     assert!(results[1].2 && results[1].1 <= 1e-8, "{:?}", results[1]);
     assert!(results[1].0.abs() < 1e-5, "{:?}", results[1]);

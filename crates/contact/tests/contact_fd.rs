@@ -39,8 +39,10 @@ fn setup(friction: f64, rule: ContactRule) -> (Problem, ContactSet) {
         to: None,
         start_touching: false,
     };
+    // a stick penalty as stiff as the normal one, so that the sliding case slips on both rules
     let settings = ContactSettings {
         rule,
+        tangential_ratio: 1.0,
         ..Default::default()
     };
     let c = ContactSet::new(&p, &[plate], &settings).unwrap();
