@@ -11,6 +11,12 @@
 //! * `contact/far-plate/L<level>/tangent`: a plate normal to `x` that stays 50 mm from the body
 //!   (it never touches): the cost of a plate that does nothing.
 //!
+//! * `contact-newton/ml/L2/<frictionless|mu-0.2>`: one whole Newton iteration (tangent assembly
+//!   of the elements and the plate, factorisation, solve, residual assembly at the update) at the
+//!   converged level-2 ML state, with the frictionless plate (symmetric: LDL^T) and the same plate
+//!   with Coulomb friction mu = 0.2 (friction history at the reference state, so points stick and
+//!   slip; the consistent slip tangent is not symmetric: sparse LU over both triangles).
+//!
 //! The number of candidate faces, touched elements and active points is printed during setup.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -18,7 +24,11 @@ use mamma_benches::{
     MEASUREMENT_TIME, SAMPLE_SIZE, WARM_UP_TIME, demo_prepared_for_setup,
     displacement_and_geometry, solve_and_cache,
 };
+use mamma_benches::{apply_update, pivot_signs};
 use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
+use mamma_mechanics::assembly::Assembler;
+use mamma_mechanics::linsolve::{LdltSolver, LuSolver};
+use mamma_mechanics::solver::node_block_ordering;
 use mamma_mechanics::{Contribution, ContributionContext, DofLayout, ElementSink};
 use std::hint::black_box;
 
@@ -92,6 +102,100 @@ fn contact(c: &mut Criterion) {
     g.finish();
 }
 
+/// The scene's plates with friction `mu` (the start already shifted by `start_touching`).
+fn rough_plates(set: &ContactSet, mu: f64) -> Vec<PlateSpec> {
+    set.plates()
+        .iter()
+        .map(|p| PlateSpec {
+            name: p.name.clone(),
+            normal: p.n.into(),
+            point: p.point.into(),
+            travel: p.travel,
+            to: None,
+            start_touching: false,
+            size: p
+                .half_size
+                .iter()
+                .all(|h| h.is_finite())
+                .then_some(p.half_size),
+            t1: Some(p.t1.into()),
+            friction: mu,
+        })
+        .collect()
+}
+
+/// One Newton iteration at `z` with `contributions`: tangent assembly, factorisation (LDL^T
+/// for a symmetric tangent, LU otherwise), solve, residual assembly at the full update.
+fn newton_iteration(c: &mut Criterion) {
+    let mut g = c.benchmark_group("contact-newton");
+    let level = 2;
+    let (prepared, text, path) = demo_prepared_for_setup("ml", level);
+    let problem = &prepared.problem;
+    let (solver, state) = solve_and_cache(&prepared, &text, &path, "ml", level);
+    let z = solver.unknowns_of(&state);
+    let plate = solver.contributions()[0]
+        .as_any()
+        .and_then(|a| a.downcast_ref::<ContactSet>())
+        .expect("the ML plate");
+    let settings = prepared.scene.contact.clone().unwrap_or_default();
+    let layout = DofLayout::new(problem).expect("layout");
+    let (u0, x0) =
+        displacement_and_geometry(problem, &mamma_mechanics::State::zero(problem, layout.n_p));
+    for (name, mu) in [("frictionless", 0.0), ("mu-0.2", 0.2)] {
+        let mut set = ContactSet::new(problem, &rough_plates(plate, mu), &settings).expect("plate");
+        set.begin_step(&ContributionContext {
+            problem,
+            layout: &layout,
+            displacement: &u0,
+            geometry: &x0,
+            load_factor: 1.0,
+            tangent: false,
+        })
+        .expect("history");
+        let cs: Vec<Box<dyn Contribution>> = vec![Box::new(set)];
+        let mut asm = Assembler::with_contributions(problem, &cs).expect("assembler");
+        let a = asm
+            .assemble(problem, &z, 1.0, true, None, &cs)
+            .expect("assembly");
+        let mut dz = asm.free_part(&a.residual);
+        let symmetric = asm.upper.is_none();
+        let order = node_block_ordering(problem, &asm.layout).expect("ordering");
+        let mut ldlt = symmetric.then(|| {
+            LdltSolver::analyse(&asm.matrix, pivot_signs(&asm.layout), Some(order), 1)
+                .expect("analysis")
+        });
+        let mut lu = (!symmetric).then(|| LuSolver::analyse(&asm.matrix).expect("analysis"));
+        let mut step = |asm: &mut Assembler, dz: &mut Vec<f64>| {
+            let a = asm
+                .assemble(problem, black_box(&z), 1.0, true, None, &cs)
+                .expect("tangent");
+            *dz = asm.free_part(&a.residual);
+            dz.iter_mut().for_each(|v| *v = -*v);
+            if let Some(l) = ldlt.as_mut() {
+                l.factorize(&asm.matrix).expect("LDL^T");
+                l.solve(&asm.matrix, dz, 4).expect("solve");
+            }
+            if let Some(l) = lu.as_mut() {
+                l.factorize(&asm.matrix, asm.upper.as_deref().expect("both triangles"))
+                    .expect("LU");
+                l.solve(dz, 4).expect("solve");
+            }
+            let z1 = apply_update(&asm.layout, &z, dz, 1.0);
+            asm.assemble(problem, &z1, 1.0, false, None, &cs).is_ok()
+        };
+        step(&mut asm, &mut dz);
+        eprintln!(
+            "contact-newton/ml/L{level}/{name}: {} free unknowns, {}",
+            asm.layout.n_free,
+            if symmetric { "LDL^T" } else { "LU" }
+        );
+        g.bench_function(format!("ml/L{level}/{name}"), |b| {
+            b.iter(|| black_box(step(&mut asm, &mut dz)))
+        });
+    }
+    g.finish();
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .measurement_time(MEASUREMENT_TIME)
@@ -102,6 +206,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = contact
+    targets = contact, newton_iteration
 }
 criterion_main!(benches);
