@@ -48,6 +48,9 @@ const DEFAULT_PENALTY_FACTOR: f64 = 1000.0;
 const DEFAULT_TOLERANCE: f64 = 1e-6;
 /// An augmentation pass that reduces the constraint error by less than this factor has stalled.
 const STALL_RATIO: f64 = 0.7;
+/// Default largest penalty raise after stalls (`ContactSettings::penalty_growth`): at 90 % the
+/// block meets 1e-8 m with it and stalls at 5e-7 m without (`tests/block_plate.rs`).
+const DEFAULT_PENALTY_GROWTH: f64 = 100.0;
 /// Factor by which `penalty_growth` raises the penalties per stall.
 const GROWTH_PER_STALL: f64 = 10.0;
 /// Default stick penalty over the normal one (`ContactSettings::tangential_ratio`).
@@ -84,11 +87,11 @@ fn default_interleave() -> f64 {
 fn default_max_aug() -> usize {
     30
 }
-fn one() -> f64 {
-    1.0
+fn default_growth() -> f64 {
+    DEFAULT_PENALTY_GROWTH
 }
-fn is_one(v: &f64) -> bool {
-    *v == 1.0
+fn is_default_growth(v: &f64) -> bool {
+    *v == DEFAULT_PENALTY_GROWTH
 }
 
 /// Contact settings of a scene.
@@ -140,8 +143,8 @@ pub struct ContactSettings {
     /// `tolerance` (a pass reduces the constraint error by less than 30 %): x10 per stall until
     /// this factor is reached. The Uzawa contraction per pass is about `k / (k + eps_N)`, `k` the
     /// body's normal stiffness, which grows with the compression. A retried step starts again
-    /// from the initial penalty. Default 1 (never raised).
-    #[serde(default = "one", skip_serializing_if = "is_one")]
+    /// from the initial penalty. Default 100 (it acts only after a stall; 1: never raise).
+    #[serde(default = "default_growth", skip_serializing_if = "is_default_growth")]
     pub penalty_growth: f64,
     /// Interleave the augmentation with Newton: update the multipliers between Newton
     /// iterations once the relative displacement residual (over `mu0 V0^(2/3)`) is below this,
@@ -165,7 +168,7 @@ impl Default for ContactSettings {
             augment_every_step: false,
             max_augmentations: default_max_aug(),
             symmetric_friction: false,
-            penalty_growth: 1.0,
+            penalty_growth: default_growth(),
             interleave_below: default_interleave(),
         }
     }
