@@ -1,7 +1,8 @@
 //! Cost of the contact layer per Newton iteration: `ContactSet::assemble` through the
-//! `Contribution` trait (broad phase over the skin faces' element boxes, then the skin Gauss
-//! points under the plate: gaps, tractions, element residuals and, with `tangent`, the 3 x 3
-//! point stiffnesses spread over the element's 192 x 192 block) into a fresh `ElementSink`.
+//! `Contribution` trait (broad phase over the skin faces' element boxes, then the enforcement
+//! points (control points) under the plate: gaps, tractions, element residuals and, with
+//! `tangent`, the 3 x 3 point stiffnesses spread over the element's 192 x 192 block) into a fresh
+//! `ElementSink`.
 //!
 //! * `contact/ml/L<level>/<tangent|residual>`: the demo's ML plate (`mamma_cli::demo::demo_scene`,
 //!   frictionless, chest wall sliding) at its final position (load factor 1) on the converged
@@ -72,9 +73,13 @@ fn contact(c: &mut Criterion) {
         plate.assemble(&ct, &mut sink).expect("contact");
         let rep = plate.report(&cr);
         let skin = problem.mesh.face_set("skin").expect("skin").len();
+        let per_face = plate
+            .as_any()
+            .and_then(|a| a.downcast_ref::<ContactSet>())
+            .map_or(0, ContactSet::points_per_face);
         eprintln!(
-            "contact/ml/L{level}: {skin} skin faces ({} Gauss points), {} touched elements, {} active points, plate force {:.3} N",
-            16 * skin,
+            "contact/ml/L{level}: {skin} skin faces ({} enforcement points), {} touched elements, {} active points, plate force {:.3} N",
+            per_face * skin,
             sink.entries.len(),
             rep[0]["active_points"],
             rep[0]["normal_force"].as_f64().unwrap_or(f64::NAN)
