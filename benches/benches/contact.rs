@@ -1,7 +1,8 @@
 //! Cost of the contact layer per Newton iteration: `ContactSet::assemble` through the
-//! `Contribution` trait (broad phase over the skin faces' element boxes, then the skin Gauss
-//! points under the plate: gaps, tractions, element residuals and, with `tangent`, the 3 x 3
-//! point stiffnesses spread over the element's 192 x 192 block) into a fresh `ElementSink`.
+//! `Contribution` trait (broad phase over the skin faces' element boxes, then the enforcement
+//! points (control points) under the plate: gaps, tractions, element residuals and, with
+//! `tangent`, the 3 x 3 point stiffnesses spread over the element's 192 x 192 block) into a fresh
+//! `ElementSink`.
 //!
 //! * `contact/ml/L<level>/<tangent|residual>`: the demo's ML plate (`mamma_scene::Preset::PhantomMl`,
 //!   frictionless, chest wall sliding) at its final position (load factor 1) on the converged
@@ -11,6 +12,12 @@
 //! * `contact/far-plate/L<level>/tangent`: a plate normal to `x` that stays 50 mm from the body
 //!   (it never touches): the cost of a plate that does nothing.
 //!
+//! * `contact-newton/ml/L2/<frictionless|mu-0.2>`: one whole Newton iteration (tangent assembly
+//!   of the elements and the plate, factorisation, solve, residual assembly at the update) at the
+//!   converged level-2 ML state, with the frictionless plate (symmetric: LDL^T) and the same plate
+//!   with Coulomb friction mu = 0.2 (friction history at the reference state, so points stick and
+//!   slip; the consistent slip tangent is not symmetric: sparse LU over both triangles).
+//!
 //! The number of candidate faces, touched elements and active points is printed during setup.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -18,7 +25,11 @@ use mamma_benches::{
     MEASUREMENT_TIME, SAMPLE_SIZE, WARM_UP_TIME, demo_prepared_for_setup,
     displacement_and_geometry, solve_and_cache,
 };
+use mamma_benches::{apply_update, pivot_signs};
 use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
+use mamma_mechanics::assembly::Assembler;
+use mamma_mechanics::linsolve::{LdltSolver, LuSolver};
+use mamma_mechanics::solver::node_block_ordering;
 use mamma_mechanics::{Contribution, ContributionContext, DofLayout, ElementSink};
 use std::hint::black_box;
 
@@ -62,9 +73,13 @@ fn contact(c: &mut Criterion) {
         plate.assemble(&ct, &mut sink).expect("contact");
         let rep = plate.report(&cr);
         let skin = problem.mesh.face_set("skin").expect("skin").len();
+        let per_face = plate
+            .as_any()
+            .and_then(|a| a.downcast_ref::<ContactSet>())
+            .map_or(0, ContactSet::points_per_face);
         eprintln!(
-            "contact/ml/L{level}: {skin} skin faces ({} Gauss points), {} touched elements, {} active points, plate force {:.3} N",
-            16 * skin,
+            "contact/ml/L{level}: {skin} skin faces ({} enforcement points), {} touched elements, {} active points, plate force {:.3} N",
+            per_face * skin,
             sink.entries.len(),
             rep[0]["active_points"],
             rep[0]["normal_force"].as_f64().unwrap_or(f64::NAN)
@@ -92,6 +107,100 @@ fn contact(c: &mut Criterion) {
     g.finish();
 }
 
+/// The scene's plates with friction `mu` (the start already shifted by `start_touching`).
+fn rough_plates(set: &ContactSet, mu: f64) -> Vec<PlateSpec> {
+    set.plates()
+        .iter()
+        .map(|p| PlateSpec {
+            name: p.name.clone(),
+            normal: p.n.into(),
+            point: p.point.into(),
+            travel: p.travel,
+            to: None,
+            start_touching: false,
+            size: p
+                .half_size
+                .iter()
+                .all(|h| h.is_finite())
+                .then_some(p.half_size),
+            t1: Some(p.t1.into()),
+            friction: mu,
+        })
+        .collect()
+}
+
+/// One Newton iteration at `z` with `contributions`: tangent assembly, factorisation (LDL^T
+/// for a symmetric tangent, LU otherwise), solve, residual assembly at the full update.
+fn newton_iteration(c: &mut Criterion) {
+    let mut g = c.benchmark_group("contact-newton");
+    let level = 2;
+    let (prepared, text, path) = demo_prepared_for_setup("ml", level);
+    let problem = &prepared.problem;
+    let (solver, state) = solve_and_cache(&prepared, &text, &path, "ml", level);
+    let z = solver.unknowns_of(&state);
+    let plate = solver.contributions()[0]
+        .as_any()
+        .and_then(|a| a.downcast_ref::<ContactSet>())
+        .expect("the ML plate");
+    let settings = prepared.scene.contact.clone().unwrap_or_default();
+    let layout = DofLayout::new(problem).expect("layout");
+    let (u0, x0) =
+        displacement_and_geometry(problem, &mamma_mechanics::State::zero(problem, layout.n_p));
+    for (name, mu) in [("frictionless", 0.0), ("mu-0.2", 0.2)] {
+        let mut set = ContactSet::new(problem, &rough_plates(plate, mu), &settings).expect("plate");
+        set.begin_step(&ContributionContext {
+            problem,
+            layout: &layout,
+            displacement: &u0,
+            geometry: &x0,
+            load_factor: 1.0,
+            tangent: false,
+        })
+        .expect("history");
+        let cs: Vec<Box<dyn Contribution>> = vec![Box::new(set)];
+        let mut asm = Assembler::with_contributions(problem, &cs).expect("assembler");
+        let a = asm
+            .assemble(problem, &z, 1.0, true, None, &cs)
+            .expect("assembly");
+        let mut dz = asm.free_part(&a.residual);
+        let symmetric = asm.upper.is_none();
+        let order = node_block_ordering(problem, &asm.layout).expect("ordering");
+        let mut ldlt = symmetric.then(|| {
+            LdltSolver::analyse(&asm.matrix, pivot_signs(&asm.layout), Some(order), 1)
+                .expect("analysis")
+        });
+        let mut lu = (!symmetric).then(|| LuSolver::analyse(&asm.matrix).expect("analysis"));
+        let mut step = |asm: &mut Assembler, dz: &mut Vec<f64>| {
+            let a = asm
+                .assemble(problem, black_box(&z), 1.0, true, None, &cs)
+                .expect("tangent");
+            *dz = asm.free_part(&a.residual);
+            dz.iter_mut().for_each(|v| *v = -*v);
+            if let Some(l) = ldlt.as_mut() {
+                l.factorize(&asm.matrix).expect("LDL^T");
+                l.solve(&asm.matrix, dz, 4).expect("solve");
+            }
+            if let Some(l) = lu.as_mut() {
+                l.factorize(&asm.matrix, asm.upper.as_deref().expect("both triangles"))
+                    .expect("LU");
+                l.solve(dz, 4).expect("solve");
+            }
+            let z1 = apply_update(&asm.layout, &z, dz, 1.0);
+            asm.assemble(problem, &z1, 1.0, false, None, &cs).is_ok()
+        };
+        step(&mut asm, &mut dz);
+        eprintln!(
+            "contact-newton/ml/L{level}/{name}: {} free unknowns, {}",
+            asm.layout.n_free,
+            if symmetric { "LDL^T" } else { "LU" }
+        );
+        g.bench_function(format!("ml/L{level}/{name}"), |b| {
+            b.iter(|| black_box(step(&mut asm, &mut dz)))
+        });
+    }
+    g.finish();
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .measurement_time(MEASUREMENT_TIME)
@@ -102,6 +211,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = contact
+    targets = contact, newton_iteration
 }
 criterion_main!(benches);

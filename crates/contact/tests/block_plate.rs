@@ -1,7 +1,8 @@
 //! Frictionless plate compressing the seed-sized block: the homogeneous solution.
+mod common;
+
 use mamma_contact::*;
 use mamma_hermite::{BoxSpec, ElementKind};
-use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 
 fn problem(n: [usize; 3], kind: ElementKind) -> Problem {
@@ -20,16 +21,7 @@ fn problem(n: [usize; 3], kind: ElementKind) -> Problem {
             component: None,
         },
     ];
-    Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(426.0).unwrap()),
-        Incompressibility::Mixed,
-        bcs,
-        None,
-        vec![],
-        SolverSettings::default(),
-    )
-    .unwrap()
+    common::benchmark_problem(mesh, bcs, SolverSettings::default())
 }
 
 fn plate() -> PlateSpec {
@@ -242,8 +234,9 @@ fn penalty_growth_meets_the_tolerance_at_90_percent() {
         );
         results.push((rel, pen, met));
     }
-    // without growth the augmentation stalls far above the tolerance
-    assert!(!results[0].2 && results[0].1 > 1e-5 && results[0].0 < -0.1);
+    // without growth the augmentation stalls above the tolerance (interleaved with Newton it
+    // gets to 5e-7 m and -1e-4 in the force; nested, it stalled at 8e-4 m and -18 %)
+    assert!(!results[0].2 && results[0].1 > 1e-8);
     // with it the tolerance is met and the force is the homogeneous one
     assert!(results[1].2 && results[1].1 <= 1e-8, "{:?}", results[1]);
     assert!(results[1].0.abs() < 1e-5, "{:?}", results[1]);

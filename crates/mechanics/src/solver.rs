@@ -586,6 +586,24 @@ impl<'p> Solver<'p> {
         a
     }
 
+    /// Let the contributions update their internal variables between Newton iterations
+    /// ([`Contribution::between_iterations`]); `true` if any changed.
+    fn between_iterations(
+        &mut self,
+        z: &[f64],
+        lambda: f64,
+        r: &[f64],
+    ) -> Result<bool, MechanicsError> {
+        let relative = self.norms(r).0 / self.force_scale;
+        self.ctx_call(z, lambda, |cs, ctx| {
+            let mut changed = false;
+            for c in cs.iter_mut() {
+                changed |= c.between_iterations(ctx, relative)?;
+            }
+            Ok(changed)
+        })
+    }
+
     fn norms(&self, r: &[f64]) -> (f64, f64) {
         let l = &self.assembler.layout;
         let (mut su, mut sp) = (0.0, 0.0);
@@ -1036,6 +1054,12 @@ impl<'p> Solver<'p> {
             }
             let (dz, m0) = self.newton_direction(z, lambda, &mut ns, report)?;
             self.line_search(z, &dz, m0, lambda, &mut ns, report)?;
+            if self.between_iterations(z, lambda, &ns.current)? {
+                ns.current = self
+                    .assemble_timed(z, lambda, false, None, report)?
+                    .residual;
+                ns.history.clear();
+            }
         }
     }
 
