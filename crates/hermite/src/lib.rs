@@ -22,9 +22,11 @@ pub mod build;
 pub mod dual;
 pub mod error;
 pub mod generate;
+pub mod labels;
 pub mod mesh;
 pub mod quadrature;
 pub mod refine;
+pub mod region;
 pub mod tessellate;
 pub mod topology;
 
@@ -36,7 +38,11 @@ pub use blocks::{Block, BlockMap, mesh_blocks};
 pub use dual::Dual8;
 pub use error::MeshError;
 pub use generate::{BoxSpec, MAX_ELEMENTS, MeshSpec, PhantomPart, PhantomSpec, mapped_block_mesh};
+pub use labels::LabelVolume;
 pub use mesh::{BoundaryFace, DofInfo, ElementKind, InteriorFace, JacobianReport, Mesh};
 pub use quadrature::{FaceQuadrature, GaussLegendre, VolumeQuadrature};
+pub use region::{
+    MAX_TISSUES, PointTissues, RegionError, RegionRule, Regions, Rule, Selector, SkinLayer,
+};
 pub use tessellate::{SurfacePoint, Triangulation};
 pub use topology::LocalFace;
