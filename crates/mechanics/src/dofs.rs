@@ -109,6 +109,7 @@ impl DofLayout {
             }
             reaction_dofs.push(react);
         }
+        fix_unconstrained_pressures(problem, pressure, n_u, &mut prescribed);
         let total = n_u + n_p;
         let mut free_index = vec![CONSTRAINED; total];
         let mut n_free = 0usize;
@@ -154,6 +155,39 @@ impl DofLayout {
                 }
             }
             PressureLayout::PerElement => out.push((self.n_u + e, 1.0)),
+        }
+    }
+}
+
+/// With material regions mixing mixed and penalty materials: fix to 0 each pressure unknown none
+/// of whose elements holds a mixed Gauss point (its constraint row would be empty).
+fn fix_unconstrained_pressures(
+    problem: &Problem,
+    layout: PressureLayout,
+    n_u: usize,
+    prescribed: &mut BTreeMap<usize, f64>,
+) {
+    let Some(mixed) = problem.mixed_elements() else {
+        return;
+    };
+    let mesh = &problem.mesh;
+    match layout {
+        PressureLayout::None => {}
+        PressureLayout::PerElement => {
+            for (e, _) in mixed.iter().enumerate().filter(|(_, m)| !**m) {
+                prescribed.insert(n_u + e, 0.0);
+            }
+        }
+        PressureLayout::Nodal => {
+            let mut supported = vec![false; mesh.n_nodes()];
+            for (e, nodes) in mesh.elements().iter().enumerate() {
+                for &n in nodes {
+                    supported[n] |= mixed[e];
+                }
+            }
+            for (n, _) in supported.iter().enumerate().filter(|(_, s)| !**s) {
+                prescribed.insert(n_u + n, 0.0);
+            }
         }
     }
 }

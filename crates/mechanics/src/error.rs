@@ -1,6 +1,6 @@
 //! Errors of the mechanics layer.
 
-use mamma_hermite::MeshError;
+use mamma_hermite::{MeshError, RegionError};
 use mamma_material::MaterialError;
 
 /// Everything that can go wrong setting up or solving a mechanics problem.
@@ -90,6 +90,10 @@ pub enum MechanicsError {
     /// A material definition error.
     #[error(transparent)]
     MaterialDefinition(#[from] MaterialError),
+    /// A material region error (a region selecting nothing, overlapping label maps, an unknown
+    /// label, a label volume not covering the mesh, an invalid selector).
+    #[error(transparent)]
+    Region(#[from] RegionError),
     /// A contribution (contact, ...) failed.
     #[error("{0}")]
     Contribution(String),

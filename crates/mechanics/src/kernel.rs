@@ -22,11 +22,10 @@
 
 use crate::MechanicsError;
 use crate::problem::Problem;
+use crate::regions::PointLaw;
 use faer::linalg::matmul::triangular::{BlockStructure, matmul as tri_matmul};
 use faer::{Accum, Mat, Par};
-use mamma_material::{
-    Hyperelastic, StrainState, pressure_coupling, pressure_stress, pressure_tangent, to_voigt,
-};
+use mamma_material::{StrainState, pressure_coupling, pressure_stress, pressure_tangent, to_voigt};
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
 /// Basis values at the quadrature points, shared by all elements.
@@ -139,22 +138,23 @@ pub enum KernelMode {
     Tangent,
 }
 
-/// Stress and tangent of the full law at a Gauss point (isochoric + volumetric or pressure).
+/// Energy density, stress `S` and tangent `dS/dE` of the full law at a point (isochoric +
+/// volumetric penalty and/or pressure term, as the point's law says).
 #[inline]
 pub fn constitutive(
-    material: &dyn Hyperelastic,
-    problem: &Problem,
+    law: PointLaw<'_>,
     k: &StrainState,
     p: f64,
     tangent: bool,
 ) -> (f64, Matrix3<f64>, Matrix6<f64>) {
+    let material = law.material;
     let mut w = material.energy(k);
     let (mut s, mut d) = if tangent {
         material.stress_and_tangent(k)
     } else {
         (material.stress(k), Matrix6::zeros())
     };
-    if let Some(pen) = problem.penalty() {
+    if let Some(pen) = law.penalty {
         w += pen.energy(k.j);
         if tangent {
             let (sv, dv) = pen.stress_and_tangent(k);
@@ -164,7 +164,7 @@ pub fn constitutive(
             s += pen.stress(k);
         }
     }
-    if problem.is_mixed() {
+    if law.mixed {
         w -= p * (k.j - 1.0);
         s += pressure_stress(k, p);
         if tangent {
@@ -195,7 +195,6 @@ pub fn element_kernel(
         ws.k.fill(0.0);
     }
     let mut energy = 0.0;
-    let material = problem.material.as_ref();
     for g in 0..t.ngp {
         let dn = &t.dn[g * nf..(g + 1) * nf];
         let nv = &t.pn[g * np..(g + 1) * np];
@@ -247,7 +246,8 @@ pub fn element_kernel(
             }
         })?;
         let p = (0..np).map(|m| nv[m] * q[nu + m]).sum::<f64>();
-        let (w, s, d) = constitutive(material, problem, &ks, p, tangent);
+        let law = problem.law_at(e, g);
+        let (w, s, d) = constitutive(law, &ks, p, tangent);
         energy += w * dv;
         let pk1 = f_def * s;
         for f in 0..nf {
@@ -257,7 +257,7 @@ pub fn element_kernel(
                     (pk1[(i, 0)] * gr[0] + pk1[(i, 1)] * gr[1] + pk1[(i, 2)] * gr[2]) * dv;
             }
         }
-        for m in 0..np {
+        for m in 0..np * usize::from(law.mixed) {
             ws.r[nu + m] -= nv[m] * (ks.j - 1.0) * dv;
         }
         if tangent {
@@ -293,7 +293,7 @@ pub fn element_kernel(
                         sd[(a, 0)] * gr[0] + sd[(a, 1)] * gr[1] + sd[(a, 2)] * gr[2];
                 }
             }
-            if np > 0 {
+            if np > 0 && law.mixed {
                 let cp: nalgebra::Vector6<f64> = to_voigt(&pressure_coupling(&ks)) * dv;
                 for c in 0..nu {
                     let mut acc = 0.0;
@@ -379,7 +379,7 @@ pub fn element_fd_tangent(
     let nu = 3 * t.nf;
     let (lo, hi) = problem.mesh.element_aabb(problem.mesh.geometry(), e);
     let size = (hi - lo).norm();
-    let mu = problem.material.shear_modulus();
+    let mu = problem.shear_modulus();
     ws.q_pert.copy_from_slice(q);
     let mut kfd = DMatrix::zeros(nl, nl);
     for j in 0..nl {

@@ -12,7 +12,9 @@
 //! * [`Solver`]: Newton-Raphson with consistent predictor, line search, load stepping with
 //!   cut-back and growth, symbolic factorisation reused across iterations;
 //! * [`State`]: the solved unknowns and point queries (x, F, J, Cauchy stress);
-//! * [`Contribution`]: the hook through which the contact layer adds plate forces.
+//! * [`Contribution`]: the hook through which the contact layer adds plate forces;
+//! * [`MaterialRegions`]: heterogeneous tissue, a law per region, looked up per Gauss point
+//!   ([`Problem::with_regions`], [`Problem::law_at`]).
 //!
 //! Units: SI. See `docs/mechanics.md`.
 
@@ -23,6 +25,7 @@ pub mod error;
 pub mod kernel;
 pub mod linsolve;
 pub mod problem;
+pub mod regions;
 pub mod solver;
 pub mod state;
 
@@ -32,6 +35,9 @@ pub use error::MechanicsError;
 pub use problem::{
     BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Problem,
     SolverSettings, TangentKind, Traction,
+};
+pub use regions::{
+    DEFAULT_MATERIAL, MaterialRegions, NamedMaterial, PointLaw, Region, RegionKind, TissueMap,
 };
 pub use solver::{
     IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StepReport,

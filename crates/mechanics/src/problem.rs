@@ -417,9 +417,9 @@ impl std::fmt::Debug for BodyForce {
 pub struct Problem {
     /// The mesh (reference configuration).
     pub mesh: Mesh,
-    /// The isochoric constitutive law.
+    /// The isochoric constitutive law (the default material when there are regions).
     pub material: Box<dyn Hyperelastic>,
-    /// Incompressibility treatment.
+    /// Incompressibility treatment (of the default material when there are regions).
     pub incompressibility: Incompressibility,
     /// Dirichlet conditions.
     pub boundary_conditions: Vec<BoundaryCondition>,
@@ -433,6 +433,8 @@ pub struct Problem {
     pub body_force: Option<BodyForce>,
     pub(crate) quadrature: VolumeQuadrature,
     pub(crate) penalty: Option<VolumetricPenalty>,
+    /// Material regions ([`Problem::with_regions`]); `None`: the law holds everywhere.
+    pub(crate) tissues: Option<crate::regions::TissueMap>,
 }
 
 impl Problem {
@@ -493,38 +495,7 @@ impl Problem {
                 reason: "density must be > 0 and the acceleration finite".into(),
             });
         }
-        let penalty = match incompressibility {
-            Incompressibility::Mixed => None,
-            Incompressibility::StabilisedMixed { kappa_over_mu } => {
-                if !(kappa_over_mu.is_finite() && kappa_over_mu > 0.0) {
-                    return Err(MechanicsError::InvalidParameter {
-                        name: "kappa_over_mu".into(),
-                        value: kappa_over_mu.to_string(),
-                        reason: "must be finite and > 0".into(),
-                    });
-                }
-                Some(VolumetricPenalty::new(
-                    VolumetricForm::Quadratic,
-                    kappa_over_mu * material.shear_modulus(),
-                )?)
-            }
-            Incompressibility::Penalty {
-                kappa_over_mu,
-                form,
-            } => {
-                if !(kappa_over_mu.is_finite() && kappa_over_mu > 0.0) {
-                    return Err(MechanicsError::InvalidParameter {
-                        name: "kappa_over_mu".into(),
-                        value: kappa_over_mu.to_string(),
-                        reason: "must be finite and > 0".into(),
-                    });
-                }
-                Some(VolumetricPenalty::new(
-                    form,
-                    kappa_over_mu * material.shear_modulus(),
-                )?)
-            }
-        };
+        let penalty = incompressibility.penalty_for(material.shear_modulus())?;
         let q = settings.quadrature.unwrap_or(match mesh.kind() {
             ElementKind::Hermite => 4,
             ElementKind::Lagrange => 2,
@@ -542,6 +513,7 @@ impl Problem {
             body_force: None,
             quadrature,
             penalty,
+            tissues: None,
         })
     }
 
@@ -556,16 +528,16 @@ impl Problem {
         &self.quadrature
     }
 
-    /// The volumetric penalty of the nearly incompressible formulation, if selected.
+    /// The volumetric penalty of the default material's incompressibility treatment, if any
+    /// (per point: [`Problem::law_at`]).
     pub fn penalty(&self) -> Option<&VolumetricPenalty> {
         self.penalty.as_ref()
     }
 
-    /// True for the mixed u-p formulation.
+    /// True when the problem has a pressure field: the default material or any region's material
+    /// is mixed (or stabilised mixed).
     pub fn is_mixed(&self) -> bool {
-        matches!(
-            self.incompressibility,
-            Incompressibility::Mixed | Incompressibility::StabilisedMixed { .. }
-        )
+        let n = self.tissues.as_ref().map_or(1, |m| m.names().len());
+        (0..n).any(|t| self.law_of(t).mixed)
     }
 }

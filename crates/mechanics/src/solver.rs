@@ -362,7 +362,7 @@ impl<'p> Solver<'p> {
             .collect();
         check_rigid_body_modes(problem, &assembler.layout, &resisted)?;
         let v0 = problem.mesh.volume(problem.quadrature());
-        let force_scale = problem.material.shear_modulus() * v0.powf(2.0 / 3.0);
+        let force_scale = problem.shear_modulus() * v0.powf(2.0 / 3.0);
         Ok(Self {
             problem,
             assembler,

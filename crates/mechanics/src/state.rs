@@ -88,9 +88,10 @@ impl State {
             }
         })?;
         let p = self.pressure_at(problem, e, xi);
-        let (_, s, _) = constitutive(problem.material.as_ref(), problem, &k, p, false);
+        let law = problem.law_of(problem.tissue_at(e, xi));
+        let (_, s, _) = constitutive(law, &k, p, false);
         let cauchy = cauchy_from_pk2(&f, &s);
-        let pressure = match (problem.is_mixed(), problem.penalty()) {
+        let pressure = match (law.mixed, law.penalty) {
             (true, Some(pen)) => p - pen.dudj(k.j),
             (true, None) => p,
             (false, Some(pen)) => -pen.dudj(k.j),

@@ -78,7 +78,7 @@ fn problem(kind: ElementKind, n: usize) -> Problem {
     let pk1 = move |x: [f64; 3]| -> Matrix3<f64> {
         let f = Matrix3::identity() + exact_grad(x);
         let k = StrainState::from_deformation_gradient(&f).unwrap();
-        let (_, s, _) = constitutive(twin.material.as_ref(), &twin, &k, 0.0, false);
+        let (_, s, _) = constitutive(twin.law_of(0), &k, 0.0, false);
         f * s
     };
     let body = move |x: [f64; 3]| -> [f64; 3] {

@@ -1,6 +1,7 @@
 //! Element residual = finite-difference gradient of the element energy; element tangent =
 //! finite-difference Jacobian of the residual. Hermite and trilinear, mixed and penalty, several
-//! laws, at a random (seeded) large deformation.
+//! laws, at a random (seeded) large deformation; and a mesh with several material regions (a law
+//! and an incompressibility treatment per Gauss point, mixed and penalty points in one element).
 use mamma_hermite::{Block, Dual8, ElementKind, mapped_block_mesh};
 use mamma_material::{MaterialSpec, VolumetricForm};
 use mamma_mechanics::kernel::{KernelMode, KernelTables, Workspace, element_kernel};
@@ -20,9 +21,9 @@ fn distorted(kind: ElementKind) -> mamma_hermite::Mesh {
     mapped_block_mesh(kind, Block::uniform(Box::new(map), [2, 1, 1])).unwrap()
 }
 
-fn check(kind: ElementKind, inc: Incompressibility, law: &str) -> (f64, f64) {
+fn problem(kind: ElementKind, inc: Incompressibility, law: &str) -> Problem {
     let material: MaterialSpec = toml::from_str(law).unwrap();
-    let problem = Problem::new(
+    Problem::new(
         distorted(kind),
         material.build().unwrap(),
         inc,
@@ -31,9 +32,19 @@ fn check(kind: ElementKind, inc: Incompressibility, law: &str) -> (f64, f64) {
         vec![],
         SolverSettings::default(),
     )
-    .unwrap();
-    let layout = DofLayout::new(&problem).unwrap();
-    let tables = KernelTables::new(&problem, layout.p_per_element);
+    .unwrap()
+}
+
+fn check(kind: ElementKind, inc: Incompressibility, law: &str) -> (f64, f64) {
+    check_problem(
+        &problem(kind, inc, law),
+        &format!("{kind:?} {inc:?} {law:?}"),
+    )
+}
+
+fn check_problem(problem: &Problem, label: &str) -> (f64, f64) {
+    let layout = DofLayout::new(problem).unwrap();
+    let tables = KernelTables::new(problem, layout.p_per_element);
     let mut ws = Workspace::new(&tables);
     let nl = layout.local_len;
     let nu = 3 * tables.nf;
@@ -60,7 +71,7 @@ fn check(kind: ElementKind, inc: Incompressibility, law: &str) -> (f64, f64) {
         q[3 * f] += -0.3 * x0[f][0];
         q[3 * f + 1] += 0.15 * x0[f][1];
     }
-    element_kernel(&problem, &tables, e, &q, KernelMode::Tangent, &mut ws).unwrap();
+    element_kernel(problem, &tables, e, &q, KernelMode::Tangent, &mut ws).unwrap();
     let r = ws.r.clone();
     let k = ws.k.clone();
     let scale_u = 1e-6 * 0.05;
@@ -73,11 +84,11 @@ fn check(kind: ElementKind, inc: Incompressibility, law: &str) -> (f64, f64) {
         let h = if j < nu { scale_u } else { scale_p };
         let mut qp = q.clone();
         qp[j] += h;
-        let ep = element_kernel(&problem, &tables, e, &qp, KernelMode::Residual, &mut ws).unwrap();
+        let ep = element_kernel(problem, &tables, e, &qp, KernelMode::Residual, &mut ws).unwrap();
         let rp = ws.r.clone();
         let mut qm = q.clone();
         qm[j] -= h;
-        let em = element_kernel(&problem, &tables, e, &qm, KernelMode::Residual, &mut ws).unwrap();
+        let em = element_kernel(problem, &tables, e, &qm, KernelMode::Residual, &mut ws).unwrap();
         let rm = ws.r.clone();
         err_r = err_r.max(((ep - em) / (2.0 * h) - r[j]).abs() / rmax);
         for i in 0..nl {
@@ -91,7 +102,7 @@ fn check(kind: ElementKind, inc: Incompressibility, law: &str) -> (f64, f64) {
         .fold(0.0, f64::max)
         / kmax;
     println!(
-        "{kind:?} {inc:?} {law:?}: residual vs FD of energy {err_r:.2e}, tangent vs FD of residual {err_k:.2e}, asymmetry {asym:.1e}"
+        "{label}: residual vs FD of energy {err_r:.2e}, tangent vs FD of residual {err_k:.2e}, asymmetry {asym:.1e}"
     );
     assert!(asym < 1e-12);
     (err_r, err_k)
@@ -126,5 +137,93 @@ fn element_residual_and_tangent_match_finite_differences() {
                 assert!(ek < 1e-6, "tangent {ek}");
             }
         }
+    }
+}
+
+/// Four materials in element 1 of the distorted mesh: the default neo-Hookean (mixed), a stiff
+/// Mooney-Rivlin sphere (mixed), an exponential half-space (Simo-Taylor penalty: the pressure field
+/// does not act there) and a skin layer under `x_max` (stabilised mixed), later regions over
+/// earlier ones; Hermite and trilinear.
+#[test]
+fn element_residual_and_tangent_match_finite_differences_with_regions() {
+    use mamma_hermite::Selector;
+    use mamma_hermite::region::Shape;
+    for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
+        let regions = MaterialRegions::new()
+            .material(
+                "stiff",
+                MaterialSpec::MooneyRivlin {
+                    c1: 1500.0,
+                    c2: 630.0,
+                },
+                Incompressibility::Mixed,
+            )
+            .material(
+                "soft",
+                MaterialSpec::Exponential { c1: 200.0, c2: 2.0 },
+                Incompressibility::Penalty {
+                    kappa_over_mu: 50.0,
+                    form: VolumetricForm::SimoTaylor,
+                },
+            )
+            .material(
+                "skin",
+                MaterialSpec::NeoHookean { c1: 7000.0 },
+                Incompressibility::StabilisedMixed {
+                    kappa_over_mu: 20.0,
+                },
+            )
+            .region(
+                "sphere",
+                Selector::Within(Shape::Sphere {
+                    centre: [0.03, 0.025, 0.03],
+                    radius: 0.012,
+                }),
+                "stiff",
+            )
+            .region(
+                "top",
+                Selector::Within(Shape::HalfSpace {
+                    point: [0.0, 0.0, 0.045],
+                    normal: [0.0, 0.0, 1.0],
+                }),
+                "soft",
+            )
+            .region(
+                "skin",
+                Selector::SkinLayer {
+                    faces: vec!["x_max".into()],
+                    depth: 0.004,
+                },
+                "skin",
+            );
+        // 4 x 4 x 4 points for both element types, so that element 1 holds every material
+        let settings = SolverSettings {
+            quadrature: Some(4),
+            ..SolverSettings::default()
+        };
+        let p = Problem::new(
+            distorted(kind),
+            Box::new(mamma_material::NeoHookean::new(426.0).unwrap()),
+            Incompressibility::Mixed,
+            vec![],
+            None,
+            vec![],
+            settings,
+        )
+        .unwrap()
+        .with_regions(regions)
+        .unwrap();
+        let t = p.tissues().unwrap().point_tissues();
+        let ngp = t.points_per_element;
+        let present: std::collections::BTreeSet<usize> = (0..ngp).map(|g| t.at(1, g)).collect();
+        assert_eq!(
+            present.len(),
+            4,
+            "element 1 holds all four materials: {present:?}"
+        );
+        let (er, ek) = check_problem(&p, &format!("{kind:?} with four materials"));
+        assert!(er < 1e-7, "residual {er}");
+        assert!(ek < 1e-6, "tangent {ek}");
     }
 }
