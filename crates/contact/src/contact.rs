@@ -304,7 +304,7 @@ impl ContactSet {
             da0.push(w);
         }
         let h = diam / faces.len().max(1) as f64;
-        let mu = problem.material.shear_modulus();
+        let mu = problem.shear_modulus();
         let eps_n = settings.penalty.unwrap_or(settings.penalty_factor * mu / h);
         let eps_t = settings.tangential_ratio * eps_n;
         let (lo, hi) = (0..mesh.n_elements()).fold(
