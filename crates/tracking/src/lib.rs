@@ -33,6 +33,7 @@
 //! assert!((q - a * p).norm() < 1e-12);
 //! ```
 
+pub mod attenuation;
 pub mod candidates;
 pub mod compare;
 pub mod config;
@@ -45,6 +46,10 @@ pub mod surface;
 pub mod synthetic;
 pub mod xray;
 
+pub use attenuation::{
+    AttenuationMap, CopyPolicy, MU_CARCINOMA_20KEV, MU_FAT_20KEV, MU_GLANDULAR_20KEV,
+    TissueAttenuation,
+};
 pub use candidates::{CandidateSet, Localisation, OccupancyGrid, localise};
 pub use compare::{SkinSurface, SurfaceComparison, SurfaceProjection};
 pub use config::{Configuration, Location, Mirror};
@@ -55,7 +60,7 @@ pub use inverse::{
 pub use pointcloud::{
     parse_csv, parse_ply, parse_xyz, read_csv, read_ply, read_point_cloud, read_xyz,
 };
-pub use roi::{Roi, RoiChannel, detect_roi, detect_roi_with};
+pub use roi::{Roi, RoiChannel, detect_roi, detect_roi_contrast, detect_roi_with};
 pub use surface::{BodySurface, Crossings, Line, Segment};
 pub use xray::{
     Beam, DetectorSidecar, DetectorSpec, Inclusion, Mammogram, MammogramSidecar, RenderOptions,

@@ -125,10 +125,49 @@ pub fn detect_roi_with(image: &Mammogram, channel: RoiChannel, threshold: f64) -
         RoiChannel::InclusionPath => image.total_inclusion_path(),
         RoiChannel::IntensityDrop => image.intensity_drop(),
     };
+    mask_above(
+        image,
+        &values,
+        threshold,
+        &format!("the {channel:?} channel"),
+    )
+}
+
+/// Pixels whose attenuation exceeds that of `baseline` (the same view rendered without the
+/// feature, e.g. with the tumour's tissue attenuating as its surroundings) by more than
+/// `threshold` (dimensionless line integral): the ROI a feature makes by its contrast alone.
+pub fn detect_roi_contrast(image: &Mammogram, baseline: &Mammogram, threshold: f64) -> Result<Roi> {
+    if image.detector != baseline.detector {
+        return Err(TrackingError::Roi(
+            "image and baseline were rendered on different detectors".into(),
+        ));
+    }
+    if !threshold.is_finite() {
+        return Err(TrackingError::InvalidParameter {
+            name: "threshold",
+            value: threshold,
+            reason: "must be finite",
+        });
+    }
+    let values: Vec<f64> = image
+        .attenuation
+        .iter()
+        .zip(&baseline.attenuation)
+        .map(|(a, b)| a - b)
+        .collect();
+    mask_above(
+        image,
+        &values,
+        threshold,
+        "the contrast against the baseline",
+    )
+}
+
+fn mask_above(image: &Mammogram, values: &[f64], threshold: f64, what: &str) -> Result<Roi> {
     let mask: Vec<bool> = values.iter().map(|&v| v > threshold).collect();
     if !mask.iter().any(|&m| m) {
         return Err(TrackingError::Roi(format!(
-            "no pixel above the threshold {threshold:e} in the {channel:?} channel"
+            "no pixel above the threshold {threshold:e} in {what}"
         )));
     }
     Ok(Roi::Mask {

@@ -6,8 +6,11 @@
 //! `origin + [i, i+1] p u + [j, j+1] p v` and its ray passes through its centre; `normal` is the
 //! beam direction (from the source towards the detector). The line integral through the body is
 //! `A = mu_tissue L_tissue + sum_k (mu_k - mu_tissue) L_k` (an inclusion replaces the tissue it
-//! occupies) and the transmitted intensity `I / I0 = exp(-A)`.
+//! occupies) and the transmitted intensity `I / I0 = exp(-A)`. With tissue regions
+//! ([`View::render_regions`], [`crate::attenuation`]) `A = int mu(X) ds` instead, the inclusions
+//! a diagnostic channel only.
 
+use crate::attenuation::AttenuationMap;
 use crate::config::{Configuration, Location};
 use crate::error::{Result, TrackingError, finite_vec, positive};
 use crate::inverse::InverseMap;
@@ -324,8 +327,8 @@ pub struct View<'a> {
     surface: BodySurface,
 }
 
-/// Tissue path, inclusion paths and consistency of one pixel's ray.
-type PixelResult = (f64, Vec<f64>, bool);
+/// Tissue paths, inclusion paths and consistency of one pixel's ray.
+type PixelResult = (Vec<f64>, Vec<f64>, bool);
 
 /// An inclusion as seen in one configuration: its deformed bounding box.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -532,14 +535,46 @@ impl<'a> View<'a> {
 
     /// Render a simulated mammogram of this configuration. `reference` is the inverse map of the
     /// reference configuration (the inclusions are defined there; it forward-maps their surface
-    /// samples into this configuration to bound the sampling). Parallel over rows (rayon),
-    /// deterministic.
+    /// samples into this configuration to bound the sampling). One tissue attenuation
+    /// (`options.tissue_mu`), each inclusion replacing it where it lies. Parallel over rows
+    /// (rayon), deterministic.
     pub fn render(
         &self,
         detector: &DetectorSpec,
         reference: &InverseMap<'_>,
         inclusions: &[Inclusion],
         options: &RenderOptions,
+    ) -> Result<Mammogram> {
+        let tissue = AttenuationMap::homogeneous(options.tissue_mu)?;
+        self.render_impl(detector, reference, inclusions, &tissue, options, true)
+    }
+
+    /// Render a simulated mammogram with attenuation per tissue region: `A = int mu(X) ds`
+    /// along each ray, `X` the material point of the ray sample (see
+    /// [`crate::attenuation`]), so a tumour region shows by its contrast alone. The inclusions
+    /// are a diagnostic channel only: their path images are computed, they do not attenuate.
+    /// `options.tissue_mu` is not used (the default tissue is `attenuation`'s tissue 0).
+    pub fn render_regions(
+        &self,
+        detector: &DetectorSpec,
+        reference: &InverseMap<'_>,
+        attenuation: &AttenuationMap,
+        inclusions: &[Inclusion],
+        options: &RenderOptions,
+    ) -> Result<Mammogram> {
+        self.render_impl(detector, reference, inclusions, attenuation, options, false)
+    }
+
+    /// The shared renderer: `inclusions_attenuate` selects the old model (inclusions replace the
+    /// tissue) or the diagnostic-only inclusion channel.
+    fn render_impl(
+        &self,
+        detector: &DetectorSpec,
+        reference: &InverseMap<'_>,
+        inclusions: &[Inclusion],
+        tissue: &AttenuationMap,
+        options: &RenderOptions,
+        inclusions_attenuate: bool,
     ) -> Result<Mammogram> {
         detector.validate()?;
         positive("tissue_mu", options.tissue_mu)?;
@@ -553,7 +588,6 @@ impl<'a> View<'a> {
             .map(|(k, inc)| self.deformed_inclusion(reference, k, inc, options.inclusion_spacing))
             .collect::<Result<_>>()?;
         let [nx, ny] = detector.extent;
-        let nk = inclusions.len();
         let rows: Vec<Result<Vec<PixelResult>>> = (0..ny)
             .into_par_iter()
             .map(|j| {
@@ -561,7 +595,10 @@ impl<'a> View<'a> {
                     .map(|i| {
                         let line = detector.ray(i as f64 + 0.5, j as f64 + 0.5)?;
                         let cr = self.surface.crossings(&line);
-                        let lt = cr.path_length();
+                        let mut lt = vec![0.0; tissue.n_tissues()];
+                        for seg in &cr.segments {
+                            tissue.add_segment_paths(&self.map, reference, &line, seg, &mut lt);
+                        }
                         let li: Vec<f64> = inclusions
                             .iter()
                             .zip(&boxes)
@@ -574,31 +611,34 @@ impl<'a> View<'a> {
                     .collect()
             })
             .collect();
-        let mut tissue_path = Vec::with_capacity(nx * ny);
-        let mut inclusion_path = vec![Vec::with_capacity(nx * ny); nk];
-        let mut attenuation = Vec::with_capacity(nx * ny);
-        let mut inconsistent_rays = 0;
+        let mut m = Mammogram {
+            detector: *detector,
+            tissue_mu: tissue.mu(0),
+            inclusions: inclusions.to_vec(),
+            tissue_path: Vec::with_capacity(nx * ny),
+            tissue_paths: vec![Vec::with_capacity(nx * ny); tissue.n_tissues()],
+            inclusion_path: vec![Vec::with_capacity(nx * ny); inclusions.len()],
+            attenuation: Vec::with_capacity(nx * ny),
+            inconsistent_rays: 0,
+        };
         for row in rows {
             for (lt, li, ok) in row? {
-                let mut a = options.tissue_mu * lt;
+                let mut a: f64 = (0..lt.len()).map(|t| tissue.mu(t) * lt[t]).sum();
                 for (k, l) in li.iter().enumerate() {
-                    a += (inclusions[k].mu - options.tissue_mu) * l;
-                    inclusion_path[k].push(*l);
+                    if inclusions_attenuate {
+                        a += (inclusions[k].mu - tissue.mu(0)) * l;
+                    }
+                    m.inclusion_path[k].push(*l);
                 }
-                tissue_path.push(lt);
-                attenuation.push(a);
-                inconsistent_rays += usize::from(!ok);
+                for (t, l) in lt.iter().enumerate() {
+                    m.tissue_paths[t].push(*l);
+                }
+                m.tissue_path.push(lt.iter().sum());
+                m.attenuation.push(a);
+                m.inconsistent_rays += usize::from(!ok);
             }
         }
-        Ok(Mammogram {
-            detector: *detector,
-            tissue_mu: options.tissue_mu,
-            inclusions: inclusions.to_vec(),
-            tissue_path,
-            inclusion_path,
-            attenuation,
-            inconsistent_rays,
-        })
+        Ok(m)
     }
 }
 
@@ -607,12 +647,15 @@ impl<'a> View<'a> {
 pub struct Mammogram {
     /// The detector it was rendered on.
     pub detector: DetectorSpec,
-    /// Tissue attenuation coefficient \[1/m\].
+    /// Tissue attenuation coefficient \[1/m\] (of the default tissue with regions).
     pub tissue_mu: f64,
     /// The inclusions rendered.
     pub inclusions: Vec<Inclusion>,
     /// Path length through the body per pixel \[m\] (inclusions included).
     pub tissue_path: Vec<f64>,
+    /// Path length through each tissue per pixel \[m\], one image per tissue of the
+    /// attenuation map (one image, equal to `tissue_path`, for a homogeneous render).
+    pub tissue_paths: Vec<Vec<f64>>,
     /// Path length through each inclusion per pixel \[m\], one image per inclusion.
     pub inclusion_path: Vec<Vec<f64>>,
     /// Line integral `A = sum mu L` per pixel (dimensionless); `I / I0 = exp(-A)`.
