@@ -377,3 +377,89 @@ fn stiff_sphere_strain_is_near_eshelby_on_a_coarse_mesh() {
     assert!(s.mean.abs() < 0.6 * spec.strain);
     assert!(s.relative_error().abs() < 0.25, "{s:?}");
 }
+
+/// A NIfTI label volume written by the test (1 = fat, 2 = a gland ellipsoid inside the phantom,
+/// 0 = air outside), read back and mapped to two materials on the quarter phantom: the gland's
+/// Gauss-point volume against a quarter of the ellipsoid's, the fat against the rest.
+#[test]
+fn nifti_label_volume_assigns_fat_and_gland_on_the_phantom() {
+    use mamma_hermite::{LabelVolume, PhantomPart, PhantomSpec};
+    use nalgebra::Vector3;
+    use std::sync::Arc;
+    let spec = PhantomSpec::level(PhantomPart::Quarter, 1);
+    let mesh = spec.build(ElementKind::Hermite).unwrap();
+    let [a, b, c] = spec.semi_axes;
+    let (centre, axes) = ([0.0, 0.05, 0.0], [0.02, 0.035, 0.05]);
+    let voxel = 0.5e-3;
+    let dims = [a, b, c].map(|s| (s / voxel).ceil() as usize + 3);
+    let origin = Vector3::repeat(-voxel);
+    let vol = LabelVolume::from_fn(origin, [voxel; 3], dims, |x| {
+        let r = |k: usize, s: f64| ((x[k] - centre[k]) / s).powi(2);
+        let outside = (x.x / a).powi(2) + (x.y / b).powi(2) + (x.z / c).powi(2) > 1.0 || x.y < 0.0;
+        if r(0, axes[0]) + r(1, axes[1]) + r(2, axes[2]) <= 1.0 {
+            2
+        } else if outside {
+            0
+        } else {
+            1
+        }
+    })
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("mamma-nifti-phantom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("segmentation.nii");
+    vol.write_nifti(&path).unwrap();
+    let read = Arc::new(LabelVolume::read_nifti(&path).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+    let stiff = |c1| MaterialSpec::NeoHookean { c1 };
+    let exact_gland = 4.0 / 3.0 * std::f64::consts::PI * axes[0] * axes[1] * axes[2] / 4.0;
+    let exact_body = spec.exact_volume();
+    println!("voxels {dims:?} of {} mm", voxel * 1e3);
+    for q in [4, 8] {
+        let settings = SolverSettings {
+            quadrature: Some(q),
+            ..SolverSettings::default()
+        };
+        let regions = MaterialRegions::new()
+            .material("fat", stiff(C1), Incompressibility::Mixed)
+            .material("gland", stiff(3.4 * C1), Incompressibility::Mixed)
+            .labels(
+                "segmentation",
+                read.clone(),
+                &[(1, "fat"), (2, "gland")],
+                &[0],
+            );
+        let p = bar_phantom(mesh.clone(), settings)
+            .with_regions(regions)
+            .unwrap();
+        let v = p.tissues().unwrap().reference_volumes().to_vec();
+        let gland_err = (v[2] - exact_gland) / exact_gland;
+        let fat_err = (v[1] + v[0] - (exact_body - exact_gland)) / (exact_body - exact_gland);
+        println!(
+            "q = {q}: gland {:.3} cm^3 (exact {:.3}, rel. error {gland_err:+.2e}), fat {:.3} cm^3 + unlabelled {:.4} cm^3 (rel. error {fat_err:+.2e}), mu = {:.1} Pa",
+            v[2] * 1e6,
+            exact_gland * 1e6,
+            v[1] * 1e6,
+            v[0] * 1e6,
+            p.shear_modulus()
+        );
+        assert!(gland_err.abs() < 0.05, "gland volume error {gland_err}");
+        // the mesh is within a few 1e-4 of the ellipsoid (docs/mesh.md): the fat error is the
+        // mesh's volume error plus the gland's
+        assert!(fat_err.abs() < 0.02, "fat volume error {fat_err}");
+    }
+}
+
+/// The phantom with no conditions (only region volumes are looked at).
+fn bar_phantom(mesh: Mesh, settings: SolverSettings) -> Problem {
+    Problem::new(
+        mesh,
+        Box::new(NeoHookean::new(C1).unwrap()),
+        Incompressibility::Mixed,
+        vec![],
+        None,
+        vec![],
+        settings,
+    )
+    .unwrap()
+}
