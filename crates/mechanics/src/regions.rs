@@ -26,6 +26,7 @@ pub mod eshelby;
 
 use crate::MechanicsError;
 use crate::problem::{Incompressibility, Problem};
+use crate::state::State;
 use mamma_hermite::{LabelVolume, PointTissues, RegionRule, Regions, Rule, Selector};
 use mamma_material::{Hyperelastic, MaterialSpec, VolumetricForm, VolumetricPenalty};
 use nalgebra::Vector3;
@@ -418,6 +419,24 @@ impl Problem {
             None => self.material.shear_modulus(),
             Some(m) => m.shear_modulus,
         }
+    }
+
+    /// Reference and deformed volume of each material `[V0, V]` \[m^3\] in a state: the Gauss-point
+    /// sums of `dV0` and `J dV0` (one entry, the whole body, without regions).
+    pub fn material_volumes(&self, state: &State) -> Result<Vec<[f64; 2]>, MechanicsError> {
+        let n = self.tissues.as_ref().map_or(1, |m| m.names.len());
+        let mut out = vec![[0.0; 2]; n];
+        let q = &self.quadrature;
+        for e in 0..self.mesh.n_elements() {
+            for (g, (xi, w)) in q.points.iter().zip(&q.weights).enumerate() {
+                let t = self.tissues.as_ref().map_or(0, |m| m.points.at(e, g));
+                let dv = self.mesh.point_and_jacobian(e, *xi).1.determinant() * w;
+                let j = state.evaluate(self, e, *xi)?.j;
+                out[t][0] += dv;
+                out[t][1] += j * dv;
+            }
+        }
+        Ok(out)
     }
 
     /// For each element, whether any of its Gauss points is constrained by the pressure field;

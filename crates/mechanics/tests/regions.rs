@@ -218,6 +218,13 @@ fn a_region_with_the_default_law_changes_nothing() {
     assert!(((fa - fb) / fa).abs() < 1e-13, "{fa} vs {fb}");
     let exact = 2.0 * C1 * (0.625 - 0.625f64.powi(-2)) * BAR[1] * BAR[2];
     assert!(((fb - exact) / exact).abs() < 1e-6);
+    // J = 1 everywhere in the homogeneous solution: every material keeps its volume
+    let vols = split.material_volumes(&b.state).unwrap();
+    assert_eq!(vols.len(), 2);
+    for (k, [v0, v]) in vols.iter().enumerate() {
+        assert!((v0 - v).abs() < 1e-12 * v0, "material {k}: {v0} -> {v}");
+        assert!((v0 - split.tissues().unwrap().reference_volumes()[k]).abs() < 1e-15);
+    }
 }
 
 /// Mixed and penalty materials in one problem: the stiff right half is a penalty material, so
