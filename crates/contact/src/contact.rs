@@ -464,7 +464,7 @@ impl ContactSet {
             .map(|w| w.iter().sum::<f64>().sqrt())
             .sum::<f64>()
             / faces.len().max(1) as f64;
-        let mu = problem.material.shear_modulus();
+        let mu = problem.shear_modulus();
         let normal = settings.penalty.unwrap_or(settings.penalty_factor * mu / h);
         let eps = Penalties {
             normal,

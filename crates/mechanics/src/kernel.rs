@@ -23,11 +23,10 @@
 
 use crate::MechanicsError;
 use crate::problem::Problem;
+use crate::regions::PointLaw;
 use faer::linalg::matmul::triangular::{BlockStructure, matmul as tri_matmul};
 use faer::{Accum, Mat, Par};
-use mamma_material::{
-    Hyperelastic, StrainState, pressure_coupling, pressure_stress, pressure_tangent,
-};
+use mamma_material::{StrainState, pressure_coupling, pressure_stress, pressure_tangent};
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 
 /// Basis values at the quadrature points, shared by all elements.
@@ -146,22 +145,23 @@ pub enum KernelMode {
     Tangent,
 }
 
-/// Stress and tangent of the full law at a Gauss point (isochoric + volumetric or pressure).
+/// Energy density, stress `S` and tangent `dS/dE` of the full law at a point (isochoric +
+/// volumetric penalty and/or pressure term, as the point's law says).
 #[inline]
 pub fn constitutive(
-    material: &dyn Hyperelastic,
-    problem: &Problem,
+    law: PointLaw<'_>,
     k: &StrainState,
     p: f64,
     tangent: bool,
 ) -> (f64, Matrix3<f64>, Matrix6<f64>) {
+    let material = law.material;
     let mut w = material.energy(k);
     let (mut s, mut d) = if tangent {
         material.stress_and_tangent(k)
     } else {
         (material.stress(k), Matrix6::zeros())
     };
-    if let Some(pen) = problem.penalty() {
+    if let Some(pen) = law.penalty {
         w += pen.energy(k.j);
         if tangent {
             let (sv, dv) = pen.stress_and_tangent(k);
@@ -171,7 +171,7 @@ pub fn constitutive(
             s += pen.stress(k);
         }
     }
-    if problem.is_mixed() {
+    if law.mixed {
         w -= p * (k.j - 1.0);
         s += pressure_stress(k, p);
         if tangent {
@@ -222,33 +222,18 @@ pub fn element_kernel(
     let mut energy = 0.0;
     for g in 0..t.ngp {
         let point = gauss_point(t, e, g, q, ws)?;
-        let (w, s, d) = law_response(problem, &point, tangent);
+        let law = problem.law_at(e, g);
+        let (w, s, d) = constitutive(law, &point.strain, point.pressure, tangent);
         energy += w * point.dv;
-        accumulate_residual(t, g, &point, &s, ws);
+        accumulate_residual(t, g, &point, &s, law.mixed, ws);
         if tangent {
-            stack_tangent_point(t, g, &point, &s, &d, ws);
+            stack_tangent_point(t, g, &point, &s, &d, law.mixed, ws);
         }
     }
     if tangent {
         finish_tangent(t, ws);
     }
     Ok(energy)
-}
-
-/// The constitutive law at a Gauss point: the one place the kernel looks the law up.
-#[inline]
-fn law_response(
-    problem: &Problem,
-    point: &GaussPoint,
-    tangent: bool,
-) -> (f64, Matrix3<f64>, Matrix6<f64>) {
-    constitutive(
-        problem.material.as_ref(),
-        problem,
-        &point.strain,
-        point.pressure,
-        tangent,
-    )
 }
 
 /// Reference Jacobian, reference gradients (into `ws.grads`), `F`, the strain state and the
@@ -317,12 +302,13 @@ fn gauss_point(
     })
 }
 
-/// `r_fi += P_iA dN_f/dX_A dV` and, mixed, `r_m -= L_m (J - 1) dV`.
+/// `r_fi += P_iA dN_f/dX_A dV` and, where the point's law is mixed, `r_m -= L_m (J - 1) dV`.
 fn accumulate_residual(
     t: &KernelTables,
     g: usize,
     point: &GaussPoint,
     s: &Matrix3<f64>,
+    mixed: bool,
     ws: &mut Workspace,
 ) {
     let nu = 3 * t.nf;
@@ -335,7 +321,7 @@ fn accumulate_residual(
         }
     }
     let nv = &t.pn[g * t.np..(g + 1) * t.np];
-    for m in 0..t.np {
+    for m in 0..t.np * usize::from(mixed) {
         ws.r[nu + m] -= nv[m] * (point.strain.j - 1.0) * point.dv;
     }
 }
@@ -370,13 +356,15 @@ fn first_elasticity(point: &GaussPoint, s: &Matrix3<f64>, d: &Matrix6<f64>) -> [
 }
 
 /// Stack Gauss point `g` into the tangent's GEMM operands (`gstack`, `wstack`) and add its
-/// pressure coupling `K_(fi)m += (F (-J C^-1))_iA dN_f/dX_A L_m dV` to `ws.k`.
+/// pressure coupling `K_(fi)m += (F (-J C^-1))_iA dN_f/dX_A L_m dV` to `ws.k` (where the
+/// point's law is mixed).
 fn stack_tangent_point(
     t: &KernelTables,
     g: usize,
     point: &GaussPoint,
     s: &Matrix3<f64>,
     d: &Matrix6<f64>,
+    mixed: bool,
     ws: &mut Workspace,
 ) {
     let nf = t.nf;
@@ -397,7 +385,7 @@ fn stack_tangent_point(
             }
         }
     }
-    if t.np == 0 {
+    if t.np == 0 || !mixed {
         return;
     }
     let nu = 3 * nf;
@@ -484,7 +472,7 @@ pub fn element_fd_tangent(
     let nu = 3 * t.nf;
     let (lo, hi) = problem.mesh.element_aabb(problem.mesh.geometry(), e);
     let size = (hi - lo).norm();
-    let mu = problem.material.shear_modulus();
+    let mu = problem.shear_modulus();
     ws.q_pert.copy_from_slice(q);
     let mut kfd = DMatrix::zeros(nl, nl);
     for j in 0..nl {

@@ -12,7 +12,9 @@
 //! * [`Solver`]: Newton-Raphson with consistent predictor, line search, load stepping with
 //!   cut-back and growth, symbolic factorisation reused across iterations;
 //! * [`State`]: the solved unknowns and point queries (x, F, J, Cauchy stress);
-//! * [`Contribution`]: the hook through which the contact layer adds plate forces.
+//! * [`Contribution`]: the hook through which the contact layer adds plate forces;
+//! * [`MaterialRegions`]: heterogeneous tissue, a law per region, looked up per Gauss point
+//!   ([`Problem::with_regions`], [`Problem::law_at`]).
 //!
 //! Units: SI. See `docs/mechanics.md`.
 
@@ -24,6 +26,7 @@ pub mod kernel;
 pub mod linsolve;
 pub mod ordering;
 pub mod problem;
+pub mod regions;
 pub mod solver;
 pub mod state;
 
@@ -33,6 +36,9 @@ pub use error::{MechanicsError, ProblemField};
 pub use problem::{
     BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Predictor,
     Problem, ProblemBuilder, SolverSettings, TangentKind, Traction,
+};
+pub use regions::{
+    DEFAULT_MATERIAL, MaterialRegions, NamedMaterial, PointLaw, Region, RegionKind, TissueMap,
 };
 pub use solver::{
     IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StageStatistics,

@@ -252,7 +252,7 @@ fn point_state(
     })?;
     let lv = &t.pn[g * t.np..(g + 1) * t.np];
     let p: f64 = lv.iter().zip(input.pressure).map(|(l, p)| l * p).sum();
-    let (w, s, d) = constitutive(problem.material.as_ref(), problem, &strain, p, tangent);
+    let (w, s, d) = constitutive(problem.law_at(input.element, g), &strain, p, tangent);
     let dv = det_r * t.weights[g];
     *energy += w * dv;
     Ok(PointState {

@@ -60,7 +60,7 @@ impl<'b> InverseSolver<'b> {
             body,
             assembler,
             lu: None,
-            force_scale: problem.material.shear_modulus() * v.powf(2.0 / 3.0),
+            force_scale: problem.shear_modulus() * v.powf(2.0 / 3.0),
             volume_scale: v,
         })
     }

@@ -95,6 +95,7 @@ fn variant(e: &MechanicsError) -> &'static str {
         MechanicsError::InvalidField { .. } => "InvalidField",
         MechanicsError::Mesh(_) => "Mesh",
         MechanicsError::MaterialDefinition(_) => "MaterialDefinition",
+        MechanicsError::Region(_) => "Region",
         MechanicsError::Contribution(_) => "Contribution",
         MechanicsError::Interrupted { .. } => "Interrupted",
     }
