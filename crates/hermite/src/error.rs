@@ -34,6 +34,9 @@ pub enum MeshError {
     /// Inconsistent topology in user-supplied or generated data.
     #[error("invalid mesh topology: {0}")]
     Topology(String),
+    /// A generator's fit to its analytic surface failed.
+    #[error("fitting the generated mesh: {0}")]
+    Fit(Box<FitError>),
     /// A mesh file could not be read or parsed.
     #[error("mesh file {path}: {message}")]
     File {
@@ -42,6 +45,61 @@ pub enum MeshError {
         /// What went wrong.
         message: String,
     },
+}
+
+/// Everything that can go wrong fitting a mesh to surface data ([`crate::fit`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    /// The point cloud is empty.
+    #[error("no data points to fit")]
+    NoPoints,
+    /// A data point with a non-finite coordinate.
+    #[error("data point {index} is not finite")]
+    NonFinitePoint {
+        /// Index of the point in the cloud.
+        index: usize,
+    },
+    /// A face set given as a plane is not planar.
+    #[error("face set `{face_set}` is not a plane normal to axis {axis} (off by {deviation:e} m)")]
+    NotPlanar {
+        /// The face set.
+        face_set: String,
+        /// The axis.
+        axis: usize,
+        /// Largest deviation found \[m\].
+        deviation: f64,
+    },
+    /// An unknown that neither data nor smoothing determine (zero diagonal).
+    #[error(
+        "the {system} system does not determine dof {dof} (node {node}): no data near it and no smoothing"
+    )]
+    Unsupported {
+        /// `fit` (normal equations) or `interior` (Laplace).
+        system: &'static str,
+        /// The dof.
+        dof: usize,
+        /// Its node.
+        node: usize,
+    },
+    /// The Cholesky factorisation failed.
+    #[error("the {system} system is not positive definite")]
+    NotPositiveDefinite {
+        /// `fit` or `interior`.
+        system: &'static str,
+    },
+    /// The fitted mesh has an element with det J <= 0.
+    #[error("the fitted mesh is inverted: element {element} at xi = {xi:?}, det J = {det_j:e}")]
+    Inverted {
+        /// Element index.
+        element: usize,
+        /// Reference coordinates of the point.
+        xi: [f64; 3],
+        /// The determinant found.
+        det_j: f64,
+    },
+    /// A mesh error (unknown face set, invalid parameter, ...).
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
 }
 
 /// Check that a length-like parameter is finite and strictly positive.

@@ -24,7 +24,10 @@ use crate::MeshError;
 use crate::blocks::{Block, mesh_blocks};
 use crate::dual::Dual8;
 use crate::error::{TOO_MANY_ELEMENTS, count, positive, too_many_elements};
+use crate::fit::{FitSettings, Outliers, Smoothing, SurfaceFit};
 use crate::mesh::{ElementKind, Mesh};
+use crate::quadrature::GaussLegendre;
+use crate::shapes::{AnalyticSurface, Ellipsoid};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -89,6 +92,34 @@ fn default_radial() -> usize {
     2
 }
 
+/// How the phantom's geometry is made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PhantomGeometry {
+    /// The O-grid as generated: skin nodes on the ellipsoid, nodal derivatives from the block
+    /// maps, averaged where blocks meet (level 1: skin up to 1.2 mm off, volume 0.9 % low).
+    #[default]
+    Interpolated,
+    /// The generated O-grid with its skin fitted to the exact ellipsoid by least squares
+    /// ([`crate::fit`]; 8 x 8 exact surface points per skin face, light smoothing) and the
+    /// interior following (level 1: skin within 0.06 mm, volume within 1e-5). Hermite only:
+    /// trilinear meshes keep their nodes on the ellipsoid.
+    Fitted,
+}
+
+/// Exact ellipsoid points per skin face direction in the phantom fit (Gauss-Legendre points of
+/// the generated face, moved onto the ellipsoid).
+const PHANTOM_FIT_POINTS: usize = 8;
+/// Smoothing of the phantom fit, relative to the defaults of [`Smoothing`] (0.01 / 0.005).
+/// Measured on the level-1 quarter (`examples/fit_study.rs`): the default weights leave the skin
+/// 0.46 mm off (the penalty resists the correction), 1e-2 of them 0.12 mm, 1e-3 0.056 mm; the
+/// data are exact, so the smoothing only needs to keep the system definite.
+const PHANTOM_SMOOTHING_SCALE: f64 = 1e-3;
+/// Fit iterations of the phantom fit at most (it stops earlier when the RMS stalls).
+const PHANTOM_FIT_ITERATIONS: usize = 8;
+/// Newton iterations moving a point onto the ellipsoid along the gradient.
+const FOOT_ITERATIONS: usize = 8;
+
 /// The breast phantom: half-ellipsoid with semi-axes `a` (x, half-width), `b` (y, depth from the
 /// chest wall), `c` (z, half-height) \[m\].
 ///
@@ -113,6 +144,9 @@ pub struct PhantomSpec {
     /// Elements across the shell, core to skin. Default 2.
     #[serde(default = "default_radial")]
     pub radial: usize,
+    /// Interpolated or fitted geometry. Default fitted.
+    #[serde(default)]
+    pub geometry: PhantomGeometry,
 }
 
 impl Default for PhantomSpec {
@@ -123,6 +157,7 @@ impl Default for PhantomSpec {
             core_fraction: default_core_fraction(),
             core: default_core(),
             radial: default_radial(),
+            geometry: PhantomGeometry::default(),
         }
     }
 }
@@ -233,8 +268,44 @@ impl PhantomSpec {
         self.generate(kind)
     }
 
-    /// Generate the mesh of a validated spec.
+    /// Generate the mesh of a validated spec (fitted when asked and Hermite).
     fn generate(&self, kind: ElementKind) -> Result<Mesh, MeshError> {
+        let mesh = self.generate_o_grid(kind)?;
+        match (self.geometry, kind) {
+            (PhantomGeometry::Fitted, ElementKind::Hermite) => self.fit_to_ellipsoid(&mesh),
+            _ => Ok(mesh),
+        }
+    }
+
+    /// Fit the skin of the generated mesh to the exact ellipsoid: the points of the
+    /// generated skin faces at `PHANTOM_FIT_POINTS^2` Gauss points, moved onto the ellipsoid.
+    fn fit_to_ellipsoid(&self, mesh: &Mesh) -> Result<Mesh, MeshError> {
+        let shape = Ellipsoid {
+            semi_axes: self.semi_axes,
+        };
+        let gl = GaussLegendre::new(PHANTOM_FIT_POINTS)?;
+        let mut points = Vec::new();
+        for bf in mesh.face_set("skin")? {
+            for s in &gl.points {
+                for t in &gl.points {
+                    let x = mesh.point(bf.element, bf.face.xi([*s, *t]));
+                    points.push(foot_on(&shape, x));
+                }
+            }
+        }
+        let settings = FitSettings::default()
+            .with_outliers(Outliers::Keep)
+            .with_smoothing(Smoothing::default().scaled(PHANTOM_SMOOTHING_SCALE))
+            .with_max_iterations(PHANTOM_FIT_ITERATIONS);
+        SurfaceFit::new(mesh, &["skin"])
+            .settings(settings)
+            .fit(&points)
+            .map(|f| f.mesh)
+            .map_err(|e| MeshError::Fit(Box::new(e)))
+    }
+
+    /// The O-grid with the block maps' geometry.
+    fn generate_o_grid(&self, kind: ElementKind) -> Result<Mesh, MeshError> {
         let s = self.semi_axes;
         let h = self.core_fraction;
         // mirrored axes: x for the half and the full model, z for the full model
@@ -298,6 +369,15 @@ impl PhantomSpec {
         };
         mesh_blocks(kind, &blocks, &classify)
     }
+}
+
+/// Move `x` onto the zero level of `shape` by Newton steps along the gradient.
+fn foot_on(shape: &dyn AnalyticSurface, mut x: Vector3<f64>) -> Vector3<f64> {
+    for _ in 0..FOOT_ITERATIONS {
+        let (f, g) = shape.implicit(&x);
+        x -= g * (f / g.norm_squared());
+    }
+    x
 }
 
 fn default_origin() -> [f64; 3] {

@@ -21,10 +21,16 @@ pub mod blocks;
 pub mod build;
 pub mod dual;
 pub mod error;
+pub mod fit;
+mod follow;
 pub mod generate;
 pub mod mesh;
+pub mod project;
 pub mod quadrature;
 pub mod refine;
+mod scale;
+pub mod shapes;
+mod sparse;
 pub mod tessellate;
 pub mod topology;
 
@@ -34,9 +40,19 @@ pub use basis::{
 };
 pub use blocks::{Block, BlockMap, mesh_blocks};
 pub use dual::Dual8;
-pub use error::MeshError;
-pub use generate::{BoxSpec, MAX_ELEMENTS, MeshSpec, PhantomPart, PhantomSpec, mapped_block_mesh};
+pub use error::{FitError, MeshError};
+pub use fit::{
+    FitIteration, FitReport, FitSettings, FitStop, FittedMesh, Outliers, PlaneConstraint, Planes,
+    Smoothing, SmoothingReference, SurfaceFit,
+};
+pub use generate::{
+    BoxSpec, MAX_ELEMENTS, MeshSpec, PhantomGeometry, PhantomPart, PhantomSpec, mapped_block_mesh,
+};
 pub use mesh::{BoundaryFace, DofInfo, ElementKind, InteriorFace, JacobianReport, Mesh};
+pub use project::{FaceJet, FaceProjection, FaceProjector, ProjectionSettings, face_jet};
 pub use quadrature::{FaceQuadrature, GaussLegendre, VolumeQuadrature};
+pub use shapes::{
+    AnalyticSurface, Ellipsoid, PtoticBreast, SampleSettings, SampledCloud, sample_surface,
+};
 pub use tessellate::{SurfacePoint, Triangulation};
 pub use topology::LocalFace;

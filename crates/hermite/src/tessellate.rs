@@ -88,24 +88,26 @@ impl Mesh {
                     ids[i + (n + 1) * j] = id;
                 }
             }
-            for j in 0..n {
-                for i in 0..n {
-                    let a = ids[i + (n + 1) * j];
-                    let b = ids[i + 1 + (n + 1) * j];
-                    let c = ids[i + (n + 1) * (j + 1)];
-                    let d = ids[i + 1 + (n + 1) * (j + 1)];
-                    if bf.face.side == 1 {
-                        t.triangles.push([a, b, d]);
-                        t.triangles.push([a, d, c]);
-                    } else {
-                        t.triangles.push([a, d, b]);
-                        t.triangles.push([a, c, d]);
-                    }
-                    t.triangle_face.push(fi as u32);
-                    t.triangle_face.push(fi as u32);
-                }
+            for k in 0..2 * n * n {
+                let corners = triangle_grid_corners(n, bf.face.side, k);
+                t.triangles.push(corners.map(|(i, j)| ids[i + (n + 1) * j]));
+                t.triangle_face.push(fi as u32);
             }
         }
         t
+    }
+}
+
+/// The grid corners `(i, j)` (face coordinates `(i/n, j/n)`) of the `k`-th triangle of a face
+/// in [`Mesh::tessellate`] with `n x n` quads: quad `k / 2` in row-major order (`i` fastest),
+/// split along its diagonal, counter-clockwise seen from outside (`side` of the local face).
+pub(crate) fn triangle_grid_corners(n: usize, side: usize, k: usize) -> [(usize, usize); 3] {
+    let (i, j) = ((k / 2) % n, (k / 2) / n);
+    let (a, b, c, d) = ((i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1));
+    match (side == 1, k % 2 == 0) {
+        (true, true) => [a, b, d],
+        (true, false) => [a, d, c],
+        (false, true) => [a, d, b],
+        (false, false) => [a, c, d],
     }
 }

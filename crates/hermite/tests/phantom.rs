@@ -1,6 +1,8 @@
 //! The phantom meshes: volume and skin convergence under mesh refinement, positive Jacobians at
 //! every Gauss point of the shipped levels, face sets, and the nipple node.
-use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
+use mamma_hermite::{
+    ElementKind, Mesh, PhantomGeometry, PhantomPart, PhantomSpec, VolumeQuadrature,
+};
 
 /// Max and RMS distance of sampled skin points from the ellipsoid (first-order distance
 /// `f / |grad f|`, `f = |x|_E^2 - 1`) [m].
@@ -30,42 +32,132 @@ fn order(e0: f64, e1: f64, h_ratio: f64) -> f64 {
     (e0 / e1).ln() / h_ratio.ln()
 }
 
-#[test]
-fn phantom_volume_and_skin_converge_under_refinement() {
+/// One row of the convergence table: elements, dofs, volume error, skin max and RMS deviation,
+/// min det J, min scaled Jacobian.
+struct Row {
+    elements: usize,
+    dofs: usize,
+    volume: f64,
+    max: f64,
+    rms: f64,
+    min_det: f64,
+    min_scaled: f64,
+}
+
+fn measure(spec: &PhantomSpec, kind: ElementKind) -> Row {
     // det J of the tricubic map is exactly integrated by 5 points per direction
     let q = VolumeQuadrature::gauss(5).unwrap();
+    let mesh = spec.build(kind).unwrap();
+    let exact = spec.exact_volume();
+    let (max, rms) = skin_deviation(&mesh, spec.semi_axes);
+    let jac = mesh
+        .check_orientation(&VolumeQuadrature::gauss(4).unwrap())
+        .unwrap();
+    Row {
+        elements: mesh.n_elements(),
+        dofs: mesh.n_dofs(),
+        volume: ((mesh.volume(&q) - exact) / exact).abs(),
+        max,
+        rms,
+        min_det: jac.min_det,
+        min_scaled: jac.min_scaled,
+    }
+}
+
+/// Print the table of `levels` and return the rows.
+fn table(
+    part: PhantomPart,
+    geometry: PhantomGeometry,
+    kind: ElementKind,
+    levels: usize,
+) -> Vec<Row> {
+    println!(
+        "{kind:?} {part:?} {geometry:?}: level, elements, dofs, volume error, skin max [m], skin rms [m], orders (vol, max, rms), min det J, min scaled J"
+    );
+    let mut rows: Vec<Row> = Vec::new();
+    for level in 1..=levels {
+        let spec = PhantomSpec {
+            geometry,
+            ..PhantomSpec::level(part, level)
+        };
+        let r = measure(&spec, kind);
+        let o = rows
+            .last()
+            .map(|p| {
+                let h = level as f64 / (level as f64 - 1.0);
+                format!(
+                    "{:.2} {:.2} {:.2}",
+                    order(p.volume, r.volume, h),
+                    order(p.max, r.max, h),
+                    order(p.rms, r.rms, h)
+                )
+            })
+            .unwrap_or_else(|| "- - -".into());
+        println!(
+            "  {level} {:5} {:6} {:.3e} {:.3e} {:.3e} {o} {:.3e} {:.3}",
+            r.elements, r.dofs, r.volume, r.max, r.rms, r.min_det, r.min_scaled
+        );
+        rows.push(r);
+    }
+    rows
+}
+
+/// The level-1 targets of the fitted phantom (issue 13): skin within 0.1 mm of the ellipsoid,
+/// volume within 1e-4; and the fit converges with the level.
+#[test]
+fn the_fitted_phantom_meets_the_level_1_targets_and_converges() {
+    let rows = table(
+        PhantomPart::Quarter,
+        PhantomGeometry::Fitted,
+        ElementKind::Hermite,
+        3,
+    );
+    assert!(rows[0].max <= 1e-4, "level 1 skin max {:e}", rows[0].max);
+    assert!(
+        rows[0].volume <= 1e-4,
+        "level 1 volume {:e}",
+        rows[0].volume
+    );
+    assert!(rows[2].max < rows[0].max / 2.0 && rows[2].rms < rows[0].rms / 2.0);
+    for r in &rows {
+        assert!(r.min_det > 0.0 && r.min_scaled > 0.3);
+    }
+    // the fit beats the interpolated O-grid at every level
+    let interp = table(
+        PhantomPart::Quarter,
+        PhantomGeometry::Interpolated,
+        ElementKind::Hermite,
+        3,
+    );
+    for (f, i) in rows.iter().zip(&interp) {
+        assert!(f.max < i.max && f.rms < i.rms && f.volume < i.volume);
+    }
+}
+
+/// The full study behind docs/mesh.md: every part, levels 1-4, both geometries and elements
+/// (`cargo test --release -p mamma-hermite --test phantom -- --ignored --nocapture`).
+#[test]
+#[ignore = "the convergence study of docs/mesh.md (minutes)"]
+fn phantom_convergence_study() {
+    for part in [PhantomPart::Quarter, PhantomPart::Half, PhantomPart::Full] {
+        table(part, PhantomGeometry::Fitted, ElementKind::Hermite, 4);
+        table(part, PhantomGeometry::Interpolated, ElementKind::Hermite, 4);
+        table(
+            part,
+            PhantomGeometry::Interpolated,
+            ElementKind::Lagrange,
+            4,
+        );
+    }
+}
+
+#[test]
+fn the_interpolated_phantom_volume_and_skin_converge_under_refinement() {
     for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
         for part in [PhantomPart::Quarter, PhantomPart::Half, PhantomPart::Full] {
-            println!(
-                "{kind:?} {part:?}: level, elements, dofs, volume error, order, skin max dev [m], order, skin rms [m], order"
-            );
-            let mut prev: Option<(f64, f64, f64)> = None;
-            let mut errs = Vec::new();
-            for level in 1..=4usize {
-                let spec = PhantomSpec::level(part, level);
-                let mesh = spec.build(kind).unwrap();
-                let exact = spec.exact_volume();
-                let ev = ((mesh.volume(&q) - exact) / exact).abs();
-                let (dmax, drms) = skin_deviation(&mesh, spec.semi_axes);
-                let r = level as f64 / (level as f64 - 1.0);
-                let o = prev
-                    .map(|(a, b, c)| {
-                        format!(
-                            "{:.2} {:.2} {:.2}",
-                            order(a, ev, r),
-                            order(b, dmax, r),
-                            order(c, drms, r)
-                        )
-                    })
-                    .unwrap_or_else(|| "- - -".into());
-                println!(
-                    "  {level} {:5} {:6} {ev:.3e} {dmax:.3e} {drms:.3e} orders(vol, max, rms) {o}",
-                    mesh.n_elements(),
-                    mesh.n_dofs()
-                );
-                prev = Some((ev, dmax, drms));
-                errs.push((ev, dmax, drms));
-            }
+            let rows = table(part, PhantomGeometry::Interpolated, kind, 4);
+            let errs: Vec<(f64, f64, f64)> =
+                rows.iter().map(|r| (r.volume, r.max, r.rms)).collect();
             // converges: level 4 is better than level 2 by a margin consistent with order >= 1.5
             let (e2, e4) = (errs[1], errs[3]);
             assert!(
@@ -84,25 +176,8 @@ fn phantom_volume_and_skin_converge_under_refinement() {
                 // the smooth element is far more accurate than the trilinear one at equal level
                 assert!(e2.0 < 2e-3 && e2.2 < 5e-5, "{errs:?}");
             }
-        }
-    }
-}
-
-#[test]
-fn every_gauss_point_of_the_shipped_phantom_meshes_has_positive_jacobian() {
-    let q = VolumeQuadrature::gauss(4).unwrap();
-    for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
-        for part in [PhantomPart::Quarter, PhantomPart::Half, PhantomPart::Full] {
-            for level in 1..=4 {
-                let mesh = PhantomSpec::level(part, level).build(kind).unwrap();
-                let r = mesh.check_orientation(&q).unwrap();
-                println!(
-                    "{kind:?} {part:?} level {level}: min det J {:.3e}, min scaled Jacobian {:.3}",
-                    r.min_det, r.min_scaled
-                );
-                assert!(r.min_det > 0.0);
-                assert!(r.min_scaled > 0.3);
-            }
+            // positive Jacobian at every Gauss point of every level (the fitted ones: above)
+            assert!(rows.iter().all(|r| r.min_det > 0.0 && r.min_scaled > 0.3));
         }
     }
 }
@@ -123,6 +198,19 @@ fn phantom_face_sets_and_nipple() {
         assert_eq!(names, sets, "{part:?}");
         // the nipple (0, b, 0) is a node
         let nip = mesh
+            .node_positions()
+            .iter()
+            .map(|x| (x - nalgebra::Vector3::new(0.0, 0.12, 0.0)).norm())
+            .fold(f64::INFINITY, f64::min);
+        // (exactly for the interpolated geometry; the fit moves it along the skin)
+        assert!(nip < 1e-4, "{part:?}: {nip:e}");
+        let interp = PhantomSpec {
+            geometry: PhantomGeometry::Interpolated,
+            ..spec.clone()
+        }
+        .build(ElementKind::Hermite)
+        .unwrap();
+        let nip = interp
             .node_positions()
             .iter()
             .map(|x| (x - nalgebra::Vector3::new(0.0, 0.12, 0.0)).norm())

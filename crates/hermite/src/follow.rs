@@ -1,0 +1,77 @@
+//! Interior motion: the displacement of some dofs (a fitted boundary) extended into the mesh by
+//! a Laplace solve, so that interior nodes follow the boundary.
+//!
+//! Each displacement component `u_c` minimises `int_Omega |grad u_c|^2 dX` over the reference
+//! (template) geometry, with the prescribed dofs as Dirichlet data (per component: a symmetry
+//! plane fixes only its normal component). For the Hermite element every dof (values and
+//! derivatives) is an unknown of the same quadratic form, so the extension is C1 where the mesh
+//! is. The mesh quality is checked afterwards by the caller (Jacobian).
+
+use crate::MAX_FUNCTIONS;
+use crate::mesh::Mesh;
+use crate::quadrature::VolumeQuadrature;
+use crate::sparse::{SolveFailure, solve_constrained};
+use nalgebra::Vector3;
+
+/// Gauss points per direction of the Laplace stiffness (exact enough for the tricubic map).
+const LAPLACE_GAUSS: usize = 4;
+
+/// The scalar Laplace stiffness `K_ij = int grad N_i . grad N_j dX` of the mesh's dofs, as
+/// (row, column, value) triplets of both triangles.
+pub(crate) fn laplace_triplets(mesh: &Mesh) -> Vec<(u32, u32, f64)> {
+    let q = VolumeQuadrature::gauss(LAPLACE_GAUSS).expect("a valid Gauss order");
+    let nf = mesh.n_element_functions();
+    let mut out = Vec::with_capacity(mesh.n_elements() * nf * nf);
+    let mut v = [0.0; MAX_FUNCTIONS];
+    let mut g = [[0.0; 3]; MAX_FUNCTIONS];
+    let mut grad = [Vector3::zeros(); MAX_FUNCTIONS];
+    let mut ke = vec![0.0; nf * nf];
+    for e in 0..mesh.n_elements() {
+        ke.iter_mut().for_each(|k| *k = 0.0);
+        for (xi, w) in q.points.iter().zip(&q.weights) {
+            let j = mesh.point_and_jacobian(e, *xi).1;
+            let det = j.determinant();
+            let Some(jinv) = j.try_inverse() else {
+                continue;
+            };
+            mesh.basis().gradients_into(*xi, &mut v[..nf], &mut g[..nf]);
+            let jit = jinv.transpose();
+            for f in 0..nf {
+                grad[f] = jit * Vector3::from(g[f]);
+            }
+            let dv = det.abs() * w;
+            for a in 0..nf {
+                for b in 0..nf {
+                    ke[a * nf + b] += grad[a].dot(&grad[b]) * dv;
+                }
+            }
+        }
+        let dofs = mesh.element_dofs(e);
+        let wts = mesh.element_weights(e);
+        for a in 0..nf {
+            for b in 0..nf {
+                out.push((dofs[a], dofs[b], ke[a * nf + b] * wts[a] * wts[b]));
+            }
+        }
+    }
+    out
+}
+
+/// Extend the prescribed displacements (per component: `Some(value)` for a prescribed dof)
+/// harmonically: every other dof takes the Laplace solution. On failure, the component and the
+/// failure.
+pub(crate) fn harmonic_extension(
+    mesh: &Mesh,
+    stiffness: &[(u32, u32, f64)],
+    prescribed: &[Vec<Option<f64>>; 3],
+) -> Result<Vec<Vector3<f64>>, (usize, SolveFailure)> {
+    let n = mesh.n_dofs();
+    let mut u = vec![Vector3::zeros(); n];
+    for (c, fixed) in prescribed.iter().enumerate() {
+        let x = solve_constrained(n, stiffness, &[vec![0.0; n]], fixed).map_err(|f| (c, f))?;
+        for (ui, xi) in u.iter_mut().zip(&x[0]) {
+            ui[c] = *xi;
+        }
+    }
+    Ok(u)
+}
