@@ -65,6 +65,57 @@ impl Block {
 /// Classifies a boundary face from its corner positions and centre: returns the face set name.
 pub type FaceClassifier<'a> = &'a dyn Fn(&[Vector3<f64>; 4], &Vector3<f64>) -> String;
 
+/// Merges coincident points (within a tolerance) on a hash grid.
+struct NodeMerger {
+    tol: f64,
+    grid: HashMap<[i64; 3], Vec<usize>>,
+    positions: Vec<Vector3<f64>>,
+}
+
+impl NodeMerger {
+    fn new(tol: f64) -> Self {
+        Self {
+            tol,
+            grid: HashMap::new(),
+            positions: Vec::new(),
+        }
+    }
+
+    /// The node at `x` (an existing one within the tolerance, or a new one).
+    fn find_or_add(&mut self, x: Vector3<f64>) -> usize {
+        let cell = |c: f64| (c / self.tol / 4.0).floor() as i64;
+        let key = [cell(x[0]), cell(x[1]), cell(x[2])];
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(v) = self.grid.get(&[key[0] + dx, key[1] + dy, key[2] + dz]) {
+                        if let Some(&n) = v
+                            .iter()
+                            .find(|&&n| (self.positions[n] - x).norm() <= self.tol)
+                        {
+                            return n;
+                        }
+                    }
+                }
+            }
+        }
+        self.positions.push(x);
+        let n = self.positions.len() - 1;
+        self.grid.entry(key).or_default().push(n);
+        n
+    }
+}
+
+/// Elements of all blocks before the dofs are shared: connectivity, local Hermite data, edge
+/// arc lengths and the (block, cell) each element comes from.
+#[derive(Default)]
+struct BlockElements {
+    elements: Vec<[usize; 8]>,
+    xi_coefficients: Vec<[Vector3<f64>; 64]>,
+    edge_lengths: Vec<[f64; 12]>,
+    elem_block: Vec<(usize, [usize; 3])>,
+}
+
 /// Mesh a list of blocks. Coincident nodes (within `1e-9` of the model size) are merged.
 ///
 /// More than [`MAX_ELEMENTS`] elements in all is an [`MeshError::InvalidParameter`] naming
@@ -82,140 +133,151 @@ pub fn mesh_blocks(
         return Err(too_many_elements("elements", n_elements));
     }
     let gl = GaussLegendre::new(8)?;
-    let mut positions: Vec<Vector3<f64>> = Vec::new();
-    let mut elements: Vec<[usize; 8]> = Vec::new();
-    let mut xi_coefficients: Vec<[Vector3<f64>; 64]> = Vec::new();
-    let mut edge_lengths: Vec<[f64; 12]> = Vec::new();
-    let mut elem_block: Vec<(usize, [usize; 3])> = Vec::new();
+    let mut merger = NodeMerger::new(merge_tolerance(blocks)?);
+    let mut out = BlockElements::default();
+    for (bi, b) in blocks.iter().enumerate() {
+        check_breaks(bi, b)?;
+        mesh_block(bi, b, &gl, &mut merger, &mut out)?;
+    }
+    let positions = merger.positions;
+    let face_sets = classify_boundary(blocks, &out, &positions, classify);
+    build_mesh(
+        kind,
+        RawMesh {
+            n_nodes: positions.len(),
+            elements: out.elements,
+            xi_coefficients: out.xi_coefficients,
+            edge_lengths: out.edge_lengths,
+            creases: HashSet::new(),
+            face_sets,
+        },
+    )
+}
 
-    // model size for the merge tolerance
+/// `1e-9` of the diagonal of the blocks' corners' bounding box.
+fn merge_tolerance(blocks: &[Block]) -> Result<f64, MeshError> {
     let mut lo = Vector3::repeat(f64::INFINITY);
     let mut hi = Vector3::repeat(f64::NEG_INFINITY);
     for b in blocks {
-        for &u in &[0.0, 1.0] {
-            for &v in &[0.0, 1.0] {
-                for &w in &[0.0, 1.0] {
-                    let x = b.derivs([u, v, w])[0];
-                    if !x.iter().all(|c| c.is_finite()) {
-                        return Err(MeshError::Topology("block map is not finite".into()));
-                    }
-                    lo = lo.inf(&x);
-                    hi = hi.sup(&x);
-                }
+        for k in 0..8 {
+            let x = b.derivs(node_bits(k).map(|v| v as f64))[0];
+            if !x.iter().all(|c| c.is_finite()) {
+                return Err(MeshError::Topology("block map is not finite".into()));
+            }
+            lo = lo.inf(&x);
+            hi = hi.sup(&x);
+        }
+    }
+    Ok(1e-9 * (hi - lo).norm().max(f64::MIN_POSITIVE))
+}
+
+fn check_breaks(bi: usize, b: &Block) -> Result<(), MeshError> {
+    for a in 0..3 {
+        let br = &b.breaks[a];
+        if br.len() < 2
+            || br[0] != 0.0
+            || *br.last().unwrap() != 1.0
+            || br
+                .windows(2)
+                .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
+            return Err(MeshError::Topology(format!(
+                "block {bi}: breakpoints along direction {a} must increase from 0 to 1"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The elements of one block: grid nodes evaluated once, merged, then per cell the local
+/// `xi`-derivatives (the parameter derivatives times the cell sizes) and the edge arc lengths.
+fn mesh_block(
+    bi: usize,
+    b: &Block,
+    gl: &GaussLegendre,
+    merger: &mut NodeMerger,
+    out: &mut BlockElements,
+) -> Result<(), MeshError> {
+    let n = [0, 1, 2].map(|a| b.breaks[a].len() - 1);
+    let idx = |i: usize, j: usize, l: usize| i + (n[0] + 1) * (j + (n[1] + 1) * l);
+    // at most 8 MAX_ELEMENTS (n[0] n[1] n[2] <= MAX_ELEMENTS, checked by the caller)
+    let n_nodes = (n[0] + 1)
+        .checked_mul(n[1] + 1)
+        .and_then(|m| m.checked_mul(n[2] + 1))
+        .ok_or_else(|| MeshError::Topology(format!("block {bi}: too many nodes")))?;
+    let mut node_d = vec![[Vector3::zeros(); 8]; n_nodes];
+    let mut node_id = vec![0usize; n_nodes];
+    for l in 0..=n[2] {
+        for j in 0..=n[1] {
+            for i in 0..=n[0] {
+                let d = b.derivs([b.breaks[0][i], b.breaks[1][j], b.breaks[2][l]]);
+                node_id[idx(i, j, l)] = merger.find_or_add(d[0]);
+                node_d[idx(i, j, l)] = d;
             }
         }
     }
-    let tol = 1e-9 * (hi - lo).norm().max(f64::MIN_POSITIVE);
-    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
-    let mut find_or_add = |x: Vector3<f64>, positions: &mut Vec<Vector3<f64>>| -> usize {
-        let key = [
-            (x[0] / tol / 4.0).floor() as i64,
-            (x[1] / tol / 4.0).floor() as i64,
-            (x[2] / tol / 4.0).floor() as i64,
-        ];
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(v) = grid.get(&[key[0] + dx, key[1] + dy, key[2] + dz]) {
-                        for &n in v {
-                            if (positions[n] - x).norm() <= tol {
-                                return n;
-                            }
-                        }
+    for l in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let cell = [i, j, l];
+                let delta: [f64; 3] =
+                    std::array::from_fn(|a| b.breaks[a][cell[a] + 1] - b.breaks[a][cell[a]]);
+                let mut el = [0usize; 8];
+                let mut coef = [Vector3::zeros(); 64];
+                for k in 0..8 {
+                    let bits = node_bits(k);
+                    let g = idx(i + bits[0], j + bits[1], l + bits[2]);
+                    el[k] = node_id[g];
+                    for m in 0..8 {
+                        let s: f64 = (0..3)
+                            .filter(|a| (m >> a) & 1 == 1)
+                            .map(|a| delta[a])
+                            .product();
+                        coef[k * 8 + m] = node_d[g][m] * s;
                     }
                 }
-            }
-        }
-        positions.push(x);
-        grid.entry(key).or_default().push(positions.len() - 1);
-        positions.len() - 1
-    };
-
-    for (bi, b) in blocks.iter().enumerate() {
-        for a in 0..3 {
-            let br = &b.breaks[a];
-            if br.len() < 2
-                || br[0] != 0.0
-                || *br.last().unwrap() != 1.0
-                || br
-                    .windows(2)
-                    .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
-            {
-                return Err(MeshError::Topology(format!(
-                    "block {bi}: breakpoints along direction {a} must increase from 0 to 1"
-                )));
-            }
-        }
-        let n = [
-            b.breaks[0].len() - 1,
-            b.breaks[1].len() - 1,
-            b.breaks[2].len() - 1,
-        ];
-        // evaluate all grid nodes once
-        let idx = |i: usize, j: usize, l: usize| i + (n[0] + 1) * (j + (n[1] + 1) * l);
-        // at most 8 MAX_ELEMENTS (n[0] n[1] n[2] <= MAX_ELEMENTS, checked above)
-        let n_nodes = (n[0] + 1)
-            .checked_mul(n[1] + 1)
-            .and_then(|m| m.checked_mul(n[2] + 1))
-            .ok_or_else(|| MeshError::Topology(format!("block {bi}: too many nodes")))?;
-        let mut node_d = vec![[Vector3::zeros(); 8]; n_nodes];
-        let mut node_id = vec![0usize; node_d.len()];
-        for l in 0..=n[2] {
-            for j in 0..=n[1] {
-                for i in 0..=n[0] {
-                    let p = [b.breaks[0][i], b.breaks[1][j], b.breaks[2][l]];
-                    let d = b.derivs(p);
-                    node_id[idx(i, j, l)] = find_or_add(d[0], &mut positions);
-                    node_d[idx(i, j, l)] = d;
-                }
-            }
-        }
-        for l in 0..n[2] {
-            for j in 0..n[1] {
-                for i in 0..n[0] {
-                    let cell = [i, j, l];
-                    let delta: [f64; 3] =
-                        std::array::from_fn(|a| b.breaks[a][cell[a] + 1] - b.breaks[a][cell[a]]);
-                    let mut el = [0usize; 8];
-                    let mut coef = [Vector3::zeros(); 64];
-                    for k in 0..8 {
-                        let bits = node_bits(k);
-                        let g = idx(i + bits[0], j + bits[1], l + bits[2]);
-                        el[k] = node_id[g];
-                        for m in 0..8 {
-                            let mut s = 1.0;
-                            for a in 0..3 {
-                                if (m >> a) & 1 == 1 {
-                                    s *= delta[a];
-                                }
-                            }
-                            coef[k * 8 + m] = node_d[g][m] * s;
-                        }
-                    }
-                    let mut lens = [0.0; 12];
-                    for (ei, (a, k)) in edges().enumerate() {
-                        let bits = node_bits(k);
-                        let p0: [f64; 3] = std::array::from_fn(|c| b.breaks[c][cell[c] + bits[c]]);
-                        let mut len = 0.0;
-                        for (t, w) in gl.points.iter().zip(&gl.weights) {
-                            let mut p = p0;
-                            p[a] += t * delta[a];
-                            len += w * b.derivs(p)[1 << a].norm() * delta[a];
-                        }
-                        lens[ei] = len;
-                    }
-                    elements.push(el);
-                    xi_coefficients.push(coef);
-                    edge_lengths.push(lens);
-                    elem_block.push((bi, cell));
-                }
+                out.elements.push(el);
+                out.xi_coefficients.push(coef);
+                out.edge_lengths.push(cell_edge_lengths(b, gl, cell, delta));
+                out.elem_block.push((bi, cell));
             }
         }
     }
+    Ok(())
+}
 
-    // boundary faces
+/// Arc lengths of the 12 edges of a block cell (Gauss-Legendre along each edge).
+fn cell_edge_lengths(
+    b: &Block,
+    gl: &GaussLegendre,
+    cell: [usize; 3],
+    delta: [f64; 3],
+) -> [f64; 12] {
+    let mut lens = [0.0; 12];
+    for (ei, (a, k)) in edges().enumerate() {
+        let bits = node_bits(k);
+        let p0: [f64; 3] = std::array::from_fn(|c| b.breaks[c][cell[c] + bits[c]]);
+        let mut len = 0.0;
+        for (t, w) in gl.points.iter().zip(&gl.weights) {
+            let mut p = p0;
+            p[a] += t * delta[a];
+            len += w * b.derivs(p)[1 << a].norm() * delta[a];
+        }
+        lens[ei] = len;
+    }
+    lens
+}
+
+/// The boundary faces (faces of one element only), named by the classifier from their corners
+/// and the block map's value at their centre.
+fn classify_boundary(
+    blocks: &[Block],
+    els: &BlockElements,
+    positions: &[Vector3<f64>],
+    classify: FaceClassifier<'_>,
+) -> BTreeMap<String, Vec<BoundaryFace>> {
     let mut count: HashMap<[usize; 4], usize> = HashMap::new();
-    for el in &elements {
+    for el in &els.elements {
         for f in LocalFace::ALL {
             let mut key = f.nodes().map(|k| el[k]);
             key.sort_unstable();
@@ -223,40 +285,30 @@ pub fn mesh_blocks(
         }
     }
     let mut face_sets: BTreeMap<String, Vec<BoundaryFace>> = BTreeMap::new();
-    for (e, el) in elements.iter().enumerate() {
+    for (e, el) in els.elements.iter().enumerate() {
         for f in LocalFace::ALL {
             let mut key = f.nodes().map(|k| el[k]);
             key.sort_unstable();
-            if count[&key] == 1 {
-                let corners = f.nodes().map(|k| positions[el[k]]);
-                let (bi, cell) = elem_block[e];
-                let b = &blocks[bi];
-                let mid = f.xi([0.5, 0.5]);
-                let p: [f64; 3] = std::array::from_fn(|a| {
-                    let (x0, x1) = (b.breaks[a][cell[a]], b.breaks[a][cell[a] + 1]);
-                    x0 + mid[a] * (x1 - x0)
-                });
-                let centre = b.derivs(p)[0];
-                face_sets
-                    .entry(classify(&corners, &centre))
-                    .or_default()
-                    .push(BoundaryFace {
-                        element: e,
-                        face: f,
-                    });
+            if count[&key] != 1 {
+                continue;
             }
+            let corners = f.nodes().map(|k| positions[el[k]]);
+            let (bi, cell) = els.elem_block[e];
+            let b = &blocks[bi];
+            let mid = f.xi([0.5, 0.5]);
+            let p: [f64; 3] = std::array::from_fn(|a| {
+                let (x0, x1) = (b.breaks[a][cell[a]], b.breaks[a][cell[a] + 1]);
+                x0 + mid[a] * (x1 - x0)
+            });
+            let centre = b.derivs(p)[0];
+            face_sets
+                .entry(classify(&corners, &centre))
+                .or_default()
+                .push(BoundaryFace {
+                    element: e,
+                    face: f,
+                });
         }
     }
-
-    build_mesh(
-        kind,
-        RawMesh {
-            n_nodes: positions.len(),
-            elements,
-            xi_coefficients,
-            edge_lengths,
-            creases: HashSet::new(),
-            face_sets,
-        },
-    )
+    face_sets
 }

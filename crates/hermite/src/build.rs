@@ -95,10 +95,73 @@ impl SignedUnionFind {
     }
 }
 
+/// A pair of element faces that share their four nodes.
+type FacePair = ((usize, LocalFace), (usize, LocalFace));
+
+/// Per element, local node and axis: the label and the orientation sign of the item.
+struct Labels {
+    label: Vec<[[u8; 3]; 8]>,
+    sign: Vec<[[i8; 3]; 8]>,
+    /// per node: the scale factor of each label
+    scale: Vec<Vec<f64>>,
+}
+
+/// The dof numbering: per element function the global dof and the weight.
+struct DofMap {
+    dofs: Vec<DofInfo>,
+    elem_dofs: Vec<u32>,
+    elem_weights: Vec<f64>,
+    node_value_dof: Vec<usize>,
+}
+
 /// Build the mesh: labels, scale factors, dofs, geometry, face adjacency.
 pub(crate) fn build_mesh(kind: ElementKind, raw: RawMesh) -> Result<Mesh, MeshError> {
-    let n_elem = raw.elements.len();
-    if n_elem == 0 {
+    check_elements(&raw)?;
+    let interior = face_adjacency(&raw.elements)?;
+    let labels = if kind == ElementKind::Hermite {
+        label_nodes(&raw, &interior)?
+    } else {
+        Labels {
+            label: vec![[[0u8; 3]; 8]; raw.elements.len()],
+            sign: vec![[[1i8; 3]; 8]; raw.elements.len()],
+            scale: vec![Vec::new(); raw.n_nodes],
+        }
+    };
+    let map = number_dofs(kind, &raw, &labels)?;
+    let geometry = average_geometry(kind, &raw, &map);
+    let interior_faces = interior
+        .iter()
+        .map(|&((e1, f1), (e2, f2))| {
+            let smooth = kind == ElementKind::Hermite
+                && f1.nodes().iter().all(|&k1| {
+                    let n = raw.elements[e1][k1];
+                    let k2 = raw.elements[e2].iter().position(|&m| m == n).unwrap();
+                    labels.label[e1][k1][f1.axis] == labels.label[e2][k2][f2.axis]
+                });
+            InteriorFace {
+                a: (e1, f1),
+                b: (e2, f2),
+                smooth,
+            }
+        })
+        .collect();
+    Ok(Mesh {
+        kind,
+        n_nodes: raw.n_nodes,
+        elements: raw.elements,
+        dofs: map.dofs,
+        elem_dofs: map.elem_dofs,
+        elem_weights: map.elem_weights,
+        node_value_dof: map.node_value_dof,
+        geometry,
+        interior_faces,
+        face_sets: raw.face_sets,
+    })
+}
+
+/// At least one element, eight distinct in-range nodes each.
+fn check_elements(raw: &RawMesh) -> Result<(), MeshError> {
+    if raw.elements.is_empty() {
         return Err(MeshError::Topology("mesh has no elements".into()));
     }
     for (e, el) in raw.elements.iter().enumerate() {
@@ -109,21 +172,24 @@ pub(crate) fn build_mesh(kind: ElementKind, raw: RawMesh) -> Result<Mesh, MeshEr
             )));
         }
     }
+    Ok(())
+}
 
-    // --- face adjacency ---
+/// The interior faces (pairs of element faces with the same nodes), sorted; a face shared by
+/// more than two elements is an error.
+pub(crate) fn face_adjacency(elements: &[[usize; 8]]) -> Result<Vec<FacePair>, MeshError> {
     let mut face_map: HashMap<[usize; 4], Vec<(usize, LocalFace)>> = HashMap::new();
-    for (e, el) in raw.elements.iter().enumerate() {
+    for (e, el) in elements.iter().enumerate() {
         for f in LocalFace::ALL {
             let mut key = f.nodes().map(|k| el[k]);
             key.sort_unstable();
             face_map.entry(key).or_default().push((e, f));
         }
     }
-    let mut interior: Vec<((usize, LocalFace), (usize, LocalFace))> = Vec::new();
-    let mut boundary_count = 0usize;
+    let mut interior: Vec<FacePair> = Vec::new();
     for (key, v) in &face_map {
         match v.len() {
-            1 => boundary_count += 1,
+            1 => {}
             2 => interior.push((v[0], v[1])),
             _ => {
                 return Err(MeshError::Topology(format!(
@@ -134,18 +200,22 @@ pub(crate) fn build_mesh(kind: ElementKind, raw: RawMesh) -> Result<Mesh, MeshEr
         }
     }
     interior.sort_unstable_by_key(|(a, b)| (a.0, a.1, b.0, b.1));
-    let _ = boundary_count;
+    Ok(interior)
+}
 
-    // --- per-node items ---
+/// Labels, orientation signs and scale factors of every node (Hermite): the union-find of the
+/// module documentation.
+fn label_nodes(raw: &RawMesh, interior: &[FacePair]) -> Result<Labels, MeshError> {
+    let n_elem = raw.elements.len();
     let mut node_elems: Vec<Vec<(usize, usize)>> = vec![Vec::new(); raw.n_nodes];
     for (e, el) in raw.elements.iter().enumerate() {
         for (k, &n) in el.iter().enumerate() {
             node_elems[n].push((e, k));
         }
     }
-    // Continuation candidates at each node: pairs of (elem, local node, axis).
+    // continuation candidates at each node: pairs of (elem, local node, axis)
     let mut continuations: Vec<Vec<(Item, Item)>> = vec![Vec::new(); raw.n_nodes];
-    for &((e1, f1), (e2, f2)) in &interior {
+    for &((e1, f1), (e2, f2)) in interior {
         if raw.creases.contains(&(e1, f1)) || raw.creases.contains(&(e2, f2)) {
             continue;
         }
@@ -158,127 +228,144 @@ pub(crate) fn build_mesh(kind: ElementKind, raw: RawMesh) -> Result<Mesh, MeshEr
             continuations[n].push(((e1, k1, f1.axis), (e2, k2, f2.axis)));
         }
     }
-
-    // item label and parity: for each element, local node and axis
-    let mut item_label = vec![[[0u8; 3]; 8]; n_elem];
-    let mut item_sign = vec![[[1i8; 3]; 8]; n_elem];
-    // per node: for each label, the scale factor
-    let mut node_scale: Vec<Vec<f64>> = vec![Vec::new(); raw.n_nodes];
     // edge lengths keyed by sorted node pair
     let mut edge_len: HashMap<(usize, usize), f64> = HashMap::new();
     for (e, el) in raw.elements.iter().enumerate() {
         for (i, (a, k)) in edges().enumerate() {
             let (n0, n1) = (el[k], el[k | 1 << a]);
-            let key = (n0.min(n1), n0.max(n1));
-            edge_len.entry(key).or_insert(raw.edge_lengths[e][i]);
+            edge_len
+                .entry((n0.min(n1), n0.max(n1)))
+                .or_insert(raw.edge_lengths[e][i]);
         }
     }
+    let mut labels = Labels {
+        label: vec![[[0u8; 3]; 8]; n_elem],
+        sign: vec![[[1i8; 3]; 8]; n_elem],
+        scale: vec![Vec::new(); raw.n_nodes],
+    };
+    for n in 0..raw.n_nodes {
+        label_node(
+            raw,
+            n,
+            &node_elems[n],
+            &continuations[n],
+            &edge_len,
+            &mut labels,
+        )?;
+    }
+    Ok(labels)
+}
 
-    if kind == ElementKind::Hermite {
-        for n in 0..raw.n_nodes {
-            let elems = &node_elems[n];
-            let mut items: Vec<(usize, usize, usize)> = Vec::new();
-            for &(e, k) in elems {
-                for a in 0..3 {
-                    items.push((e, k, a));
-                }
-            }
-            let index: HashMap<(usize, usize, usize), usize> =
-                items.iter().enumerate().map(|(i, &it)| (it, i)).collect();
-            // direction sign: +1 if xi increases from n to the other edge node
-            let sign = |(_, k, a): (usize, usize, usize)| -> i8 {
-                if node_bits(k)[a] == 0 { 1 } else { -1 }
-            };
-            let other = |(e, k, a): (usize, usize, usize)| raw.elements[e][k ^ (1 << a)];
-            let mut uf = SignedUnionFind::new(items.len());
-            // rule 1: same edge
-            let mut by_edge: HashMap<usize, usize> = HashMap::new();
-            for (i, &it) in items.iter().enumerate() {
-                let m = other(it);
-                if let Some(&j) = by_edge.get(&m) {
-                    if !uf.union(i, j, sign(it) * sign(items[j])) {
-                        return Err(MeshError::Topology(format!(
-                            "inconsistent edge orientation at node {n}"
-                        )));
-                    }
-                } else {
-                    by_edge.insert(m, i);
-                }
-            }
-            let consistent = |uf: &SignedUnionFind| {
-                elems.iter().all(|&(e, k)| {
-                    let r: Vec<usize> = (0..3).map(|a| uf.find(index[&(e, k, a)]).0).collect();
-                    r[0] != r[1] && r[1] != r[2] && r[0] != r[2]
-                })
-            };
-            if !consistent(&uf) {
+/// Label the element axes through node `n` and compute its scale factors.
+fn label_node(
+    raw: &RawMesh,
+    n: usize,
+    elems: &[(usize, usize)],
+    continuations: &[(Item, Item)],
+    edge_len: &HashMap<(usize, usize), f64>,
+    labels: &mut Labels,
+) -> Result<(), MeshError> {
+    let items: Vec<Item> = elems
+        .iter()
+        .flat_map(|&(e, k)| (0..3).map(move |a| (e, k, a)))
+        .collect();
+    let index: HashMap<Item, usize> = items.iter().enumerate().map(|(i, &it)| (it, i)).collect();
+    // direction sign: +1 if xi increases from n to the other edge node
+    let sign = |(_, k, a): Item| -> i8 { if node_bits(k)[a] == 0 { 1 } else { -1 } };
+    let other = |(e, k, a): Item| raw.elements[e][k ^ (1 << a)];
+    let mut uf = SignedUnionFind::new(items.len());
+    // rule 1: same edge
+    let mut by_edge: HashMap<usize, usize> = HashMap::new();
+    for (i, &it) in items.iter().enumerate() {
+        let m = other(it);
+        if let Some(&j) = by_edge.get(&m) {
+            if !uf.union(i, j, sign(it) * sign(items[j])) {
                 return Err(MeshError::Topology(format!(
-                    "element axes collapse onto one edge at node {n}"
+                    "inconsistent edge orientation at node {n}"
                 )));
             }
-            // rule 2: straight continuation through smooth faces
-            for &(i1, i2) in &continuations[n] {
-                let (a, b) = (index[&i1], index[&i2]);
-                let mut trial = uf.clone();
-                if trial.union(a, b, -sign(i1) * sign(i2)) && consistent(&trial) {
-                    uf = trial;
-                }
-            }
-            // classes -> labels
-            let mut roots: Vec<usize> = Vec::new();
-            for (i, &(e, k, a)) in items.iter().enumerate() {
-                let (r, p) = uf.find(i);
-                let l = match roots.iter().position(|&x| x == r) {
-                    Some(l) => l,
-                    None => {
-                        roots.push(r);
-                        roots.len() - 1
-                    }
-                };
-                if l >= 16 {
-                    return Err(MeshError::Topology(format!(
-                        "more than 16 derivative directions at node {n}"
-                    )));
-                }
-                item_label[e][k][a] = l as u8;
-                // orientation of the element axis relative to the label direction
-                item_sign[e][k][a] = p;
-            }
-            // scale factors: mean arc length of the distinct edges of each class
-            let mut scale = vec![0.0; roots.len()];
-            for (l, sc) in scale.iter_mut().enumerate() {
-                let mut seen: Vec<usize> = Vec::new();
-                let mut sum = 0.0;
-                for &it in &items {
-                    let (e, k, a) = it;
-                    if item_label[e][k][a] as usize != l {
-                        continue;
-                    }
-                    let m = other(it);
-                    if !seen.contains(&m) {
-                        seen.push(m);
-                        sum += edge_len[&(n.min(m), n.max(m))];
-                    }
-                }
-                *sc = sum / seen.len() as f64;
-                if !(sc.is_finite() && *sc > 0.0) {
-                    return Err(MeshError::Topology(format!(
-                        "zero-length edge at node {n} (scale factor {sc})"
-                    )));
-                }
-            }
-            node_scale[n] = scale;
+        } else {
+            by_edge.insert(m, i);
         }
     }
+    let consistent = |uf: &SignedUnionFind| {
+        elems.iter().all(|&(e, k)| {
+            let r: Vec<usize> = (0..3).map(|a| uf.find(index[&(e, k, a)]).0).collect();
+            r[0] != r[1] && r[1] != r[2] && r[0] != r[2]
+        })
+    };
+    if !consistent(&uf) {
+        return Err(MeshError::Topology(format!(
+            "element axes collapse onto one edge at node {n}"
+        )));
+    }
+    // rule 2: straight continuation through smooth faces
+    for &(i1, i2) in continuations {
+        let (a, b) = (index[&i1], index[&i2]);
+        let mut trial = uf.clone();
+        if trial.union(a, b, -sign(i1) * sign(i2)) && consistent(&trial) {
+            uf = trial;
+        }
+    }
+    // classes -> labels
+    let mut roots: Vec<usize> = Vec::new();
+    for (i, &(e, k, a)) in items.iter().enumerate() {
+        let (r, p) = uf.find(i);
+        let l = match roots.iter().position(|&x| x == r) {
+            Some(l) => l,
+            None => {
+                roots.push(r);
+                roots.len() - 1
+            }
+        };
+        if l >= 16 {
+            return Err(MeshError::Topology(format!(
+                "more than 16 derivative directions at node {n}"
+            )));
+        }
+        labels.label[e][k][a] = l as u8;
+        // orientation of the element axis relative to the label direction
+        labels.sign[e][k][a] = p;
+    }
+    // scale factors: mean arc length of the distinct edges of each class
+    let mut scale = vec![0.0; roots.len()];
+    for (l, sc) in scale.iter_mut().enumerate() {
+        let mut seen: Vec<usize> = Vec::new();
+        let mut sum = 0.0;
+        for &it in &items {
+            let (e, k, a) = it;
+            if labels.label[e][k][a] as usize != l {
+                continue;
+            }
+            let m = other(it);
+            if !seen.contains(&m) {
+                seen.push(m);
+                sum += edge_len[&(n.min(m), n.max(m))];
+            }
+        }
+        *sc = sum / seen.len() as f64;
+        if !(sc.is_finite() && *sc > 0.0) {
+            return Err(MeshError::Topology(format!(
+                "zero-length edge at node {n} (scale factor {sc})"
+            )));
+        }
+    }
+    labels.scale[n] = scale;
+    Ok(())
+}
 
-    // --- dofs ---
+/// Number the dofs: one per (node, label set), the weight of each element function.
+fn number_dofs(kind: ElementKind, raw: &RawMesh, labels: &Labels) -> Result<DofMap, MeshError> {
+    let n_elem = raw.elements.len();
     let nd = kind.derivs_per_node();
     let nf = 8 * nd;
     let mut dof_index: HashMap<(usize, u16), usize> = HashMap::new();
-    let mut dofs: Vec<DofInfo> = Vec::new();
-    let mut elem_dofs = vec![0u32; n_elem * nf];
-    let mut elem_weights = vec![0.0; n_elem * nf];
-    let mut node_value_dof = vec![usize::MAX; raw.n_nodes];
+    let mut map = DofMap {
+        dofs: Vec::new(),
+        elem_dofs: vec![0u32; n_elem * nf],
+        elem_weights: vec![0.0; n_elem * nf],
+        node_value_dof: vec![usize::MAX; raw.n_nodes],
+    };
     for (e, el) in raw.elements.iter().enumerate() {
         for (k, &n) in el.iter().enumerate() {
             for d in 0..nd {
@@ -286,14 +373,14 @@ pub(crate) fn build_mesh(kind: ElementKind, raw: RawMesh) -> Result<Mesh, MeshEr
                 let mut w = 1.0;
                 for a in 0..3 {
                     if (d >> a) & 1 == 1 {
-                        let l = item_label[e][k][a];
+                        let l = labels.label[e][k][a];
                         mask |= 1 << l;
-                        w *= item_sign[e][k][a] as f64 * node_scale[n][l as usize];
+                        w *= labels.sign[e][k][a] as f64 * labels.scale[n][l as usize];
                     }
                 }
-                let next = dofs.len();
+                let next = map.dofs.len();
                 let g = *dof_index.entry((n, mask)).or_insert_with(|| {
-                    dofs.push(DofInfo {
+                    map.dofs.push(DofInfo {
                         node: n,
                         order: mask.count_ones() as u8,
                         labels: mask,
@@ -301,28 +388,33 @@ pub(crate) fn build_mesh(kind: ElementKind, raw: RawMesh) -> Result<Mesh, MeshEr
                     next
                 });
                 if d == 0 {
-                    node_value_dof[n] = g;
+                    map.node_value_dof[n] = g;
                 }
-                elem_dofs[e * nf + k * nd + d] = g as u32;
-                elem_weights[e * nf + k * nd + d] = w;
+                map.elem_dofs[e * nf + k * nd + d] = g as u32;
+                map.elem_weights[e * nf + k * nd + d] = w;
             }
         }
     }
-    if let Some(n) = node_value_dof.iter().position(|&g| g == usize::MAX) {
+    if let Some(n) = map.node_value_dof.iter().position(|&g| g == usize::MAX) {
         return Err(MeshError::Topology(format!(
             "node {n} belongs to no element"
         )));
     }
+    Ok(map)
+}
 
-    // --- geometry: average of the element candidates ---
-    let mut geometry = vec![Vector3::zeros(); dofs.len()];
-    let mut count = vec![0usize; dofs.len()];
-    for e in 0..n_elem {
+/// Each dof's geometry: the average of what the elements sharing it give.
+fn average_geometry(kind: ElementKind, raw: &RawMesh, map: &DofMap) -> Vec<Vector3<f64>> {
+    let nd = kind.derivs_per_node();
+    let nf = 8 * nd;
+    let mut geometry = vec![Vector3::zeros(); map.dofs.len()];
+    let mut count = vec![0usize; map.dofs.len()];
+    for e in 0..raw.elements.len() {
         for k in 0..8 {
             for d in 0..nd {
                 let f = k * nd + d;
-                let g = elem_dofs[e * nf + f] as usize;
-                geometry[g] += raw.xi_coefficients[e][k * 8 + d] / elem_weights[e * nf + f];
+                let g = map.elem_dofs[e * nf + f] as usize;
+                geometry[g] += raw.xi_coefficients[e][k * 8 + d] / map.elem_weights[e * nf + f];
                 count[g] += 1;
             }
         }
@@ -330,35 +422,5 @@ pub(crate) fn build_mesh(kind: ElementKind, raw: RawMesh) -> Result<Mesh, MeshEr
     for (x, c) in geometry.iter_mut().zip(&count) {
         *x /= *c as f64;
     }
-
-    // --- interior faces and their smoothness ---
-    let interior_faces = interior
-        .iter()
-        .map(|&((e1, f1), (e2, f2))| {
-            let smooth = kind == ElementKind::Hermite
-                && f1.nodes().iter().all(|&k1| {
-                    let n = raw.elements[e1][k1];
-                    let k2 = raw.elements[e2].iter().position(|&m| m == n).unwrap();
-                    item_label[e1][k1][f1.axis] == item_label[e2][k2][f2.axis]
-                });
-            InteriorFace {
-                a: (e1, f1),
-                b: (e2, f2),
-                smooth,
-            }
-        })
-        .collect();
-
-    Ok(Mesh {
-        kind,
-        n_nodes: raw.n_nodes,
-        elements: raw.elements,
-        dofs,
-        elem_dofs,
-        elem_weights,
-        node_value_dof,
-        geometry,
-        interior_faces,
-        face_sets: raw.face_sets,
-    })
+    geometry
 }

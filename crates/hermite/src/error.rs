@@ -37,6 +37,16 @@ pub enum MeshError {
     /// A generator's fit to its analytic surface failed.
     #[error("fitting the generated mesh: {0}")]
     Fit(Box<FitError>),
+    /// A mesh file with an error at a line (1-based; 0 when the error concerns the whole file).
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// Path of the file.
+        path: String,
+        /// The line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// A mesh file could not be read or parsed.
     #[error("mesh file {path}: {message}")]
     File {

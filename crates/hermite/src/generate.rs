@@ -98,12 +98,12 @@ fn default_radial() -> usize {
 pub enum PhantomGeometry {
     /// The O-grid as generated: skin nodes on the ellipsoid, nodal derivatives from the block
     /// maps, averaged where blocks meet (level 1: skin up to 1.2 mm off, volume 0.9 % low).
-    #[default]
     Interpolated,
     /// The generated O-grid with its skin fitted to the exact ellipsoid by least squares
     /// ([`crate::fit`]; 8 x 8 exact surface points per skin face, light smoothing) and the
     /// interior following (level 1: skin within 0.06 mm, volume within 1e-5). Hermite only:
-    /// trilinear meshes keep their nodes on the ellipsoid.
+    /// trilinear meshes keep their nodes on the ellipsoid. The default.
+    #[default]
     Fitted,
 }
 

@@ -74,10 +74,8 @@ fn rejected(what: &str, spec: &MeshSpec, field: &str, value: f64) {
     assert!(dt < Duration::from_secs(2), "{what}: {dt:?}");
 }
 
-#[test]
-fn meshes_above_the_limit_are_rejected_before_anything_is_built() {
-    let rss0 = peak_rss();
-
+/// Boxes: the finding's 1e9 elements, overflowing products, just above the limit, refinements.
+fn box_limits() {
     // the box of the finding: 1e9 elements
     rejected(
         "box [1000, 1000, 1000]",
@@ -126,7 +124,10 @@ fn meshes_above_the_limit_are_rejected_before_anything_is_built() {
             .to_string()
             .contains("at most 4 uniform refinements")
     );
+}
 
+/// Phantom levels: the first rejected level of each part, huge levels, saturation.
+fn phantom_level_limits() {
     // the phantom's level: 28 level^3 elements in the quarter, 56 in the half, 112 in the full
     for (part, first_rejected) in [
         (PhantomPart::Quarter, 42usize),
@@ -159,6 +160,10 @@ fn meshes_above_the_limit_are_rejected_before_anything_is_built() {
             Err(MeshError::InvalidParameter { name: "core", .. })
         ));
     }
+}
+
+/// Explicit phantom counts, and which field is named.
+fn phantom_count_limits() {
     // explicit counts are named as such; a level that only sets the other count is not blamed
     rejected(
         "phantom core [1000, 1000, 1000]",
@@ -215,6 +220,10 @@ fn meshes_above_the_limit_are_rejected_before_anything_is_built() {
         "refine",
         2.0,
     );
+}
+
+/// The generators' own specs, and the checks that come first.
+fn generator_spec_limits() {
     // the generators' own specs
     assert!(matches!(
         BoxSpec::seed_block([1000, 1000, 1000]).build(ElementKind::Lagrange),
@@ -244,7 +253,15 @@ fn meshes_above_the_limit_are_rejected_before_anything_is_built() {
         phantom(PhantomPart::Quarter, Some(0), None, None, 0).build(),
         Err(MeshError::InvalidParameter { name: "level", .. })
     ));
+}
 
+#[test]
+fn meshes_above_the_limit_are_rejected_before_anything_is_built() {
+    let rss0 = peak_rss();
+    box_limits();
+    phantom_level_limits();
+    phantom_count_limits();
+    generator_spec_limits();
     // none of this allocated a mesh (256 MB of slack for the allocator and the test harness)
     if let (Some(a), Some(b)) = (rss0, peak_rss()) {
         println!("peak RSS {} MB -> {} MB", a >> 20, b >> 20);
