@@ -19,12 +19,15 @@
 pub mod basis;
 pub mod blocks;
 pub mod build;
+pub mod cmiss;
 pub mod dual;
 pub mod error;
 pub mod fit;
 mod follow;
 pub mod generate;
+pub mod gmsh;
 pub mod mesh;
+pub mod meshfile;
 pub mod project;
 pub mod quadrature;
 pub mod refine;
@@ -39,6 +42,7 @@ pub use basis::{
     TricubicHermite, TrilinearLagrange,
 };
 pub use blocks::{Block, BlockMap, mesh_blocks};
+pub use cmiss::{cmiss_from_text, cmiss_text, read_cmiss, write_cmiss};
 pub use dual::Dual8;
 pub use error::{FitError, MeshError};
 pub use fit::{
@@ -48,7 +52,12 @@ pub use fit::{
 pub use generate::{
     BoxSpec, MAX_ELEMENTS, MeshSpec, PhantomGeometry, PhantomPart, PhantomSpec, mapped_block_mesh,
 };
+pub use gmsh::{gmsh_from_text, read_gmsh};
 pub use mesh::{BoundaryFace, DofInfo, ElementKind, InteriorFace, JacobianReport, Mesh};
+pub use meshfile::{
+    LengthUnit, MESH_FORMAT, MESH_FORMAT_VERSION, mesh_from_json, mesh_to_json, read_mesh_file,
+    write_mesh_file,
+};
 pub use project::{FaceJet, FaceProjection, FaceProjector, ProjectionSettings, face_jet};
 pub use quadrature::{FaceQuadrature, GaussLegendre, VolumeQuadrature};
 pub use shapes::{
