@@ -53,7 +53,8 @@ pub use inverse::{
     InverseMap, InverseMapOptions, TrackedPoint, map_point, map_points, track_points,
 };
 pub use pointcloud::{
-    parse_csv, parse_ply, parse_xyz, read_csv, read_ply, read_point_cloud, read_xyz,
+    parse_csv, parse_ply, parse_ply_bytes, parse_stl_bytes, parse_xyz, read_csv, read_ply,
+    read_point_cloud, read_stl, read_xyz,
 };
 pub use roi::{Roi, RoiChannel, detect_roi, detect_roi_with};
 pub use surface::{BodySurface, Crossings, Line, Segment};
