@@ -13,6 +13,9 @@
 //!   16-bit PNG with a JSON sidecar ([`Mammogram::write_png`]).
 //! - [`detect_roi`], [`CandidateSet::from_roi`], [`localise`]: back-project a region of interest
 //!   of each view to the reference configuration and intersect the views' occupancy grids.
+//! - [`ImagingModel::observe`], [`LesionDetector::detect`]: the image a reader sees (lesion
+//!   contrast, blur, seeded noise; or a PNG and its sidecar, [`ObservedImage::read_png`]) and the
+//!   lesion's region found in it from contrast alone.
 //! - [`SkinSurface`]: distances from a point cloud ([`read_point_cloud`]) to the deformed skin.
 //! - [`synthetic`]: analytic deformations to test with until the mechanics layer has solved states.
 //!
@@ -36,7 +39,9 @@
 pub mod candidates;
 pub mod compare;
 pub mod config;
+pub mod detect;
 pub mod error;
+pub mod imaging;
 pub mod inverse;
 pub mod pointcloud;
 mod poly;
@@ -48,7 +53,9 @@ pub mod xray;
 pub use candidates::{CandidateSet, Localisation, OccupancyGrid, localise};
 pub use compare::{SkinSurface, SurfaceComparison, SurfaceProjection};
 pub use config::{Configuration, Location, Mirror};
+pub use detect::{DetectionError, LesionDetection, LesionDetector, Selection, inclusion_centre};
 pub use error::{Result, TrackingError};
+pub use imaging::{ImagingModel, Noise, ObservedImage, candidates_from_marked_png};
 pub use inverse::{
     InverseMap, InverseMapOptions, TrackedPoint, map_point, map_points, track_points,
 };

@@ -58,3 +58,16 @@ pub fn random_copy(p: &Vector3<f64>, rng: &mut ChaCha8Rng) -> Vector3<f64> {
     }
     q
 }
+
+/// The view of the configuration `x` of `mesh` with mirrors, its surface triangulated with 8
+/// subdivisions per face.
+pub fn mirrored_view<'a>(
+    mesh: &'a Mesh,
+    x: &'a [Vector3<f64>],
+    mirrors: Vec<mamma_tracking::Mirror>,
+) -> mamma_tracking::View<'a> {
+    let config = mamma_tracking::Configuration::new(mesh, x)
+        .and_then(|c| c.with_mirrors(mirrors))
+        .expect("configuration");
+    mamma_tracking::View::new(config, 8).expect("view")
+}
