@@ -16,6 +16,9 @@
 //! - [`ImagingModel::observe`], [`LesionDetector::detect`]: the image a reader sees (lesion
 //!   contrast, blur, seeded noise; or a PNG and its sidecar, [`ObservedImage::read_png`]) and the
 //!   lesion's region found in it from contrast alone.
+//! - [`ConfidenceRegion`]: the intersection's volume, principal axes and extents (PCA), and where
+//!   a known truth lies in those units; [`clinical_estimate`]: the clinical baseline
+//!   (nipple-relative offsets scaled by the plate separation, no warping).
 //! - [`SkinSurface`]: distances from a point cloud ([`read_point_cloud`]) to the deformed skin.
 //! - [`synthetic`]: analytic deformations to test with until the mechanics layer has solved states.
 //!
@@ -36,8 +39,10 @@
 //! assert!((q - a * p).norm() < 1e-12);
 //! ```
 
+pub mod baseline;
 pub mod candidates;
 pub mod compare;
+pub mod confidence;
 pub mod config;
 pub mod detect;
 pub mod error;
@@ -50,8 +55,10 @@ pub mod surface;
 pub mod synthetic;
 pub mod xray;
 
+pub use baseline::{BaselineView, clinical_estimate};
 pub use candidates::{CandidateSet, Localisation, OccupancyGrid, localise};
 pub use compare::{SkinSurface, SurfaceComparison, SurfaceProjection};
+pub use confidence::{ConfidenceRegion, RegionPosition};
 pub use config::{Configuration, Location, Mirror};
 pub use detect::{DetectionError, LesionDetection, LesionDetector, Selection, inclusion_centre};
 pub use error::{Result, TrackingError};

@@ -1,0 +1,83 @@
+//! The study pipeline on the level-1 quarter phantom (CC and ML solved by the mechanics and
+//! contact layers): the self-consistent case localises within the sampling error, the confidence
+//! region holds the truth, the clinical baseline is computed from the truth images, and `c1`
+//! does not change a displacement-driven homogeneous incompressible neo-Hookean solution.
+
+use mamma_hermite::PhantomPart;
+use mamma_study::{ModelSpec, Pair, PipelineOptions, StudyError, Tumour, ViewKind, solve_views};
+use nalgebra::Vector3;
+
+#[test]
+fn mlo_needs_the_full_phantom_and_plates_follow_the_spec() {
+    let quarter = ModelSpec::default();
+    assert!(matches!(
+        quarter.plates(ViewKind::Mlo),
+        Err(StudyError::Unsupported(_))
+    ));
+    // quarter CC: one plate, the symmetry plane z = 0 is the other; 160 -> 100 mm
+    assert_eq!(quarter.plates(ViewKind::Cc).unwrap().len(), 1);
+    assert!((quarter.plate_separation(ViewKind::Cc) - 0.100).abs() < 1e-15);
+    let full = ModelSpec {
+        part: PhantomPart::Full,
+        plate_offset: 1e-3,
+        ..ModelSpec::default()
+    };
+    let mlo = full.plates(ViewKind::Mlo).unwrap();
+    assert_eq!(mlo.len(), 2);
+    // h = sqrt((40 cos 45)^2 + (80 sin 45)^2) mm, both plates 1 mm further in
+    let h = (0.5f64 * (0.04f64.powi(2) + 0.08f64.powi(2))).sqrt();
+    assert!((full.plate_separation(ViewKind::Mlo) - 2.0 * (0.625 * h - 1e-3)).abs() < 1e-15);
+    let n = Vector3::from(mlo[0].normal);
+    assert!((Vector3::from(mlo[0].to.unwrap()).dot(&n) + (0.625 * h - 1e-3)).abs() < 1e-15);
+}
+
+#[test]
+fn self_consistent_cc_ml_localises_within_half_a_voxel() {
+    let views = solve_views(&ModelSpec::default(), &[ViewKind::Cc, ViewKind::Ml]).unwrap();
+    let pair = Pair::new(&views, &views, PipelineOptions::default()).unwrap();
+    let tumour = Tumour {
+        centre: Vector3::new(0.012, 0.060, 0.025),
+        radius: 2.5e-3,
+    };
+    let r = pair.localise(&tumour).unwrap();
+    println!(
+        "self-consistent: error {:.3} mm, volume {:.1} mm^3, extents {:.1?} mm, box norm {:.2}, baseline error {:.2} mm",
+        r.error * 1e3,
+        r.volume * 1e9,
+        r.region.extent.map(|e| e * 1e3),
+        r.truth_position.box_norm,
+        r.baseline_error * 1e3
+    );
+    // the same model images and inverts: only sampling remains (voxels of 0.5 mm)
+    assert!(r.error < 0.25e-3, "{}", r.error);
+    assert!(r.truth_inside && r.truth_position.box_norm < 1.0);
+    // two views bound a 5 mm sphere by its silhouettes: more than the sphere, less than its box
+    let sphere = 4.0 / 3.0 * std::f64::consts::PI * 2.5e-3f64.powi(3);
+    assert!(
+        r.volume > sphere && r.volume < 5e-3f64.powi(3),
+        "{}",
+        r.volume
+    );
+    assert!(r.baseline_error.is_finite());
+}
+
+#[test]
+fn c1_does_not_change_a_displacement_driven_homogeneous_solution() {
+    let base = ModelSpec::default();
+    let a = base.solve(ViewKind::Cc).unwrap();
+    let b = ModelSpec {
+        c1: 1.3 * base.c1,
+        ..base
+    }
+    .solve(ViewKind::Cc)
+    .unwrap();
+    // the equilibrium equations of an incompressible neo-Hookean body scale with c1 (pressure
+    // with it): with only displacements prescribed, the same displacement solves both
+    let d =
+        a.x.iter()
+            .zip(&b.x)
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
+    println!("c1 x 1.3: max geometry difference {d:.2e} m");
+    assert!(d < 1e-8, "{d}");
+}
