@@ -1,11 +1,14 @@
 //! The localisation study of `docs/tracking.md` ("The study"): every number there comes from
 //!
 //! ```sh
-//! cargo run --release -p mamma-study --example localisation -- [OUT_DIR] [FINE_LEVEL]
+//! cargo run --release -p mamma-study --example localisation -- OUT_DIR SECTION [FINE_LEVEL]
 //! ```
 //!
-//! (default `study-out`, 2). Writes `OUT_DIR/study.md` (all tables), `OUT_DIR/study.json` (every
-//! case) and `OUT_DIR/detection.svg` (detection against the noise level), and prints the tables.
+//! with `SECTION` one of `coarse` (the level-1 mismatches, the c1 invariance, the level-1
+//! timing), `fine` (the finer-mesh mismatches and the level-2 timing), `detection` (detection
+//! against the noise level, `OUT_DIR/detection.svg`), `oblique` (CC + MLO and three views) or
+//! `all` (default). Each section writes `OUT_DIR/SECTION.md` (its tables) and
+//! `OUT_DIR/SECTION.json` (its cases), so the sections can run as separate processes.
 use mamma_hermite::PhantomPart;
 use mamma_study::svg::{Panel, Series, chart};
 use mamma_study::{
@@ -15,43 +18,96 @@ use mamma_study::{
 use mamma_tracking::{ImagingModel, LesionDetector, Noise};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+const CC_ML: [ViewKind; 2] = [ViewKind::Cc, ViewKind::Ml];
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let out = PathBuf::from(args.get(1).map(|s| s.as_str()).unwrap_or("study-out"));
-    let fine: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(2);
+    let section = args.get(2).map(|s| s.as_str()).unwrap_or("all");
+    let fine: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(2);
     std::fs::create_dir_all(&out).expect("output directory");
-    let mut md = String::new();
-    let mut rows: Vec<Row> = Vec::new();
     let sites: Vec<Vector3<f64>> = mamma_study::study::SITES
         .iter()
         .map(|s| Vector3::from(*s))
         .collect();
-    let cc_ml = [ViewKind::Cc, ViewKind::Ml];
     let base = ModelSpec::default();
-    let estimate = timed_solve(&base, &cc_ml, &mut md);
-    let depth = depths(&estimate[0], &sites).expect("depths");
-    for m in Mismatch::standard(&base, fine) {
-        rows.extend(run_mismatch(&m, &estimate, &cc_ml, &sites, &depth, &mut md));
+    let all = section == "all";
+    for name in ["coarse", "fine", "detection", "oblique"] {
+        if !(all || section == name) {
+            continue;
+        }
+        let mut md = String::new();
+        if name == "oblique" {
+            let rows = oblique(&sites, &mut md);
+            write_section(&out, name, &md, &rows);
+            continue;
+        }
+        let estimate = timed_solve(&base, &CC_ML, &mut md);
+        let depth = depths(&estimate[0], &sites).expect("depths");
+        let rows = match name {
+            "coarse" => coarse(&base, &estimate, &sites, &depth, &mut md),
+            "fine" => fine_mesh(&base, fine, &estimate, &sites, &depth, &mut md),
+            _ => {
+                let noise = detection(&estimate, &sites, &mut md);
+                std::fs::write(out.join("detection.svg"), noise_chart(&noise)).expect("svg");
+                Vec::new()
+            }
+        };
+        write_section(&out, name, &md, &rows);
     }
-    c1_invariance(&base, &estimate, &mut md);
-    write_tables(&rows, "CC + ML, quarter phantom level 1", &mut md);
-    let noise = detection(&estimate, &sites, &mut md);
-    std::fs::write(out.join("detection.svg"), noise_chart(&noise)).expect("svg");
-    let full = ModelSpec {
-        part: PhantomPart::Full,
-        ..ModelSpec::default()
-    };
-    let mlo_rows = oblique(&full, &sites, &depth, &mut md);
-    write_tables(&mlo_rows, "CC + MLO, full phantom level 1", &mut md);
-    timing(&mut md);
-    rows.extend(mlo_rows);
-    std::fs::write(out.join("study.md"), &md).expect("study.md");
-    let json = serde_json::to_string_pretty(&rows).expect("json");
-    std::fs::write(out.join("study.json"), json).expect("study.json");
+}
+
+fn write_section(out: &Path, name: &str, md: &str, rows: &[Row]) {
+    std::fs::write(out.join(format!("{name}.md")), md).expect("markdown");
+    let json = serde_json::to_string_pretty(rows).expect("json");
+    std::fs::write(out.join(format!("{name}.json")), json).expect("json");
     println!("{md}");
+}
+
+/// The level-1 mismatches (all but the finer meshes), the c1 invariance, the level-1 timing.
+fn coarse(
+    base: &ModelSpec,
+    estimate: &[SolvedView],
+    sites: &[Vector3<f64>],
+    depth: &[f64],
+    md: &mut String,
+) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for m in Mismatch::standard(base, 2) {
+        if m.truth.level == base.level {
+            rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
+        }
+    }
+    c1_invariance(base, estimate, md);
+    write_tables(&rows, "CC + ML, quarter phantom level 1", md);
+    timing(estimate, md);
+    rows
+}
+
+/// The finer-mesh mismatches and the timing at the finer level (its views solved once).
+fn fine_mesh(
+    base: &ModelSpec,
+    fine: usize,
+    estimate: &[SolvedView],
+    sites: &[Vector3<f64>],
+    depth: &[f64],
+    md: &mut String,
+) -> Vec<Row> {
+    let views = timed_solve(&ModelSpec::level(fine), &CC_ML, md);
+    let options = PipelineOptions::default();
+    let name = format!("mesh level {fine}");
+    let mut rows = mismatch_rows(&name, &views, estimate, sites, depth, options).expect("views");
+    for m in Mismatch::standard(base, fine) {
+        if m.truth.level == fine && m.name != name {
+            rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
+        }
+    }
+    write_tables(&rows, &format!("CC + ML, truth level {fine}"), md);
+    timing(&views, md);
+    rows
 }
 
 /// Solve the views of a model, with a line per view in the report.
@@ -315,9 +371,14 @@ fn noise_chart(pts: &[NoisePoint]) -> String {
 
 /// CC + MLO (and CC + ML + MLO) on the full phantom: the inverse crime, plates +1 mm and
 /// friction 0.2 as truths.
-fn oblique(full: &ModelSpec, sites: &[Vector3<f64>], depth: &[f64], md: &mut String) -> Vec<Row> {
+fn oblique(sites: &[Vector3<f64>], md: &mut String) -> Vec<Row> {
+    let full = &ModelSpec {
+        part: PhantomPart::Full,
+        ..ModelSpec::default()
+    };
     let kinds = [ViewKind::Cc, ViewKind::Mlo];
     let estimate = timed_solve(full, &kinds, md);
+    let depth = &depths(&estimate[0], sites).expect("depths");
     let mut rows = Vec::new();
     let mismatches = [
         Mismatch::new("CC+MLO, none", full, |_| {}),
@@ -350,20 +411,14 @@ fn oblique(full: &ModelSpec, sites: &[Vector3<f64>], depth: &[f64], md: &mut Str
         )
         .expect("views"),
     );
+    write_tables(&rows, "CC + MLO, full phantom level 1", md);
     rows
 }
 
-/// Whole-localisation timings: prepare the views, render two views, detect, back-project,
-/// intersect, at estimate levels 1 and 2 (the inverse crime, demo site, noise 0.01).
-fn timing(md: &mut String) {
-    let _ = writeln!(
-        md,
-        "\n### Timing of one localisation (CC + ML, detection at noise 0.01, 2 cores shared)\n"
-    );
-    let _ = writeln!(
-        md,
-        "| level | prepare views [s] | render + detect + back-project + intersect [s] (min of 3) |\n|---|---|---|"
-    );
+/// Whole-localisation timing with `views` as truth and estimate (the inverse crime, demo site,
+/// detection at noise 0.01): prepare the views, then render two views, detect, back-project,
+/// intersect (min of 3 runs).
+fn timing(views: &[SolvedView], md: &mut String) {
     let options = PipelineOptions {
         roi: RoiSource::Detected {
             imaging: ImagingModel {
@@ -375,23 +430,23 @@ fn timing(md: &mut String) {
         },
         ..Default::default()
     };
-    for level in [1, 2] {
-        let views = solve_views(&ModelSpec::level(level), &[ViewKind::Cc, ViewKind::Ml])
-            .expect("converges");
-        let t = Instant::now();
-        let pair = Pair::new(&views, &views, options).expect("views");
-        let prepare = t.elapsed().as_secs_f64();
-        let tumour = Tumour {
-            centre: Vector3::from(mamma_study::study::SITES[0]),
-            radius: mamma_study::study::TUMOUR_RADIUS,
-        };
-        let best = (0..3)
-            .map(|_| {
-                let t = Instant::now();
-                pair.localise(&tumour).expect("localised");
-                t.elapsed().as_secs_f64()
-            })
-            .fold(f64::INFINITY, f64::min);
-        let _ = writeln!(md, "| {level} | {prepare:.3} | {best:.3} |");
-    }
+    let t = Instant::now();
+    let pair = Pair::new(views, views, options).expect("views");
+    let prepare = t.elapsed().as_secs_f64();
+    let tumour = Tumour {
+        centre: Vector3::from(mamma_study::study::SITES[0]),
+        radius: mamma_study::study::TUMOUR_RADIUS,
+    };
+    let best = (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            pair.localise(&tumour).expect("localised");
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    let _ = writeln!(
+        md,
+        "\n- timing, level {} CC + ML (detection at noise 0.01): prepare the views {prepare:.3} s; render two views + detect + back-project + intersect {best:.3} s (min of 3)",
+        views[0].spec.level
+    );
 }
