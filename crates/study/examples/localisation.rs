@@ -8,7 +8,9 @@
 //! timing), `fine` (the finer-mesh mismatches and the level-2 timing), `detection` (detection
 //! against the noise level, `OUT_DIR/detection.svg`), `oblique` (CC + MLO and three views) or
 //! `all` (default). Each section writes `OUT_DIR/SECTION.md` (its tables) and
-//! `OUT_DIR/SECTION.json` (its cases), so the sections can run as separate processes.
+//! `OUT_DIR/SECTION.json` (its cases), so the sections can run as separate processes;
+//! `coarse=NAME;NAME K` runs only the named mismatches (and `c1-invariance`, `timing`) into
+//! `coarse-K.md`.
 use mamma_hermite::PhantomPart;
 use mamma_study::svg::{Panel, Series, chart};
 use mamma_study::{
@@ -35,6 +37,16 @@ fn main() {
         .collect();
     let base = ModelSpec::default();
     let all = section == "all";
+    // `coarse=NAME;NAME;...` runs only the named level-1 mismatches (and `c1-invariance`,
+    // `timing`), to split the section over processes; its files are `coarse-K.md` with K the
+    // fourth argument
+    let (section, only) = match section.split_once('=') {
+        Some((s, list)) => (
+            s,
+            Some(list.split(';').map(String::from).collect::<Vec<_>>()),
+        ),
+        None => (section, None),
+    };
     for name in ["coarse", "fine", "detection", "oblique"] {
         if !(all || section == name) {
             continue;
@@ -48,7 +60,7 @@ fn main() {
         let estimate = timed_solve(&base, &CC_ML, &mut md);
         let depth = depths(&estimate[0], &sites).expect("depths");
         let rows = match name {
-            "coarse" => coarse(&base, &estimate, &sites, &depth, &mut md),
+            "coarse" => coarse(&base, &estimate, &sites, &depth, only.as_deref(), &mut md),
             "fine" => fine_mesh(&base, fine, &estimate, &sites, &depth, &mut md),
             _ => {
                 let noise = detection(&estimate, &sites, &mut md);
@@ -56,7 +68,11 @@ fn main() {
                 Vec::new()
             }
         };
-        write_section(&out, name, &md, &rows);
+        let file = match (&only, args.get(4)) {
+            (Some(_), Some(k)) => format!("{name}-{k}"),
+            _ => name.to_string(),
+        };
+        write_section(&out, &file, &md, &rows);
     }
 }
 
@@ -73,17 +89,23 @@ fn coarse(
     estimate: &[SolvedView],
     sites: &[Vector3<f64>],
     depth: &[f64],
+    only: Option<&[String]>,
     md: &mut String,
 ) -> Vec<Row> {
+    let wanted = |n: &str| only.is_none_or(|o| o.iter().any(|w| w == n));
     let mut rows = Vec::new();
     for m in Mismatch::standard(base, 2) {
-        if m.truth.level == base.level {
+        if m.truth.level == base.level && wanted(&m.name) {
             rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
         }
     }
-    c1_invariance(base, estimate, md);
+    if wanted("c1-invariance") {
+        c1_invariance(base, estimate, md);
+    }
     write_tables(&rows, "CC + ML, quarter phantom level 1", md);
-    timing(estimate, md);
+    if wanted("timing") {
+        timing(estimate, md);
+    }
     rows
 }
 

@@ -4,7 +4,7 @@
 use crate::StudyError;
 use crate::model::{ModelSpec, SolvedView, ViewKind};
 use crate::pipeline::{CaseResult, Pair, PipelineOptions, RoiSource, Tumour, find_roi};
-use mamma_tracking::{ImagingModel, LesionDetector, Noise, SkinSurface};
+use mamma_tracking::{ImagingModel, LesionDetector, Noise, PLATEAU_LEVEL, SkinSurface};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -161,7 +161,7 @@ pub struct NoisePoint {
 
 /// Detection from the image against the noise level: for each `sigma`, each site and seed,
 /// every view's truth image observed with Gaussian noise `sigma` (blur `blur` \[m\]), the lesion
-/// detected, and the case localised from the detected ROIs.
+/// detected on the plateau ([`PLATEAU_LEVEL`]), and the case localised from the detected ROIs.
 pub fn noise_study(
     pair: &Pair<'_>,
     sites: &[Vector3<f64>],
@@ -202,7 +202,10 @@ pub fn noise_study(
                         noise: Noise::Gaussian { sigma },
                         seed: seed * 16 + v as u64,
                     },
-                    detector: LesionDetector::default(),
+                    detector: LesionDetector {
+                        body_level: PLATEAU_LEVEL,
+                        ..LesionDetector::default()
+                    },
                 };
                 let mut all = true;
                 for (v, img) in imgs.iter().enumerate() {

@@ -16,13 +16,15 @@
 //!    the body eroded by the outer radius;
 //! 4. threshold: `median(T) + max(threshold * sigma, min_excess)` over the interior, `sigma` =
 //!    1.4826 x the median absolute deviation of `T` (robust: the lesion covers a few pixels);
-//! 5. connected components of the interior pixels above the threshold (8-connected); the lesion
+//! 5. connected components of the interior pixels above the threshold (8-connected), those wider
+//!    than the inner radius discarded (the background model cannot see them: the fit leaves a
+//!    ridge along the kink of the thickness profile where the plate contact ends); the lesion
 //!    is the component with the largest integrated excess `sum (T - median)`
 //!    ([`Selection::MostContrasted`]), or the one whose centre is nearest to an expected pixel
 //!    position ([`Selection::NearestTo`], within `max_distance` pixels);
-//! 6. region of interest: the pixels 8-connected to the component's peak whose excess exceeds
-//!    `roi_level` times the peak excess (the silhouette at half maximum by default); its centre is
-//!    the excess-weighted mean of the pixel centres.
+//! 6. region of interest: the pixels 8-connected to the component's peak, within the inner
+//!    radius of it, whose excess exceeds `roi_level` times the peak excess (the silhouette at half
+//!    maximum by default); its centre is the excess-weighted mean of the pixel centres.
 //!
 //! Failures are typed ([`DetectionError`]): no body in the image, no component above the
 //! threshold (with the best signal-to-noise ratio found), none near the expected position.
@@ -33,6 +35,11 @@ use crate::roi::Roi;
 use crate::xray::Mammogram;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// Body level that restricts the detection to the plateau of a plate-compressed breast (the
+/// contact area, where the thickness is within 10 % of its maximum): beyond it the thickness
+/// profile has a kink that the quadratic background cannot follow.
+pub const PLATEAU_LEVEL: f64 = 0.9;
 
 /// Scale from the median absolute deviation to the standard deviation of a normal distribution.
 const MAD_TO_SIGMA: f64 = 1.4826;
@@ -72,7 +79,9 @@ pub struct LesionDetector {
     /// The region of interest is the connected region above this fraction of the peak excess.
     /// Default 0.5.
     pub roi_level: f64,
-    /// Body pixels: smoothed `A` above this fraction of its 99th percentile. Default 0.1.
+    /// Body pixels: smoothed `A` above this fraction of its 99th percentile. Default 0.1; on
+    /// plate-compressed states use [`PLATEAU_LEVEL`] (the kink where the contact ends leaves a
+    /// ring of excess that wins over the lesion otherwise: measured in `docs/tracking.md`).
     pub body_level: f64,
     /// The selection rule. Default [`Selection::MostContrasted`].
     pub selection: Selection,
@@ -151,6 +160,8 @@ pub enum DetectionError {
 }
 
 struct Component {
+    /// Largest distance of a pixel centre from the component's centre \[pixels\].
+    radius: f64,
     mass: f64,
     peak: usize,
     centre: [f64; 2],
@@ -245,7 +256,13 @@ impl LesionDetector {
         let above: Vec<bool> = (0..w * h)
             .map(|k| interior[k] && excess[k] - median > threshold)
             .collect();
-        let comps = components(&above, w, h, |k| excess[k] - median);
+        // a component wider than the inner radius is no lesion this background model can see
+        // (e.g. the ridge the fit leaves along the kink where the plate contact ends)
+        let r_in = self.background_inner / p;
+        let comps: Vec<Component> = components(&above, w, h, |k| excess[k] - median)
+            .into_iter()
+            .filter(|c| c.radius <= r_in)
+            .collect();
         if comps.is_empty() {
             let best = inner.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)) - median;
             return Err(DetectionError::NoCandidate {
@@ -257,8 +274,10 @@ impl LesionDetector {
         let chosen = self.select(&comps)?;
         let peak = excess[chosen.peak] - median;
         let level = self.roi_level * peak;
+        let (pi, pj) = ((chosen.peak % w) as f64, (chosen.peak / w) as f64);
+        let near = |k: usize| ((k % w) as f64 - pi).hypot((k / w) as f64 - pj) <= r_in;
         let region = flood(chosen.peak, w, h, |k| {
-            interior[k] && excess[k] - median > level
+            interior[k] && near(k) && excess[k] - median > level
         });
         let (centre, _) = weighted_centre(&region, w, |k| excess[k] - median);
         let mut mask = vec![false; w * h];
@@ -383,11 +402,23 @@ fn components(mask: &[bool], w: usize, h: usize, weight: impl Fn(usize) -> f64) 
         let pixels = flood(k, w, h, |n| mask[n]);
         pixels.iter().for_each(|&n| taken[n] = true);
         let (centre, mass) = weighted_centre(&pixels, w, &weight);
+        let radius = pixels
+            .iter()
+            .map(|&n| {
+                let (x, y) = ((n % w) as f64 + 0.5, (n / w) as f64 + 0.5);
+                (x - centre[0]).hypot(y - centre[1])
+            })
+            .fold(0.0, f64::max);
         let peak = *pixels
             .iter()
             .max_by(|a, b| weight(**a).total_cmp(&weight(**b)))
             .expect("a component has a pixel");
-        out.push(Component { mass, peak, centre });
+        out.push(Component {
+            radius,
+            mass,
+            peak,
+            centre,
+        });
     }
     out
 }
@@ -476,6 +507,51 @@ mod tests {
             .map(|&(i, j, c)| c * (i as f64).powi(4) + 0.0 * j as f64)
             .sum();
         assert!(quartic.abs() > 1.0, "{quartic}");
+    }
+
+    /// A compressed breast's profile: a plateau (the contact area) falling linearly beyond a
+    /// kink, with a small blob.
+    #[test]
+    fn the_ridge_at_a_plateau_kink_is_not_a_lesion() {
+        use crate::xray::{Beam, DetectorSpec};
+        let (w, h) = (160usize, 160usize);
+        let p = 0.5e-3;
+        let detector = DetectorSpec {
+            normal: nalgebra::Vector3::z(),
+            origin: nalgebra::Vector3::zeros(),
+            u: nalgebra::Vector3::x(),
+            v: nalgebra::Vector3::y(),
+            pixel_size: p,
+            extent: [w, h],
+            beam: Beam::Parallel,
+        };
+        let blob = [90.0, 80.0];
+        let attenuation = (0..w * h)
+            .map(|k| {
+                let (x, y) = ((k % w) as f64 + 0.5, (k / w) as f64 + 0.5);
+                let r = (x - 80.0).hypot(y - 80.0);
+                let base = if r < 40.0 {
+                    3.0
+                } else {
+                    (3.0 - 0.15 * (r - 40.0)).max(0.0)
+                };
+                let d2 = (x - blob[0]).powi(2) + (y - blob[1]).powi(2);
+                base + 0.06 * (1.0 - d2 / 36.0).max(0.0).sqrt()
+            })
+            .collect();
+        let image = ObservedImage {
+            detector,
+            attenuation,
+        };
+        // the kink leaves a ring of excess that the quadratic background cannot follow; restricted
+        // to the plateau (body level 0.9) the blob is found
+        let plateau = LesionDetector {
+            body_level: PLATEAU_LEVEL,
+            ..LesionDetector::default()
+        };
+        let d = plateau.detect(&image).unwrap();
+        let err = (d.centre[0] - blob[0]).hypot(d.centre[1] - blob[1]);
+        assert!(err < 0.5, "{:?}", d.centre);
     }
 
     #[test]
