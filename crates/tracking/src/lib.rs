@@ -13,6 +13,12 @@
 //!   16-bit PNG with a JSON sidecar ([`Mammogram::write_png`]).
 //! - [`detect_roi`], [`CandidateSet::from_roi`], [`localise`]: back-project a region of interest
 //!   of each view to the reference configuration and intersect the views' occupancy grids.
+//! - [`ImagingModel::observe`], [`LesionDetector::detect`]: the image a reader sees (lesion
+//!   contrast, blur, seeded noise; or a PNG and its sidecar, [`ObservedImage::read_png`]) and the
+//!   lesion's region found in it from contrast alone.
+//! - [`ConfidenceRegion`]: the intersection's volume, principal axes and extents (PCA), and where
+//!   a known truth lies in those units; [`clinical_estimate`]: the clinical baseline
+//!   (nipple-relative offsets scaled by the plate separation, no warping).
 //! - [`SkinSurface`]: distances from a point cloud ([`read_point_cloud`]) to the deformed skin.
 //! - [`synthetic`]: analytic deformations to test with until the mechanics layer has solved states.
 //!
@@ -34,10 +40,14 @@
 //! ```
 
 pub mod attenuation;
+pub mod baseline;
 pub mod candidates;
 pub mod compare;
+pub mod confidence;
 pub mod config;
+pub mod detect;
 pub mod error;
+pub mod imaging;
 pub mod inverse;
 pub mod pointcloud;
 mod poly;
@@ -50,10 +60,16 @@ pub use attenuation::{
     AttenuationMap, CopyPolicy, MU_CARCINOMA_20KEV, MU_FAT_20KEV, MU_GLANDULAR_20KEV,
     TissueAttenuation,
 };
+pub use baseline::{BaselineView, clinical_estimate};
 pub use candidates::{CandidateSet, Localisation, OccupancyGrid, localise};
 pub use compare::{SkinSurface, SurfaceComparison, SurfaceProjection};
+pub use confidence::{ConfidenceRegion, RegionPosition};
 pub use config::{Configuration, Location, Mirror, mirrors_of};
+pub use detect::{
+    DetectionError, LesionDetection, LesionDetector, PLATEAU_LEVEL, Selection, inclusion_centre,
+};
 pub use error::{Result, TrackingError};
+pub use imaging::{ImagingModel, Noise, ObservedImage, candidates_from_marked_png};
 pub use inverse::{
     InverseMap, InverseMapOptions, TrackedPoint, map_point, map_points, track_points,
 };
