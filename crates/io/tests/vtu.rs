@@ -270,22 +270,30 @@ fn phantom_roundtrip_through_vtkio() {
         assert_eq!(e as usize, c / (n * n * n));
     }
 
-    // A known point: the nipple (0, b, 0) of the reference phantom, found in the file by its
-    // deformed position.
-    let nipple = Vector3::new(0.0, 0.120, 0.0);
-    let target = a * nipple + b;
-    let (i, d) = (0..piece.num_points())
-        .map(|i| (i, (p(i) - target).norm()))
+    // A known point: the nipple node of the reference phantom (its skin is fitted to the
+    // ellipsoid, so the node lies within the fit's 0.1 mm of the tip (0, b, 0)), found in the file
+    // by its reference position; its deformed position is the affine image.
+    let tip = Vector3::new(0.0, 0.120, 0.0);
+    let (i, d0) = (0..piece.num_points())
+        .map(|i| (i, (reference[i] - tip).norm()))
         .min_by(|x, y| x.1.total_cmp(&y.1))
         .unwrap();
-    assert!(d < 1e-12, "nipple sample point at {d:e} m");
-    assert!((reference[i] - nipple).norm() < 1e-12);
+    assert!(
+        d0 < 1e-4,
+        "nipple sample point {d0:e} m from the ellipsoid's tip"
+    );
+    let nipple = reference[i];
+    let d = (p(i) - (a * nipple + b)).norm();
+    assert!(
+        d < 1e-12,
+        "nipple sample point at {d:e} m from the affine image"
+    );
     let u_exact = (a - Matrix3::identity()) * nipple + b;
     let u = &pd["displacement"].1[3 * i..3 * i + 3];
     for c in 0..3 {
         assert!((u[c] - u_exact[c]).abs() < 1e-14, "u[{c}] = {}", u[c]);
     }
-    assert!((pd["depth"].1[i] - 0.120).abs() < 1e-15);
+    assert!((pd["depth"].1[i] - nipple.y).abs() < 1e-15);
     // Everywhere: the displacement is the affine one.
     for (k, xr) in reference.iter().enumerate() {
         let ue = (a - Matrix3::identity()) * xr + b;

@@ -99,7 +99,7 @@ fn gmsh_block(n: usize) -> String {
     }
     let _ = write!(
         s,
-        "$Elements\n{} {}\n1 {}\n{}$EndElements\n",
+        "$Elements\n{} {} 1 {}\n{}$EndElements\n",
         blocks.len(),
         tag - 1,
         tag - 1,

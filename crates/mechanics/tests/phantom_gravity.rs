@@ -91,11 +91,12 @@ fn nipple_xi(p: &Problem) -> [f64; 3] {
     locate_reference(p, [0.0, 0.12, 0.0]).1
 }
 fn locate_reference(p: &Problem, x: [f64; 3]) -> (usize, [f64; 3]) {
-    // the nipple is a node: find an element corner at it
+    // the nipple is a node: find an element corner at it (the fitted skin puts the node within
+    // 0.1 mm of the ellipsoid's tip)
     for (e, el) in p.mesh.elements().iter().enumerate() {
         for (k, &n) in el.iter().enumerate() {
             let pos = p.mesh.node_positions()[n];
-            if (pos - nalgebra::Vector3::from(x)).norm() < 1e-12 {
+            if (pos - nalgebra::Vector3::from(x)).norm() < 1e-4 {
                 return (
                     e,
                     [(k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64],

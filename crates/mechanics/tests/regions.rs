@@ -358,7 +358,10 @@ fn region_errors_are_typed() {
     );
     assert!(matches!(
         base().with_regions(bad_kappa),
-        Err(MechanicsError::InvalidParameter { .. })
+        Err(MechanicsError::InvalidField {
+            field: ProblemField::KappaOverMu,
+            ..
+        })
     ));
 }
 

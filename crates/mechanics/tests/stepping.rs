@@ -83,7 +83,10 @@ fn invalid_stepping_settings_are_typed_errors() {
         )
         .unwrap_err();
         match err {
-            MechanicsError::InvalidParameter { name, .. } => assert_eq!(name, field),
+            MechanicsError::InvalidField {
+                field: ProblemField::Solver(name),
+                ..
+            } => assert_eq!(name, field),
             other => panic!("{field}: {other:?}"),
         }
     }

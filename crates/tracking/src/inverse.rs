@@ -67,6 +67,20 @@ pub(crate) fn from_parry(v: PVec) -> Vector3<f64> {
 /// Lower and upper corner of an element's box and its sample points.
 type ElementBox = (Vector3<f64>, Vector3<f64>, Vec<Vector3<f64>>);
 
+/// Material points given on a smooth surface (a scanned or analytic skin, a nipple at the tip of
+/// the ellipsoid) can lie just outside the discrete skin: the fitted phantom's skin lies within
+/// 0.1 mm of its ellipsoid (docs/mesh.md), e.g. the tip (0, b, 0) is 3-5 um outside at levels
+/// 2-3. The point-mapping functions ([`map_point`], [`map_points`], [`track_points`]) locate a
+/// point outside the body but within this distance \[m\] of its surface at the nearest surface
+/// point ([`InverseMap::locate_near`]); farther points are outside (`None`).
+pub const SURFACE_SNAP_DISTANCE: f64 = 1e-4;
+
+/// Whether `p` lies within `margin` of the node's box.
+fn node_near(node: &BvhNode, p: &Vector3<f64>, margin: f64) -> bool {
+    let (lo, hi) = (node.mins(), node.maxs());
+    (0..3).all(|i| p[i] >= lo[i] - margin && p[i] <= hi[i] + margin)
+}
+
 fn node_contains(node: &BvhNode, p: &Vector3<f64>) -> bool {
     let (lo, hi) = (node.mins(), node.maxs());
     p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y && p.z >= lo.z && p.z <= hi.z
@@ -339,6 +353,32 @@ impl<'a> InverseMap<'a> {
         self.locate_hinted(p, None)
     }
 
+    /// [`InverseMap::locate`], and for a point outside the body the nearest surface point when it
+    /// lies within `distance` \[m\] (the element solution clamped to `[0, 1]^3` closest to the
+    /// point, among the elements whose box is within `distance`). `None` farther out.
+    pub fn locate_near(&self, p: &Vector3<f64>, distance: f64) -> Option<Location> {
+        if let Some(l) = self.locate(p) {
+            return Some(l);
+        }
+        if !(distance > 0.0) || !p.iter().all(|c| c.is_finite()) {
+            return None;
+        }
+        let (q, copy) = self.config.to_part(p);
+        let mut best: Option<(f64, usize, [f64; 3])> = None;
+        for e in self.bvh.leaves(|n| node_near(n, &q, distance)) {
+            let e = e as usize;
+            let Some(s) = self.newton(e, &q, self.nearest_sample(e, &q).1) else {
+                continue;
+            };
+            let xi = clamp01(s.xi);
+            let d = (self.polys.eval_with_jacobian(e, xi).0 - q).norm();
+            if d <= distance && best.is_none_or(|b| d < b.0) {
+                best = Some((d, e, xi));
+            }
+        }
+        best.map(|(_, element, xi)| Location { element, xi, copy })
+    }
+
     /// [`InverseMap::locate`] trying the element of a hint location first (used along rays).
     pub fn locate_hinted(&self, p: &Vector3<f64>, hint: Option<&Location>) -> Option<Location> {
         let (q, copy) = self.config.to_part(p);
@@ -382,14 +422,17 @@ pub(crate) fn solve3(j: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>>
 /// Track a point: locate `p` in the configuration of `from` and evaluate the same material point
 /// (element, `xi`, mirror copy) in `to`. With `from` built on the reference configuration this
 /// maps a material point `X` to its deformed position; with `from` on a deformed state and `to`
-/// the reference it gives the material point of a deformed point. `None` outside the body.
+/// the reference it gives the material point of a deformed point. A point just outside the body
+/// (within [`SURFACE_SNAP_DISTANCE`]) is taken at the nearest surface point; `None` farther out.
 pub fn map_point(
     from: &InverseMap<'_>,
     to: &Configuration<'_>,
     p: &Vector3<f64>,
 ) -> Result<Option<Vector3<f64>>> {
     from.configuration().check_compatible(to)?;
-    Ok(from.locate(p).map(|l| to.point(&l)))
+    Ok(from
+        .locate_near(p, SURFACE_SNAP_DISTANCE)
+        .map(|l| to.point(&l)))
 }
 
 /// [`map_point`] for many points, in parallel (rayon), order preserved, deterministic.
@@ -401,7 +444,10 @@ pub fn map_points(
     from.configuration().check_compatible(to)?;
     Ok(points
         .par_iter()
-        .map(|p| from.locate(p).map(|l| to.point(&l)))
+        .map(|p| {
+            from.locate_near(p, SURFACE_SNAP_DISTANCE)
+                .map(|l| to.point(&l))
+        })
         .collect())
 }
 
@@ -429,7 +475,7 @@ pub fn track_points(
     Ok(points
         .par_iter()
         .map(|p| {
-            let location = from.locate(p);
+            let location = from.locate_near(p, SURFACE_SNAP_DISTANCE);
             let x = location.map(|l| to.point(&l));
             TrackedPoint {
                 from: *p,

@@ -71,7 +71,8 @@ pub use detect::{
 pub use error::{Result, TrackingError};
 pub use imaging::{ImagingModel, Noise, ObservedImage, candidates_from_marked_png};
 pub use inverse::{
-    InverseMap, InverseMapOptions, TrackedPoint, map_point, map_points, track_points,
+    InverseMap, InverseMapOptions, SURFACE_SNAP_DISTANCE, TrackedPoint, map_point, map_points,
+    track_points,
 };
 pub use pointcloud::{
     parse_csv, parse_ply, parse_ply_bytes, parse_stl_bytes, parse_xyz, read_csv, read_ply,

@@ -6,7 +6,9 @@ mod common;
 
 use common::*;
 use mamma_tracking::synthetic::{SmoothCompression, affine_compression};
-use mamma_tracking::{Configuration, InverseMap, Mirror, map_point, map_points, track_points};
+use mamma_tracking::{
+    Configuration, InverseMap, Mirror, SURFACE_SNAP_DISTANCE, map_point, map_points, track_points,
+};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -200,8 +202,15 @@ fn forward_tracking_reports_positions() {
         );
     }
     for (t, p) in tracked.iter().zip(&pts).take(3) {
-        assert!((t.to.unwrap() - a * p).norm() < 1e-12);
-        assert!((t.displacement.unwrap() - (a * p - p)).norm() < 1e-12);
+        // the tip (0, b, 0) of the ellipsoid lies a few um outside the fitted level-2 skin: it is
+        // taken at the nearest surface point, within SURFACE_SNAP_DISTANCE
+        let on_body = Configuration::reference(&mesh)
+            .with_mirrors(Mirror::quarter_phantom())
+            .unwrap()
+            .point(&t.location.unwrap());
+        assert!((on_body - p).norm() <= SURFACE_SNAP_DISTANCE, "{on_body:?}");
+        assert!((t.to.unwrap() - a * on_body).norm() < 1e-12);
+        assert!((t.displacement.unwrap() - (a * on_body - p)).norm() < 1e-12);
     }
     assert!(tracked[3].to.is_none() && tracked[3].location.is_none());
     // mismatched configurations are an error, not a panic

@@ -93,7 +93,7 @@ fn bad_files_are_errors_with_file_and_line() {
         (
             "binary.ply",
             b"ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nend_header\n",
-            2,
+            3, // binary PLY reads now: the vertex element without y and z is the error
         ),
         (
             "noz.ply",

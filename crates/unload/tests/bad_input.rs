@@ -60,8 +60,16 @@ fn supports_that_leave_the_load_direction_free_are_rejected() {
             load_resultant,
         } => {
             // the free translation is along y (either sign)
+            let direction: Vec<f64> = free
+                .split_once("translation along (")
+                .and_then(|(_, rest)| rest.split_once(')'))
+                .map(|(v, _)| v.split(',').filter_map(|c| c.trim().parse().ok()).collect())
+                .unwrap_or_default();
             assert!(
-                free.contains("translation along") && free.contains("1.00, 0.00)"),
+                direction.len() == 3
+                    && direction[0].abs() < 0.01
+                    && (direction[1].abs() - 1.0).abs() < 0.01
+                    && direction[2].abs() < 0.01,
                 "{free}"
             );
             assert!((load_resultant[1] - w).abs() < 1e-12 * w);

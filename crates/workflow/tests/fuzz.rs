@@ -672,7 +672,8 @@ fn stage_statistics() {
 fn example_scenes_prepare_and_a_huge_mesh_is_recognised_before_building() {
     for (name, text) in example_scenes() {
         let scene = Scene::from_str_at(&text, Path::new(&name)).unwrap();
-        assert!(mesh_elements(&scene.mesh) <= 28, "{name}");
+        // the quarter phantom (28 elements) and the full phantom of the MLO view (112)
+        assert!(mesh_elements(&scene.mesh) <= 112, "{name}");
         assert_eq!(
             scene.mesh.n_elements() as u128,
             mesh_elements(&scene.mesh),
