@@ -206,16 +206,6 @@ impl Assembler {
         lift: Option<&[f64]>,
         contributions: &[Box<dyn Contribution>],
     ) -> Result<Assembled, MechanicsError> {
-        let mesh = &problem.mesh;
-        let ne = mesh.n_elements();
-        let nl = self.layout.local_len;
-        let nu_loc = 3 * self.tables.nf;
-        let mode = if tangent && problem.settings.tangent == TangentKind::Analytic {
-            KernelMode::Tangent
-        } else {
-            KernelMode::Residual
-        };
-        let fd = tangent && problem.settings.tangent == TangentKind::FiniteDifference;
         let mut residual = vec![0.0; self.layout.n_total()];
         if tangent {
             self.matrix.values.iter_mut().for_each(|v| *v = 0.0);
@@ -223,6 +213,56 @@ impl Assembler {
                 u.iter_mut().for_each(|v| *v = 0.0);
             }
         }
+        let mut energy = self.assemble_elements(problem, z, tangent, lift, &mut residual)?;
+        let t_contrib = std::time::Instant::now();
+        if !contributions.is_empty() {
+            let ctx_data = split_displacement(problem, &self.layout, z);
+            for c in contributions {
+                energy += self.add_contribution(
+                    problem,
+                    c.as_ref(),
+                    &ctx_data,
+                    lambda,
+                    tangent,
+                    lift,
+                    &mut residual,
+                )?;
+            }
+        }
+        let contributions_time_s = t_contrib.elapsed().as_secs_f64();
+        energy -= self.subtract_dead_loads(z, lambda, &mut residual);
+        if !energy.is_finite() || residual.iter().any(|v| !v.is_finite()) {
+            return Err(MechanicsError::Diverged {
+                load_factor: lambda,
+                iterations: 0,
+                reason: "non-finite residual".into(),
+            });
+        }
+        Ok(Assembled {
+            residual,
+            energy,
+            contributions_time_s,
+        })
+    }
+
+    /// The element kernels in chunks of elements (parallel within a chunk), scattered into
+    /// `residual` and `self.matrix`; returns the strain energy \[J\].
+    fn assemble_elements(
+        &mut self,
+        problem: &Problem,
+        z: &[f64],
+        tangent: bool,
+        lift: Option<&[f64]>,
+        residual: &mut [f64],
+    ) -> Result<f64, MechanicsError> {
+        let mesh = &problem.mesh;
+        let ne = mesh.n_elements();
+        let mode = if tangent && problem.settings.tangent == TangentKind::Analytic {
+            KernelMode::Tangent
+        } else {
+            KernelMode::Residual
+        };
+        let fd = tangent && problem.settings.tangent == TangentKind::FiniteDifference;
         let mut energy = 0.0;
         let chunk = self.chunk * rayon::current_num_threads().max(1);
         let mut start = 0;
@@ -245,116 +285,138 @@ impl Assembler {
                     &out.r,
                     if tangent { Some(&out.k) } else { None },
                     lift,
-                    &mut residual,
+                    residual,
                 );
             }
             start = end;
         }
+        Ok(energy)
+    }
+
+    /// One contribution (contact...): its element entries scattered like element kernels, its
+    /// global entries (rows and columns of any unknowns inside the declared coupling groups)
+    /// added entry by entry; returns its energy \[J\].
+    #[allow(clippy::too_many_arguments)]
+    fn add_contribution(
+        &mut self,
+        problem: &Problem,
+        c: &dyn Contribution,
+        (u, x): &(Vec<Vector3<f64>>, Vec<Vector3<f64>>),
+        lambda: f64,
+        tangent: bool,
+        lift: Option<&[f64]>,
+        residual: &mut [f64],
+    ) -> Result<f64, MechanicsError> {
+        let mesh = &problem.mesh;
+        let nu_loc = 3 * self.tables.nf;
         let layout = &self.layout;
-        // contributions (contact...)
-        let t_contrib = std::time::Instant::now();
-        if !contributions.is_empty() {
-            let (u, x) = split_displacement(problem, layout, z);
-            let ctx = ContributionContext {
-                problem,
-                layout,
-                displacement: &u,
-                geometry: &x,
-                load_factor: lambda,
-                tangent,
-            };
-            let mut loc = Vec::with_capacity(nl);
-            for c in contributions {
-                let mut sink = ElementSink::default();
-                energy += c.assemble(&ctx, &mut sink)?;
-                for (e, r, k) in sink.entries {
-                    if r.len() != nu_loc || k.as_ref().is_some_and(|k| k.nrows() != nu_loc) {
-                        return Err(MechanicsError::Contribution(format!(
-                            "{}: element contribution of wrong size {}",
-                            c.name(),
-                            r.len()
-                        )));
-                    }
-                    layout.element_unknowns_into(mesh, e, &mut loc);
-                    loc.truncate(nu_loc);
-                    scatter(
-                        &mut self.matrix.values,
-                        self.upper.as_deref_mut(),
-                        &self.positions[e * self.tri_len..(e + 1) * self.tri_len],
-                        &layout.free_index,
-                        &loc,
-                        &r,
-                        k.as_ref(),
-                        lift,
-                        &mut residual,
-                    );
-                }
-                for (unknowns, r, k) in sink.global {
-                    if r.len() != unknowns.len()
-                        || k.as_ref().is_some_and(|k| k.nrows() != unknowns.len())
+        let ctx = ContributionContext {
+            problem,
+            layout,
+            displacement: u,
+            geometry: x,
+            load_factor: lambda,
+            tangent,
+        };
+        let mut sink = ElementSink::default();
+        let energy = c.assemble(&ctx, &mut sink)?;
+        let mut loc = Vec::with_capacity(layout.local_len);
+        for (e, r, k) in sink.entries {
+            if r.len() != nu_loc || k.as_ref().is_some_and(|k| k.nrows() != nu_loc) {
+                return Err(MechanicsError::Contribution(format!(
+                    "{}: element contribution of wrong size {}",
+                    c.name(),
+                    r.len()
+                )));
+            }
+            layout.element_unknowns_into(mesh, e, &mut loc);
+            loc.truncate(nu_loc);
+            scatter(
+                &mut self.matrix.values,
+                self.upper.as_deref_mut(),
+                &self.positions[e * self.tri_len..(e + 1) * self.tri_len],
+                &layout.free_index,
+                &loc,
+                &r,
+                k.as_ref(),
+                lift,
+                residual,
+            );
+        }
+        for (unknowns, r, k) in sink.global {
+            if r.len() != unknowns.len() || k.as_ref().is_some_and(|k| k.nrows() != unknowns.len())
+            {
+                return Err(MechanicsError::Contribution(format!(
+                    "{}: global contribution of inconsistent size",
+                    c.name()
+                )));
+            }
+            for (a, &ka) in unknowns.iter().enumerate() {
+                residual[ka] += r[a];
+            }
+            if let Some(k) = k {
+                self.add_global_tangent(c, &unknowns, &k, lift, residual)?;
+            }
+        }
+        Ok(energy)
+    }
+
+    /// A dense block `k` over global `unknowns` into the lower triangle of `self.matrix`; columns
+    /// of constrained unknowns move `k lift` to the residual.
+    fn add_global_tangent(
+        &mut self,
+        c: &dyn Contribution,
+        unknowns: &[usize],
+        k: &DMatrix<f64>,
+        lift: Option<&[f64]>,
+        residual: &mut [f64],
+    ) -> Result<(), MechanicsError> {
+        let free = &self.layout.free_index;
+        for (a, &ka) in unknowns.iter().enumerate() {
+            let fa = free[ka];
+            if fa == CONSTRAINED {
+                continue;
+            }
+            for (b, &kb) in unknowns.iter().enumerate() {
+                let fb = free[kb];
+                if fb == CONSTRAINED {
+                    if let Some(lift) = lift
+                        && lift[kb] != 0.0
                     {
-                        return Err(MechanicsError::Contribution(format!(
-                            "{}: global contribution of inconsistent size",
-                            c.name()
-                        )));
+                        residual[ka] += k[(a, b)] * lift[kb];
                     }
-                    for (a, &ka) in unknowns.iter().enumerate() {
-                        residual[ka] += r[a];
-                    }
-                    let Some(k) = k else { continue };
-                    for (a, &ka) in unknowns.iter().enumerate() {
-                        let fa = layout.free_index[ka];
-                        for (b, &kb) in unknowns.iter().enumerate() {
-                            let fb = layout.free_index[kb];
-                            if fa == CONSTRAINED {
-                                break;
-                            }
-                            if fb == CONSTRAINED {
-                                if let Some(lift) = lift
-                                    && lift[kb] != 0.0
-                                {
-                                    residual[ka] += k[(a, b)] * lift[kb];
-                                }
-                                continue;
-                            }
-                            if fa >= fb {
-                                let p = self.matrix.position(fa as usize, fb as usize).ok_or_else(
-                                    || {
-                                        MechanicsError::Contribution(format!(
-                                            "{}: coupling outside the declared groups",
-                                            c.name()
-                                        ))
-                                    },
-                                )?;
-                                self.matrix.values[p] += k[(a, b)];
-                            }
-                        }
-                    }
+                    continue;
+                }
+                if fa >= fb {
+                    let p = self
+                        .matrix
+                        .position(fa as usize, fb as usize)
+                        .ok_or_else(|| {
+                            MechanicsError::Contribution(format!(
+                                "{}: coupling outside the declared groups",
+                                c.name()
+                            ))
+                        })?;
+                    self.matrix.values[p] += k[(a, b)];
                 }
             }
         }
-        let contributions_time_s = t_contrib.elapsed().as_secs_f64();
-        // dead loads
+        Ok(())
+    }
+
+    /// `r -= lambda f` for the dead loads `f` (gravity, tractions); returns their potential
+    /// `lambda f . z` \[J\] (to subtract from the energy).
+    fn subtract_dead_loads(&self, z: &[f64], lambda: f64, residual: &mut [f64]) -> f64 {
+        let mut work = 0.0;
         if lambda != 0.0 {
             for (k, (r, f)) in residual.iter_mut().zip(&self.external).enumerate() {
                 if *f != 0.0 {
                     *r -= lambda * f;
-                    energy -= lambda * f * z[k];
+                    work += lambda * f * z[k];
                 }
             }
         }
-        if !energy.is_finite() || residual.iter().any(|v| !v.is_finite()) {
-            return Err(MechanicsError::Diverged {
-                load_factor: lambda,
-                iterations: 0,
-                reason: "non-finite residual".into(),
-            });
-        }
-        Ok(Assembled {
-            residual,
-            energy,
-            contributions_time_s,
-        })
+        work
     }
 
     /// Run the element kernels of `elements` in parallel into `self.outputs[..]` (one per
