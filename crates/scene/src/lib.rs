@@ -12,6 +12,8 @@
 //!   [`Prepared`] (the built problem) and [`SceneError`];
 //! * [`accuracy`]: the `[accuracy]` table of the accuracy-targeted mode;
 //! * [`presets`]: the example scenes of `examples/scenes`, compiled in;
+//! * [`regions`]: `[[materials]]` and `[[regions]]` (tissue regions), built with
+//!   `Problem::with_regions`, and the scene's X-ray attenuation map;
 //! * `locate` (private): where in the text an error belongs.
 //!
 //! Solving, summaries and output files are `mamma-workflow`'s; the file formats `mamma-io`'s.
@@ -35,9 +37,14 @@
 pub mod accuracy;
 mod locate;
 pub mod presets;
+pub mod regions;
 pub mod scene;
 
 pub use accuracy::AccuracySpec;
 pub use locate::find_line;
 pub use presets::Preset;
+pub use regions::{
+    LabelMaterial, MaterialEntry, MirrorCopies, RegionEntry, RegionIssue, RegionSceneError,
+    RegionSelector, TissueClass,
+};
 pub use scene::{OutputSpec, Prepared, Scene, SceneError, TrackedPoint};

@@ -101,6 +101,15 @@ pub struct Scene {
     /// Absent: one solve as given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub accuracy: Option<crate::accuracy::AccuracySpec>,
+    /// Named materials besides `[material]` (tissue regions, `docs/regions.md`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub materials: Vec<crate::regions::MaterialEntry>,
+    /// Which material fills which points, in precedence order (a later region overrides).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<crate::regions::RegionEntry>,
+    /// The tissue class of `[material]` (its X-ray attenuation). Default fat.
+    #[serde(default)]
+    pub default_tissue: crate::regions::TissueClass,
 }
 
 /// A scene error with its location.
@@ -190,6 +199,7 @@ impl Scene {
                 }
                 err
             })?;
+        let problem = self.apply_regions(problem, text, path)?;
         for (i, p) in self.points.iter().enumerate() {
             if !p.material.iter().all(|v| v.is_finite()) {
                 return Err(at(

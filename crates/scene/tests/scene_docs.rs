@@ -9,7 +9,10 @@ use mamma_material::MaterialSpec;
 use mamma_mechanics::{
     BoundaryCondition, Gravity, Incompressibility, Solver, SolverSettings, Traction,
 };
-use mamma_scene::{OutputSpec, Scene, TrackedPoint};
+use mamma_scene::regions::{MATERIAL_ENTRY_FIELDS, REGION_ENTRY_FIELDS};
+use mamma_scene::{
+    LabelMaterial, MirrorCopies, OutputSpec, RegionSelector, Scene, TissueClass, TrackedPoint,
+};
 use serde::de::DeserializeOwned;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -96,7 +99,7 @@ fn the_example_scenes_set_up_and_are_documented() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     names.sort();
-    assert_eq!(names.len(), 6, "{names:?}");
+    assert!(names.len() >= 7, "{names:?}");
     for path in &names {
         let text = fs::read_to_string(path).unwrap();
         println!("{}: {}", path.display(), set_up(&text, path));
@@ -126,6 +129,18 @@ fn fields<T: DeserializeOwned + std::fmt::Debug>(base: &str) -> Vec<String> {
     let m = e.message();
     assert!(m.contains("unknown field `zz_probe`"), "{m}");
     expected_names(m)
+}
+
+/// A table holding one value `v` (to probe the variants of a unit enum).
+#[derive(serde::Deserialize, Debug)]
+#[allow(dead_code)]
+struct Probe<T> {
+    v: T,
+}
+
+/// Field names given by the type itself (for tables that flatten another type's fields).
+fn own(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
 }
 
 /// The variants of a tagged or unit enum, from serde's unknown-variant message.
@@ -186,7 +201,18 @@ fn every_field_and_variant_is_documented() {
         ("[solver]", fields::<SolverSettings>("")),
         ("[[points]]", fields::<TrackedPoint>("")),
         ("[output]", fields::<OutputSpec>("")),
+        ("[[materials]]", own(&MATERIAL_ENTRY_FIELDS)),
+        ("[[regions]]", own(&REGION_ENTRY_FIELDS)),
+        ("[[regions]] labels", fields::<LabelMaterial>("")),
     ];
+    let selectors = variants::<RegionSelector>("select = \"zz_probe\"");
+    let groups: Vec<(&str, Vec<String>)> = groups
+        .into_iter()
+        .chain(selectors.iter().map(|v| {
+            let base = format!("select = \"{v}\"");
+            ("[[regions]] select", fields::<RegionSelector>(&base))
+        }))
+        .collect();
     let mut missing = Vec::new();
     let mut n = 0;
     for (group, names) in &groups {
@@ -235,6 +261,12 @@ fn every_field_and_variant_is_documented() {
         (
             "ordering",
             variants::<SolverSettings>("ordering = \"zz_probe\""),
+        ),
+        ("select", selectors.clone()),
+        ("tissue", variants::<Probe<TissueClass>>("v = \"zz_probe\"")),
+        (
+            "copies",
+            variants::<Probe<MirrorCopies>>("v = \"zz_probe\""),
         ),
     ];
     for (kind, names) in &kinds {
