@@ -8,7 +8,9 @@
 //!   staged beside their destination ([`atomic::Staging`]) so that a failed run leaves no partial
 //!   result;
 //! * [`state`]: `state.json`, a solved [`mamma_mechanics::State`] with the scene that made it
-//!   (the scene type is a parameter).
+//!   (the scene type is a parameter);
+//! * [`regions`]: the tissue (material region) id of every VTU cell, per sub-cell and per
+//!   element.
 //!
 //! Mesh files (the fitted meshes of the fitting work) belong here too, beside [`vtu`].
 //!
@@ -26,6 +28,7 @@
 //! ```
 
 pub mod atomic;
+pub mod regions;
 pub mod state;
 pub mod vtu;
 

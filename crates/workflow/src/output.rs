@@ -98,7 +98,8 @@ fn contact_pressure(
 }
 
 /// Sample a solved state into a VTU grid (`n` sub-cells per element edge) with its fields:
-/// `displacement`, `J`, `cauchy_stress`, `pressure`, `contact_pressure`.
+/// `displacement`, `J`, `cauchy_stress`, `pressure`, `contact_pressure`; with tissue regions the
+/// cell arrays `tissue` and `element_tissue` ([`mamma_io::regions`]).
 pub fn state_grid(
     prepared: &Prepared,
     state: &State,
@@ -114,6 +115,7 @@ pub fn state_grid(
     grid.add_point_data("cauchy_stress", 9, f.cauchy)?;
     grid.add_point_data("pressure", 1, f.pressure)?;
     grid.add_point_data("contact_pressure", 1, contact)?;
+    mamma_io::regions::add_tissue_data(&mut grid, &prepared.problem, n)?;
     Ok(grid)
 }
 

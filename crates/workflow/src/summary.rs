@@ -101,6 +101,41 @@ pub struct PointSummary {
     pub deformed: Option<[f64; 3]>,
 }
 
+/// The volume of one material of a scene with tissue regions in the summary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RegionVolume {
+    /// Material name (`default` for `[material]`), as in the VTU's `tissue` index order.
+    pub material: String,
+    /// Reference volume `sum dV0` over the material's Gauss points \[m^3\].
+    pub reference_volume: f64,
+    /// Deformed volume `sum J dV0` over the same points \[m^3\].
+    pub deformed_volume: f64,
+}
+
+/// The volumes of the materials of a problem with regions ([`Problem::material_volumes`]);
+/// empty without regions.
+///
+/// [`Problem::material_volumes`]: mamma_mechanics::Problem::material_volumes
+pub fn region_volumes(
+    problem: &mamma_mechanics::Problem,
+    state: &State,
+) -> Result<Vec<RegionVolume>, WorkflowError> {
+    let Some(tissues) = problem.tissues() else {
+        return Ok(Vec::new());
+    };
+    let volumes = problem.material_volumes(state)?;
+    Ok(tissues
+        .names()
+        .iter()
+        .zip(volumes)
+        .map(|(name, [v0, v])| RegionVolume {
+            material: name.clone(),
+            reference_volume: v0,
+            deformed_volume: v,
+        })
+        .collect())
+}
+
 /// `summary.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Summary {
@@ -151,6 +186,9 @@ pub struct Summary {
     /// [`crate::accuracy`]); absent in a plain run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub accuracy: Option<crate::accuracy::AccuracyReport>,
+    /// Reference and deformed volume of each material (scenes with `[[regions]]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<RegionVolume>,
 }
 
 /// Peak resident memory of this process so far (`VmHWM` in `/proc/self/status`) \[bytes\].
@@ -257,6 +295,7 @@ pub fn summarise(
         iterations: Vec::new(),
         peak_memory_bytes: None,
         accuracy: None,
+        regions: region_volumes(problem, state)?,
     })
 }
 
