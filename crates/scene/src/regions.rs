@@ -537,3 +537,37 @@ impl crate::Scene {
         AttenuationMap::new(regions, table)
     }
 }
+
+/// serde accepts any other field next to `mode = "mixed"` in a material's `incompressibility`
+/// (as in `[incompressibility]`, see `scene::check_mixed_fields`); reject them here.
+pub(crate) fn check_material_mixed_fields(
+    text: &str,
+    path: &Path,
+) -> Result<(), crate::SceneError> {
+    let Ok(table) = toml::from_str::<toml::Table>(text) else {
+        return Ok(());
+    };
+    let Some(list) = table.get("materials").and_then(|v| v.as_array()) else {
+        return Ok(());
+    };
+    for (i, m) in list.iter().enumerate() {
+        let Some(t) = m.get("incompressibility").and_then(|v| v.as_table()) else {
+            continue;
+        };
+        if t.get("mode").and_then(|m| m.as_str()) != Some("mixed") {
+            continue;
+        }
+        if let Some(k) = t.keys().find(|k| k.as_str() != "mode") {
+            return Err(crate::SceneError {
+                file: path.to_path_buf(),
+                line: key_line(text, "materials", Some(i), "incompressibility"),
+                message: format!(
+                    "[[materials]] #{} incompressibility: unknown field `{k}`: mode = \"mixed\" \
+                     takes no other field",
+                    i + 1
+                ),
+            });
+        }
+    }
+    Ok(())
+}

@@ -159,6 +159,7 @@ impl Scene {
             }
         })?;
         check_mixed_fields(text, path)?;
+        crate::regions::check_material_mixed_fields(text, path)?;
         Ok(scene)
     }
 

@@ -171,6 +171,15 @@ colour = 3
     assert!(e.message.contains("colour"), "{}", e.message);
     println!("{e}");
     assert_eq!(e.line, Some(line_of(&bad_region, "colour")), "{e}");
+    let mixed_with_kappa = block(&STIFF.replace(
+        "tissue",
+        "incompressibility = { mode = \"mixed\", kappa_over_mu = 3.0 }\ntissue",
+    ));
+    let e = Scene::from_str_at(&mixed_with_kappa, path)
+        .err()
+        .expect("kappa with mixed");
+    assert!(e.message.contains("kappa_over_mu"), "{}", e.message);
+    assert_eq!(e.line, Some(line_of(&mixed_with_kappa, "mode = \"mixed\"")));
     let bad_class = block(&STIFF.replace("carcinoma", "bone"));
     assert!(Scene::from_str_at(&bad_class, path).is_err());
 }
