@@ -10,12 +10,15 @@
 //! 3. [`localise_views`]: the tumour's region of interest detected in each mammogram,
 //!    back-projected through the compressed body to the reference configuration, the candidate
 //!    sets intersected: the localised tumour and its error against the true material point;
-//! 4. [`track_forward`]: the true and the localised tumour tracked into every state.
+//! 4. [`track_forward`]: the true and the localised tumour tracked into every state;
+//! 5. [`draw_pictures`]: the reference breast and every state as a shaded 3D picture with the
+//!    tumour marked, and the candidate sets in the reference breast (`crate::render`).
 //!
 //! [`demo`] runs them all and writes `report.md` (with the images), `summary.json`, the
-//! mammograms (PNG + JSON sidecars), a picture of the candidate sets, a state file and a VTU file
-//! per state.
+//! mammograms (PNG + JSON sidecars), a picture of the candidate sets, the 3D pictures
+//! (`picture-*.png`), a state file and a VTU file per state.
 
+pub use crate::demo_pictures::{DemoPicture, draw_pictures};
 use crate::error::WorkflowError;
 use crate::images::{display_png, draw_candidates};
 use crate::imaging::{StateView, ViewKind, tumour as tumour_inclusion};
@@ -256,6 +259,8 @@ pub struct Localised {
     pub notes: Vec<String>,
     /// The candidate set of each view (reference configuration).
     pub sets: Vec<CandidateSet>,
+    /// The centres of the intersection's voxels (reference configuration) \[m\].
+    pub intersection: Vec<Vector3<f64>>,
 }
 
 /// Stage 3: detect the tumour's ROI in each view (where its path length exceeds a quarter of
@@ -304,6 +309,12 @@ pub fn localise_views(
         },
         notes,
         sets,
+        intersection: loc
+            .grid
+            .cells()
+            .iter()
+            .map(|c| loc.grid.cell_centre(c))
+            .collect(),
     })
 }
 
@@ -460,8 +471,9 @@ pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, 
         opts.pixel,
         Some(&dir),
     )?;
-    let loc = located.localisation;
+    let loc = located.localisation.clone();
     track_forward(&mut solved, opts.tumour, loc.estimate)?;
+    let pictures = draw_pictures(&dir, &solved, &located, opts.tumour, opts.tumour_size)?;
     let summary = DemoSummary {
         phantom: opts.phantom,
         tumour_size: opts.tumour_size,
@@ -472,7 +484,8 @@ pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, 
     write_json_atomic(&dir.join("summary.json"), &summary)?;
     write_atomic(
         &dir.join("report.md"),
-        report(&summary, &located.notes).as_bytes(),
+        (report(&summary, &located.notes) + &crate::demo_pictures::report_section(&pictures))
+            .as_bytes(),
     )?;
     staging.commit()?;
     Ok(summary)

@@ -3,8 +3,10 @@
 //! command line's exit code).
 
 use crate::accuracy::LevelParameter;
+use mamma_contact::ContactError;
 use mamma_io::{AtomicError, StagingError, StateFileError, vtu::VtuError};
 use mamma_mechanics::MechanicsError;
+use mamma_render::RenderError;
 use mamma_scene::SceneError;
 use mamma_tracking::TrackingError;
 use std::path::PathBuf;
@@ -130,6 +132,20 @@ pub enum WorkflowError {
     /// Localisation needs two views or more.
     #[error("locate needs at least two views")]
     TooFewViews,
+    /// A picture could not be drawn (a bad option: size, zoom, view, opacity, ...) or encoded.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// A saved scene's plates could not be rebuilt.
+    #[error(transparent)]
+    Contact(#[from] ContactError),
+}
+
+/// A rendering error's class: encoding or writing the picture is I/O, the rest bad input.
+fn render_class(e: &RenderError) -> ErrorClass {
+    match e {
+        RenderError::Io { .. } | RenderError::Encode(_) => ErrorClass::Io,
+        _ => ErrorClass::BadInput,
+    }
 }
 
 fn level_prefix(level: &Option<(LevelParameter, usize)>) -> String {
@@ -161,7 +177,9 @@ impl WorkflowError {
             | WorkflowError::StateMismatch { .. }
             | WorkflowError::NoSkin { .. }
             | WorkflowError::Roi { .. }
-            | WorkflowError::TooFewViews => ErrorClass::BadInput,
+            | WorkflowError::TooFewViews
+            | WorkflowError::Contact(_) => ErrorClass::BadInput,
+            WorkflowError::Render(e) => render_class(e),
         }
     }
 }

@@ -13,6 +13,7 @@
 //! * [`demo`]: `mamma demo` as stages: [`demo::solve_state`], [`demo::render_view`],
 //!   [`demo::localise_views`], [`demo::track_forward`];
 //! * [`tools`]: `mammogram`, `track`, `locate`, `compare` on saved states;
+//! * [`render`]: `mamma render`, a shaded picture of a state ([`render::render_state`]);
 //! * [`imaging`], [`track`]: the X-ray set-up and material-point tracking with mirror copies;
 //! * [`error`]: [`WorkflowError`] and its [`ErrorClass`].
 //!
@@ -34,11 +35,13 @@
 
 pub mod accuracy;
 pub mod demo;
+mod demo_pictures;
 pub mod error;
 mod images;
 pub mod imaging;
 pub mod output;
 pub mod progress;
+pub mod render;
 mod report;
 pub mod run;
 pub mod summary;

@@ -1,0 +1,159 @@
+//! The demo's 3D pictures (stage 5 of [`crate::demo`]): each state with the tumour marked, and
+//! the candidate sets in the reference breast (the paper's Figures 4 to 6), drawn with
+//! [`crate::render`].
+
+use crate::demo::{DemoState, Localised};
+use crate::error::WorkflowError;
+use crate::render::{RenderRequest, SkinField, StateScene, ViewDirection, mirrors_of};
+use mamma_io::write_atomic;
+use mamma_mechanics::State;
+use mamma_render::{
+    Body, BodyOptions, Camera, Colour, LineStyle, Marker, Picture, PointCloud, Style, Visibility,
+};
+use nalgebra::Vector3;
+use std::path::Path;
+
+/// Size of the demo's pictures \[pixels\].
+pub const DEMO_PICTURE_SIZE: [u32; 2] = [480, 380];
+
+/// View of the candidate-set picture: from the front (nipple towards the viewer), a little from
+/// the side and above, so the CC set runs down the screen and the ML set across it.
+const CANDIDATES_VIEW: [f64; 3] = [-0.3, -1.0, -0.25];
+
+/// Body opacity of the candidate-set picture (the sets are inside the breast).
+const CANDIDATES_OPACITY: f64 = 0.3;
+
+/// One picture of the demo: its file (in the output directory) and what it shows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemoPicture {
+    /// File name.
+    pub file: String,
+    /// What it shows.
+    pub caption: String,
+}
+
+/// Stage 5: draw the reference breast and every state with the tumour (material point
+/// `tumour`, diameter `size`) marked, and the candidate sets of `located` in the reference
+/// breast, into `dir`.
+pub fn draw_pictures(
+    dir: &Path,
+    states: &[DemoState],
+    located: &Localised,
+    tumour: [f64; 3],
+    size: f64,
+) -> Result<Vec<DemoPicture>, WorkflowError> {
+    let [w, h] = DEMO_PICTURE_SIZE;
+    let base = RenderRequest::new()
+        .size(w, h)
+        .tumour(tumour)
+        .tumour_size(size);
+    let mut pictures = Vec::new();
+    let Some(first) = states.first() else {
+        return Ok(pictures);
+    };
+    let zero = State::zero(&first.prepared.problem, first.state.pressure.len());
+    let reference = StateScene {
+        prepared: &first.prepared,
+        state: &zero,
+        source: Path::new("<reference>"),
+    };
+    let request = base
+        .clone()
+        .view(ViewDirection::Oblique)
+        .field(SkinField::None)
+        .plates(false)
+        .caption("reference: tumour red");
+    pictures.push(draw(&reference, &request, dir, "reference")?);
+    for s in states {
+        let kind = s.preset.short_name();
+        let scene = StateScene {
+            prepared: &s.prepared,
+            state: &s.state,
+            source: Path::new(kind),
+        };
+        let caption = format!("{}: |u| on the skin, tumour red", kind.to_uppercase());
+        pictures.push(draw(&scene, &base.clone().caption(caption), dir, kind)?);
+    }
+    pictures.push(candidates(dir, first, located)?);
+    Ok(pictures)
+}
+
+fn draw(
+    scene: &StateScene<'_>,
+    request: &RenderRequest,
+    dir: &Path,
+    name: &str,
+) -> Result<DemoPicture, WorkflowError> {
+    let file = format!("picture-{name}.png");
+    crate::render::render_scene(scene, request, &dir.join(&file))?;
+    Ok(DemoPicture {
+        file,
+        caption: request.caption.clone().unwrap_or_default(),
+    })
+}
+
+/// The candidate sets of the two views (red, blue) and their intersection (green, on top) in
+/// the translucent reference breast, with the estimate (black) and the truth (red).
+fn candidates(
+    dir: &Path,
+    state: &DemoState,
+    located: &Localised,
+) -> Result<DemoPicture, WorkflowError> {
+    let mesh = &state.prepared.problem.mesh;
+    let body = Body::new(
+        mesh,
+        mesh.geometry(),
+        &BodyOptions::mirrored(mirrors_of(mesh)),
+    )?;
+    let style = Style {
+        body_opacity: CANDIDATES_OPACITY,
+        mesh_lines: Some(LineStyle::default()),
+        ..Style::default()
+    };
+    let l = &located.localisation;
+    let caption = "candidates: CC red, ML blue, both green; estimate black";
+    let [w, h] = DEMO_PICTURE_SIZE;
+    let mut picture = Picture::new(&body)
+        .camera(Camera::new(CANDIDATES_VIEW.into(), Vector3::z()))
+        .size(w, h)
+        .style(style)
+        .caption(caption);
+    for (set, colour) in located.sets.iter().zip([Colour::RED, Colour::BLUE]) {
+        picture = picture.points(PointCloud::uniform(set.points.clone(), colour).radius(1.0));
+    }
+    let on_top = |p: [f64; 3], c| {
+        Marker::sphere(p.into(), 1e-3)
+            .colour(c)
+            .visibility(Visibility::OnTop)
+    };
+    let rendered = picture
+        .points(
+            PointCloud::uniform(located.intersection.clone(), Colour::GREEN)
+                .radius(1.5)
+                .visibility(Visibility::OnTop),
+        )
+        .marker(on_top(l.estimate, Colour::BLACK))
+        .render()?;
+    let file = "picture-candidates.png".to_string();
+    write_atomic(&dir.join(&file), &rendered.png_bytes()?)?;
+    Ok(DemoPicture {
+        file,
+        caption: caption.into(),
+    })
+}
+
+/// The report's section listing the pictures.
+pub(crate) fn report_section(pictures: &[DemoPicture]) -> String {
+    let mut r = String::from("\n## Pictures of the states\n\n");
+    r.push_str(
+        "Shaded with `mamma render` (whole breast from the quarter model, element edges, plates at \
+         their final position, the tumour seen through the skin; `docs/render.md`):\n\n",
+    );
+    for p in pictures {
+        r.push_str(&format!(
+            "![{}]({})\n\n`{}`: {}\n\n",
+            p.caption, p.file, p.file, p.caption
+        ));
+    }
+    r
+}
