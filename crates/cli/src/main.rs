@@ -6,6 +6,7 @@
 mod exit;
 mod print;
 mod progress;
+mod render;
 
 use clap::{Parser, Subcommand};
 use mamma_scene::accuracy::parse_length;
@@ -149,6 +150,14 @@ enum Command {
         #[arg(long)]
         points: PathBuf,
     },
+    /// Draw a solved state as a shaded picture (PNG) on the CPU, without ParaView.
+    ///
+    /// The deformed skin (the whole breast for a quarter model), element edges, the scene's plates,
+    /// a field on the skin with a colour bar, and gravity. Example:
+    /// `mamma render out/ml/state.json --out ml.png --tumour 0.012,0.060,0.025`. Prints JSON: the
+    /// pixel size, the camera frame, where the marked points are in the picture, the field's range
+    /// and the point cloud's distances. See docs/render.md.
+    Render(Box<render::RenderArgs>),
 }
 
 fn main() -> ExitCode {
@@ -242,6 +251,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             spacing,
         } => locate(&views, pixel, spacing)?,
         Command::Compare { state, points } => print::json(&tools::compare(&state, &points)?),
+        Command::Render(args) => render::run(&args)?,
     }
     Ok(())
 }
