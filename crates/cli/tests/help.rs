@@ -6,7 +6,16 @@ use common::mamma;
 
 #[test]
 fn help_of_every_command_states_the_units() {
-    for cmd in ["", "run", "demo", "mammogram", "track", "locate", "compare"] {
+    for cmd in [
+        "",
+        "run",
+        "demo",
+        "mammogram",
+        "track",
+        "locate",
+        "compare",
+        "render",
+    ] {
         let mut args: Vec<&str> = if cmd.is_empty() { vec![] } else { vec![cmd] };
         args.push("--help");
         let r = mamma(&args);

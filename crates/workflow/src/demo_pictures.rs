@@ -16,9 +16,18 @@ use std::path::Path;
 /// Size of the demo's pictures \[pixels\].
 pub const DEMO_PICTURE_SIZE: [u32; 2] = [480, 380];
 
+/// Supersampling of the demo's pictures: 2 x 2 samples per pixel antialias the edges at 4/9 of
+/// the cost of `mamma render`'s default 3 (the pictures are single-threaded; one run each,
+/// 2026-12-17, 2 shared cores: the demo took 8.3 s without pictures, 12.5 s with them at 3 x 3,
+/// 8.8 s at 2 x 2).
+pub const DEMO_SUPERSAMPLING: u32 = 2;
+
 /// View of the candidate-set picture: from the front (nipple towards the viewer), a little from
 /// the side and above, so the CC set runs down the screen and the ML set across it.
 const CANDIDATES_VIEW: [f64; 3] = [-0.3, -1.0, -0.25];
+
+/// Radius of the localised estimate's marker \[m\].
+const ESTIMATE_MARKER_RADIUS: f64 = 1e-3;
 
 /// Body opacity of the candidate-set picture (the sets are inside the breast).
 const CANDIDATES_OPACITY: f64 = 0.3;
@@ -45,6 +54,7 @@ pub fn draw_pictures(
     let [w, h] = DEMO_PICTURE_SIZE;
     let base = RenderRequest::new()
         .size(w, h)
+        .supersampling(DEMO_SUPERSAMPLING)
         .tumour(tumour)
         .tumour_size(size);
     let mut pictures = Vec::new();
@@ -107,6 +117,7 @@ fn candidates(
     )?;
     let style = Style {
         body_opacity: CANDIDATES_OPACITY,
+        supersampling: DEMO_SUPERSAMPLING,
         mesh_lines: Some(LineStyle::default()),
         ..Style::default()
     };
@@ -121,18 +132,17 @@ fn candidates(
     for (set, colour) in located.sets.iter().zip([Colour::RED, Colour::BLUE]) {
         picture = picture.points(PointCloud::uniform(set.points.clone(), colour).radius(1.0));
     }
-    let on_top = |p: [f64; 3], c| {
-        Marker::sphere(p.into(), 1e-3)
-            .colour(c)
-            .visibility(Visibility::OnTop)
-    };
     let rendered = picture
         .points(
             PointCloud::uniform(located.intersection.clone(), Colour::GREEN)
                 .radius(1.5)
                 .visibility(Visibility::OnTop),
         )
-        .marker(on_top(l.estimate, Colour::BLACK))
+        .marker(
+            Marker::sphere(l.estimate.into(), ESTIMATE_MARKER_RADIUS)
+                .colour(Colour::BLACK)
+                .visibility(Visibility::OnTop),
+        )
         .render()?;
     let file = "picture-candidates.png".to_string();
     write_atomic(&dir.join(&file), &rendered.png_bytes()?)?;
