@@ -435,9 +435,9 @@ pub struct RenderReport {
     /// The view direction `d` and the screen's right `r` and up `u` (unit vectors): a world
     /// point `p` is at `x = cx + (p - c).r / s`, `y = cy - (p - c).u / s`.
     pub frame: [[f64; 3]; 3],
-    /// Look-at point `c` \[m\] and its image position `(cx, cy)` \[pixels\].
+    /// Look-at point `c` \[m\].
     pub centre: [f64; 3],
-    /// The look-at point's image position.
+    /// The look-at point's image position `(cx, cy)` \[pixels\].
     pub image_centre: [f64; 2],
     /// The field's range on the skin.
     pub field: Option<FieldRange>,
