@@ -8,10 +8,13 @@ mod print;
 mod progress;
 
 use clap::{Parser, Subcommand};
+use mamma_hermite::{FitSettings, PhantomPart, Smoothing};
 use mamma_scene::accuracy::parse_length;
 use mamma_workflow::demo::{DemoOptions, demo};
+use mamma_workflow::fit::{self, FitOptions, Template};
 use mamma_workflow::imaging::ViewKind;
 use mamma_workflow::tools::{self, LocateView, MammogramSpec, parse_vec3};
+use mamma_workflow::unload::{UnloadOptions, unload_scene};
 use mamma_workflow::{ErrorClass, RunOptions, WorkflowError, run_scene};
 use print::say;
 use progress::Bars;
@@ -62,6 +65,65 @@ enum Command {
         /// stderr). A failed run prints its failed summary.
         #[arg(long)]
         json: bool,
+    },
+    /// Recover the stress-free reference of a scene whose mesh is loaded (`[mesh] state =
+    /// "loaded"`: the shape as imaged under the scene's gravity, tractions and supports).
+    ///
+    /// Writes DIR/reference.mesh.json (start any scene from it with `[mesh] file = ...`) and
+    /// DIR/summary.json (status, method, iterations, residual, and the geometry error of the
+    /// forward check: the loads solved again from the reference, against the imaged shape).
+    /// Example: `mamma unload examples/scenes/phantom-prone-imaged.toml --out out/unloaded`.
+    /// See docs/unload.md.
+    Unload {
+        /// The scene (TOML) with a loaded mesh.
+        scene: PathBuf,
+        /// Output directory.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Replace an existing output directory.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Fit a Hermite template mesh to a point cloud (least squares with Sobolev smoothing).
+    ///
+    /// Writes the mesh file OUT, OUT's NAME.fit.json (RMS and max distance per iteration, min
+    /// det J, scaled Jacobian) and NAME.residual.png (the cloud coloured by its distance from
+    /// the fitted skin); prints the iterations. Example: `mamma fit --points scan.csv
+    /// --template phantom --part full --out breast.mesh.json`. See docs/mesh.md.
+    Fit {
+        /// The point cloud (CSV, XYZ, PLY or STL) [m].
+        #[arg(long)]
+        points: PathBuf,
+        /// `phantom` (the ellipsoid phantom, see --semi-axes, --part, --level) or a mesh file.
+        #[arg(long, default_value = "phantom")]
+        template: String,
+        /// The mesh file written (mamma mesh JSON).
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Phantom template semi-axes [m]: half-width, depth, half-height.
+        #[arg(long, value_parser = parse_vec3, default_value = "0.040,0.120,0.080")]
+        semi_axes: [f64; 3],
+        /// Phantom template part: quarter, half or full.
+        #[arg(long, value_parser = fit::parse_part, default_value = "quarter")]
+        part: PhantomPart,
+        /// Phantom template mesh level.
+        #[arg(long, default_value_t = 1)]
+        level: usize,
+        /// Fitted face set (repeatable).
+        #[arg(long = "faces", default_value = "skin")]
+        faces: Vec<String>,
+        /// Smoothing weight on first derivatives (arc length).
+        #[arg(long, default_value_t = mamma_hermite::fit::DEFAULT_ARC_LENGTH)]
+        arc_length: f64,
+        /// Smoothing weight on second derivatives along the face coordinates (arc curvature).
+        #[arg(long, default_value_t = mamma_hermite::fit::DEFAULT_ARC_CURVATURE)]
+        arc_curvature: f64,
+        /// Smoothing weight on the cross derivative (surface curvature).
+        #[arg(long, default_value_t = mamma_hermite::fit::DEFAULT_SURFACE_CURVATURE)]
+        surface_curvature: f64,
+        /// Fit iterations (project and solve) at most.
+        #[arg(long, default_value_t = 10)]
+        iterations: usize,
     },
     /// The demonstration on the built-in phantom: CC and ML compressions, mammograms with a
     /// tumour, localisation from the two views, forward tracking to prone and supine.
@@ -138,12 +200,13 @@ enum Command {
         #[arg(long, default_value_t = 0.5e-3)]
         spacing: f64,
     },
-    /// Distances from a point cloud (CSV, XYZ or ASCII PLY) to the skin of a solved state.
+    /// Distances from a point cloud (CSV, XYZ, PLY or STL) to the skin of a solved state (its
+    /// deformed shape) or of a mesh file (its reference shape).
     ///
-    /// The points are in metres, in the frame of the state; prints the RMS, mean and largest
-    /// distance [m] as JSON. The mesh needs a `skin` face set (the phantom has one).
+    /// The points are in metres, in the frame of the state or mesh; prints the RMS, mean and
+    /// largest distance [m] as JSON. The mesh needs a `skin` face set (the phantom has one).
     Compare {
-        /// A state.json.
+        /// A state.json, or a mesh file (.mesh.json, .exnode/.exelem, .msh).
         state: PathBuf,
         /// The point cloud [m].
         #[arg(long)]
@@ -198,6 +261,15 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             };
             run(&scene, &opts, json, &bars)?;
         }
+        Command::Unload { scene, out, force } => {
+            let opts = UnloadOptions {
+                out,
+                force,
+                threads: cli.threads,
+            };
+            let s = unload_scene(&scene, &opts)?;
+            print::unload_summary(&s, &opts.out.display().to_string());
+        }
         Command::Demo {
             out,
             force,
@@ -241,7 +313,41 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             pixel,
             spacing,
         } => locate(&views, pixel, spacing)?,
-        Command::Compare { state, points } => print::json(&tools::compare(&state, &points)?),
+        Command::Compare { state, points } => print::json(&fit::compare(&state, &points)?),
+        Command::Fit {
+            points,
+            template,
+            out,
+            semi_axes,
+            part,
+            level,
+            faces,
+            arc_length,
+            arc_curvature,
+            surface_curvature,
+            iterations,
+        } => {
+            let template = match template.as_str() {
+                "phantom" => Template::Phantom {
+                    semi_axes,
+                    part,
+                    level,
+                },
+                file => Template::File(file.into()),
+            };
+            let smoothing = Smoothing {
+                arc_length,
+                arc_curvature,
+                surface_curvature,
+                ..Smoothing::default()
+            };
+            let mut opts = FitOptions::new(points, template, out);
+            opts.face_sets = faces;
+            opts.settings = FitSettings::default()
+                .with_smoothing(smoothing)
+                .with_max_iterations(iterations);
+            print::fit_summary(&fit::fit_points(&opts)?);
+        }
     }
     Ok(())
 }

@@ -187,3 +187,54 @@ pub fn json<T: serde::Serialize>(value: &T) {
         serde_json::to_string_pretty(value).unwrap_or_default()
     );
 }
+
+/// `mamma unload`: one line with the method and its figures, and the output directory.
+pub fn unload_summary(s: &mamma_workflow::unload::UnloadSummary, out: &str) {
+    let mm = |v: Option<f64>| v.map_or("-".into(), |d| format!("{:.3e}", d * 1e3));
+    say!(
+        "mamma unload: {} ({}), {} iterations, residual {:.3e} {}, forward check: max node distance {} mm ({} mm at sample points), V/V_imaged - 1 = {:.3e}, {:.2} s + {:.2} s",
+        s.status.name(),
+        s.method,
+        s.iterations,
+        s.residual,
+        s.residual_unit.symbol(),
+        mm(s.geometry_error_m),
+        mm(s.geometry_error_points_m),
+        s.volume_change.unwrap_or(f64::NAN),
+        s.unload_time_s,
+        s.forward_time_s
+    );
+    say!("reference mesh: {out}/reference.mesh.json");
+}
+
+/// `mamma fit`: the iterations and the Jacobian of the fitted mesh.
+pub fn fit_summary(s: &mamma_workflow::fit::FitSummary) {
+    let mut t = Table::new(&["iteration", "RMS [mm]", "max [mm]", "used", "rejected"]);
+    for it in &s.iterations {
+        t.row(vec![
+            it.iteration.to_string(),
+            format!("{:.4}", it.rms * 1e3),
+            format!("{:.4}", it.max * 1e3),
+            it.used.to_string(),
+            it.rejected.to_string(),
+        ]);
+    }
+    for line in t.lines() {
+        say!("{line}");
+    }
+    say!(
+        "mamma fit: {} points, {} elements, stop {:?}, min det J {:.3e}, min scaled Jacobian {:.3}, {:.2} s",
+        s.n_points,
+        s.elements,
+        s.stop,
+        s.min_det_j,
+        s.min_scaled_jacobian,
+        s.time_s
+    );
+    say!(
+        "wrote {} (report {}, picture {})",
+        s.mesh.display(),
+        s.report.display(),
+        s.picture.display()
+    );
+}

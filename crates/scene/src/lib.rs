@@ -10,6 +10,8 @@
 //! * [`scene`]: [`Scene`] (the schema, embedding the lower crates' serde types: `MeshSpec`,
 //!   `MaterialSpec`, `BoundaryCondition`, `PlateSpec`, `ContactSettings`, `SolverSettings`),
 //!   [`Prepared`] (the built problem) and [`SceneError`];
+//! * [`mesh`]: the `[mesh]` section ([`MeshSection`]): a generator or a mesh file (mamma JSON,
+//!   CMISS, Gmsh, relative to the scene file), reference or loaded (`[unload]`);
 //! * [`accuracy`]: the `[accuracy]` table of the accuracy-targeted mode;
 //! * [`presets`]: the example scenes of `examples/scenes`, compiled in;
 //! * `locate` (private): where in the text an error belongs.
@@ -34,10 +36,12 @@
 
 pub mod accuracy;
 mod locate;
+pub mod mesh;
 pub mod presets;
 pub mod scene;
 
 pub use accuracy::AccuracySpec;
 pub use locate::find_line;
+pub use mesh::{MeshFileFormat, MeshFileSpec, MeshSection, MeshSource, MeshState};
 pub use presets::Preset;
 pub use scene::{OutputSpec, Prepared, Scene, SceneError, TrackedPoint};

@@ -89,11 +89,11 @@ impl Preset {
     /// file's values for the file's semi-axes). The block is returned as it is.
     pub fn phantom(self, semi_axes: [f64; 3], level: usize) -> Scene {
         let mut s = self.scene();
-        let MeshSpec::Phantom {
+        let Some(MeshSpec::Phantom {
             semi_axes: axes,
             level: l,
             ..
-        } = &mut s.mesh
+        }) = s.mesh.generator_mut()
         else {
             return s;
         };
@@ -137,6 +137,9 @@ mod tests {
         // the plate starts at x = a and ends at 0.625 a: 37.5 % of the width
         assert_eq!(big.plates[0].point[0], 0.080);
         assert!((big.plates[0].to.unwrap()[0] - 0.625 * 0.080).abs() < 1e-15);
-        assert!(matches!(big.mesh, MeshSpec::Phantom { level: Some(2), .. }));
+        assert!(matches!(
+            big.mesh.generator(),
+            Some(MeshSpec::Phantom { level: Some(2), .. })
+        ));
     }
 }

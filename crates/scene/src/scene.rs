@@ -7,8 +7,9 @@
 //! force; no `[[boundary]]` of a face set, no constraint on it.
 
 use crate::locate::{key_line, locate_toml_error, value_line};
+use crate::mesh::{MeshFileError, MeshSection, MeshSource, MeshState};
 use mamma_contact::{ContactError, ContactSet, ContactSettings, PlateSpec};
-use mamma_hermite::{Mesh, MeshError, MeshSpec};
+use mamma_hermite::{Mesh, MeshError};
 use mamma_material::MaterialSpec;
 use mamma_mechanics::{
     BoundaryCondition, Contribution, Gravity, Incompressibility, MechanicsError, Problem,
@@ -44,6 +45,11 @@ pub struct OutputSpec {
     /// Sub-cells per element edge in the VTU files (Hermite elements are curved). Default 4.
     #[serde(default = "default_subdivisions")]
     pub vtu_subdivisions: usize,
+    /// Write the mesh files `reference.mesh.json` (the reference the scene was solved from) and
+    /// `deformed.mesh.json` (the solved shape on the same topology). Default false; a scene
+    /// whose mesh is a file or was unloaded always writes `reference.mesh.json`.
+    #[serde(default)]
+    pub mesh: bool,
 }
 
 impl Default for OutputSpec {
@@ -51,6 +57,7 @@ impl Default for OutputSpec {
         Self {
             vtu: true,
             vtu_subdivisions: default_subdivisions(),
+            mesh: false,
         }
     }
 }
@@ -65,8 +72,9 @@ pub struct Scene {
     /// Free text.
     #[serde(default)]
     pub description: Option<String>,
-    /// The mesh: a generator and its parameters.
-    pub mesh: MeshSpec,
+    /// The mesh: a generator and its parameters, or a mesh file; and its state (reference or
+    /// loaded).
+    pub mesh: MeshSection,
     /// The constitutive law.
     pub material: MaterialSpec,
     /// Incompressibility treatment. Default mixed (exactly incompressible).
@@ -101,6 +109,10 @@ pub struct Scene {
     /// Absent: one solve as given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub accuracy: Option<crate::accuracy::AccuracySpec>,
+    /// How a loaded mesh (`[mesh] state = "loaded"`) is unloaded: method and fixed-point
+    /// settings. Only with a loaded mesh; absent: the inverse formulation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unload: Option<mamma_unload::UnloadSettings>,
 }
 
 /// A scene error with its location.
@@ -161,10 +173,26 @@ impl Scene {
             line: key_line(text, section, index, key),
             message,
         };
-        let mesh: Mesh = self
-            .mesh
-            .build()
-            .map_err(|e| at("mesh", None, mesh_key(&e), format!("[mesh] {e}")))?;
+        let mesh = self.build_mesh(text, path)?;
+        if self.unload.is_some() && self.mesh.state != MeshState::Loaded {
+            return Err(at(
+                "unload",
+                None,
+                "method",
+                "[unload] applies only to a loaded mesh ([mesh] state = \"loaded\")".into(),
+            ));
+        }
+        if self.mesh.state == MeshState::Loaded && !self.plates.is_empty() {
+            return Err(at(
+                "plates",
+                Some(0),
+                "name",
+                "[[plates]] a loaded mesh ([mesh] state = \"loaded\") carries gravity, tractions \
+                 and supports only: unload it without plates (`mamma unload`), then compress from \
+                 the written reference ([mesh] file = \".../reference.mesh.json\")"
+                    .into(),
+            ));
+        }
         let material = self.material.build().map_err(|e| {
             at(
                 "material",
@@ -258,6 +286,48 @@ impl Scene {
 }
 
 impl Scene {
+    /// The scene's mesh: generated, or read from its file (relative to the scene file). Errors
+    /// inside a mesh file name that file and its line.
+    pub fn build_mesh(&self, text: &str, path: &Path) -> Result<Mesh, SceneError> {
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let at_key = |key: &str, message: String| SceneError {
+            file: path.to_path_buf(),
+            line: key_line(text, "mesh", None, key),
+            message,
+        };
+        let from_file = matches!(self.mesh.source, MeshSource::File(_));
+        self.mesh.build(dir).map_err(|e| match e {
+            MeshFileError::Missing { path: p, message } => at_key(
+                "file",
+                format!("[mesh] file: cannot read {}: {message}", p.display()),
+            ),
+            MeshFileError::UnknownFormat { path: p } => at_key(
+                "file",
+                format!(
+                    "[mesh] file: the format of {} is not known from its extension or content; \
+                     set format = \"mamma\", \"cmiss\" or \"gmsh\"",
+                    p.display()
+                ),
+            ),
+            MeshFileError::Mesh(MeshError::Parse {
+                path: p,
+                line,
+                message,
+            }) => SceneError {
+                file: PathBuf::from(p),
+                line: Some(line),
+                message: format!("the mesh file of {}: {message}", path.display()),
+            },
+            MeshFileError::Mesh(MeshError::File { path: p, message }) => SceneError {
+                file: PathBuf::from(p),
+                line: None,
+                message: format!("the mesh file of {}: {message}", path.display()),
+            },
+            MeshFileError::Mesh(e) if from_file => at_key("file", format!("[mesh] file: {e}")),
+            MeshFileError::Mesh(e) => at_key(mesh_key(&e), format!("[mesh] {e}")),
+        })
+    }
+
     /// Where in the scene an invalid [`ProblemField`] belongs: section, index of an array of
     /// tables, key, and the message.
     fn field_error(

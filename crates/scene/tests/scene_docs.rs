@@ -9,7 +9,7 @@ use mamma_material::MaterialSpec;
 use mamma_mechanics::{
     BoundaryCondition, Gravity, Incompressibility, Solver, SolverSettings, Traction,
 };
-use mamma_scene::{OutputSpec, Scene, TrackedPoint};
+use mamma_scene::{MeshFileSpec, MeshSection, OutputSpec, Scene, TrackedPoint};
 use serde::de::DeserializeOwned;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -96,7 +96,7 @@ fn the_example_scenes_set_up_and_are_documented() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     names.sort();
-    assert_eq!(names.len(), 6, "{names:?}");
+    assert_eq!(names.len(), 8, "{names:?}");
     for path in &names {
         let text = fs::read_to_string(path).unwrap();
         println!("{}: {}", path.display(), set_up(&text, path));
@@ -186,6 +186,12 @@ fn every_field_and_variant_is_documented() {
         ("[solver]", fields::<SolverSettings>("")),
         ("[[points]]", fields::<TrackedPoint>("")),
         ("[output]", fields::<OutputSpec>("")),
+        ("[mesh] file", fields::<MeshFileSpec>("file = \"m.json\"")),
+        ("[unload]", fields::<mamma_unload::UnloadSettings>("")),
+        (
+            "[unload.fixed_point]",
+            fields::<mamma_unload::FixedPoint>(""),
+        ),
     ];
     let mut missing = Vec::new();
     let mut n = 0;
@@ -214,6 +220,22 @@ fn every_field_and_variant_is_documented() {
         (
             "part",
             variants::<MeshSpec>("generator = \"phantom\"\npart = \"zz_probe\""),
+        ),
+        (
+            "state",
+            variants::<MeshSection>("file = \"m.json\"\nstate = \"zz_probe\""),
+        ),
+        (
+            "format",
+            variants::<MeshSection>("file = \"m.json\"\nformat = \"zz_probe\""),
+        ),
+        (
+            "method",
+            variants::<mamma_unload::UnloadSettings>("method = \"zz_probe\""),
+        ),
+        (
+            "acceleration",
+            variants::<mamma_unload::FixedPoint>("acceleration = { kind = \"zz_probe\" }"),
         ),
         ("law", variants::<MaterialSpec>("law = \"zz_probe\"")),
         ("mode", variants::<Incompressibility>("mode = \"zz_probe\"")),

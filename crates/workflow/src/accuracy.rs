@@ -42,6 +42,7 @@ use crate::track::mirrored;
 use mamma_hermite::faces::SKIN;
 use mamma_hermite::{BoundaryFace, Mesh, MeshSpec};
 use mamma_io::Staging;
+use mamma_scene::MeshState;
 use mamma_scene::{AccuracySpec, Prepared, Scene, SceneError, find_line};
 use mamma_tracking::{Configuration, SkinSurface, SurfaceComparison};
 use nalgebra::Vector3;
@@ -483,7 +484,18 @@ fn plan(
             format!("[accuracy] order = {assumed}: must be finite and > 0"),
         ));
     }
-    let (parameter, start) = LevelParameter::of(&scene.mesh);
+    let generator = match scene.mesh.generator() {
+        Some(g) if scene.mesh.state == MeshState::Reference => g,
+        _ => {
+            return Err(at(
+                "target",
+                "[accuracy] needs a generated reference mesh (a mesh file or a loaded mesh has \
+                 no level to vary)"
+                    .into(),
+            ));
+        }
+    };
+    let (parameter, start) = LevelParameter::of(generator);
     let max_level = spec.max_level.unwrap_or(match parameter {
         LevelParameter::Level => DEFAULT_MAX_LEVEL.max(start + 1),
         LevelParameter::Refine => DEFAULT_MAX_REFINE.max(start + 1),
@@ -516,7 +528,9 @@ fn level_scene(
     scene_path: &Path,
 ) -> Result<(Scene, String, Prepared), WorkflowError> {
     let mut sc = base.clone();
-    sc.mesh = plan.parameter.apply(&base.mesh, level);
+    if let Some(g) = base.mesh.generator() {
+        sc.mesh = plan.parameter.apply(g, level).into();
+    }
     let sc_text = toml::to_string(&sc)?;
     let prepared = sc.clone().prepare(&sc_text, scene_path)?;
     Ok((sc, sc_text, prepared))

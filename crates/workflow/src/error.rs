@@ -3,10 +3,12 @@
 //! command line's exit code).
 
 use crate::accuracy::LevelParameter;
+use mamma_hermite::{FitError, MeshError};
 use mamma_io::{AtomicError, StagingError, StateFileError, vtu::VtuError};
 use mamma_mechanics::MechanicsError;
 use mamma_scene::SceneError;
 use mamma_tracking::TrackingError;
+use mamma_unload::UnloadError;
 use std::path::PathBuf;
 
 /// What kind of failure an error is: what the caller does next.
@@ -127,6 +129,32 @@ pub enum WorkflowError {
         #[source]
         source: image::ImageError,
     },
+    /// A mesh file could not be written or read, or a mesh not built.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// Unloading a loaded mesh failed (`mamma unload` writes the last reference reached).
+    #[error(
+        "unloading failed: {error}{}",
+        out.as_ref().map(|o| format!("; the last reference reached is in {}", o.display())).unwrap_or_default()
+    )]
+    Unload {
+        /// The unloading's error.
+        error: UnloadError,
+        /// The output directory written, if any.
+        out: Option<PathBuf>,
+    },
+    /// A fit failed (no points, an inverted fitted element, ...).
+    #[error(transparent)]
+    Fit(#[from] FitError),
+    /// The residual picture of a fit could not be drawn or written.
+    #[error("cannot draw {}: {source}", path.display())]
+    FitPicture {
+        /// The picture file.
+        path: PathBuf,
+        /// The renderer's error.
+        #[source]
+        source: Box<mamma_render::RenderError>,
+    },
     /// Localisation needs two views or more.
     #[error("locate needs at least two views")]
     TooFewViews,
@@ -150,6 +178,13 @@ impl WorkflowError {
                 ErrorClass::Io
             }
             WorkflowError::Vtu(VtuError::Io { .. }) => ErrorClass::Io,
+            WorkflowError::Mesh(MeshError::File { .. }) => ErrorClass::Io,
+            WorkflowError::FitPicture { .. } => ErrorClass::Io,
+            WorkflowError::Unload {
+                error: UnloadError::InvalidParameter { .. } | UnloadError::Unsupported { .. },
+                ..
+            } => ErrorClass::BadInput,
+            WorkflowError::Unload { .. } => ErrorClass::SolveFailed,
             WorkflowError::Setup(_) | WorkflowError::DemoSolve { .. } => ErrorClass::SolveFailed,
             WorkflowError::Vtu(_)
             | WorkflowError::SceneToml(_)
@@ -157,6 +192,8 @@ impl WorkflowError {
             | WorkflowError::StateFile(_)
             | WorkflowError::Tracking(_)
             | WorkflowError::Mechanics(_)
+            | WorkflowError::Mesh(_)
+            | WorkflowError::Fit(_)
             | WorkflowError::InvalidOption { .. }
             | WorkflowError::StateMismatch { .. }
             | WorkflowError::NoSkin { .. }

@@ -14,6 +14,9 @@
 //!   [`demo::localise_views`], [`demo::track_forward`];
 //! * [`tools`]: `mammogram`, `track`, `locate`, `compare` on saved states;
 //! * [`imaging`], [`track`]: the X-ray set-up and material-point tracking with mirror copies;
+//! * [`fit`]: `mamma fit` (a template fitted to a point cloud, report and picture) and
+//!   `mamma compare` against a mesh file;
+//! * [`unload`]: `mamma unload` and the loaded meshes of scenes ([`unload::unload_scene`]);
 //! * [`error`]: [`WorkflowError`] and its [`ErrorClass`].
 //!
 //! Run a scene file from Rust:
@@ -35,6 +38,7 @@
 pub mod accuracy;
 pub mod demo;
 pub mod error;
+pub mod fit;
 mod images;
 pub mod imaging;
 pub mod output;
@@ -44,6 +48,7 @@ pub mod run;
 pub mod summary;
 pub mod tools;
 pub mod track;
+pub mod unload;
 
 pub use error::{ErrorClass, WorkflowError};
 pub use progress::{Progress, Silent, SolveObserver};

@@ -8,7 +8,10 @@
 //! * `state.json`: the scene and the solved state, readable by `mamma mammogram|track|compare`;
 //! * `result.vtu`: the deformed Hermite elements sampled into linear cells, with displacement, J,
 //!   Cauchy stress, pressure and contact pressure; `reference.vtu` the undeformed body and
-//!   `result.pvd` the two as a series.
+//!   `result.pvd` the two as a series;
+//! * `reference.mesh.json` (a mesh from a file or unloaded, or `[output] mesh = true`): the
+//!   reference solved from, as a mamma mesh file (`state.json`'s scene reads it); and
+//!   `deformed.mesh.json` (`[output] mesh = true`) the solved shape.
 //!
 //! A failed solve still writes the directory, with `status = "failed"`, the error, and the last
 //! converged state, and returns [`WorkflowError::SolveFailed`].
@@ -17,13 +20,18 @@ use crate::error::WorkflowError;
 use crate::output::write_result;
 use crate::progress::Progress;
 use crate::summary::{RunStatus, Summary, add_solve_report, peak_memory_bytes, summarise};
+use crate::unload::{REFERENCE_MESH_FILE, scene_on_written_reference, unload_prepared};
+use mamma_hermite::write_mesh_file;
 use mamma_io::Staging;
 use mamma_mechanics::{Contribution, MechanicsError, Solver, State};
-use mamma_scene::{Prepared, Scene, SceneError};
+use mamma_scene::{MeshSource, MeshState, Prepared, Scene, SceneError};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
+
+/// File name of the solved shape as a mesh file (`[output] mesh = true`).
+pub const DEFORMED_MESH_FILE: &str = "deformed.mesh.json";
 
 /// Options of `mamma run`.
 #[derive(Clone, Debug, Default)]
@@ -142,7 +150,10 @@ pub fn run_scene(
     if let Some(spec) = mamma_scene::accuracy::requested(&scene, opts.accuracy) {
         return crate::accuracy::run_accuracy(scene_path, &text, scene, spec, opts, progress);
     }
-    let prepared = scene.clone().prepare(&text, scene_path)?;
+    let mut prepared = scene.clone().prepare(&text, scene_path)?;
+    if prepared.scene.mesh.state == MeshState::Loaded {
+        prepared = unload_prepared(prepared, &text, scene_path)?.prepared;
+    }
     let contributions = prepared.contributions(&text, scene_path)?;
     let staging = Staging::new(&opts.out, opts.force)?;
     let outcome = solve_prepared(
@@ -165,6 +176,29 @@ pub fn run_scene(
     finish(staging, &prepared, &scene, outcome, None)
 }
 
+/// The mesh files of a solve in `dir` (`[output] mesh`, or a mesh from a file or unloaded, whose
+/// reference `state.json` then points at) and the scene `state.json` records.
+fn write_mesh_files(
+    dir: &Path,
+    prepared: &Prepared,
+    scene: &Scene,
+    state: &State,
+) -> Result<Scene, WorkflowError> {
+    let mesh = &prepared.problem.mesh;
+    if scene.output.mesh {
+        let deformed = mesh.with_geometry(state.geometry(&prepared.problem))?;
+        write_mesh_file(&deformed, dir.join(DEFORMED_MESH_FILE))?;
+    }
+    let from_file = matches!(scene.mesh.source, MeshSource::File(_));
+    if from_file || scene.mesh.state == MeshState::Loaded {
+        return scene_on_written_reference(scene, mesh, dir);
+    }
+    if scene.output.mesh {
+        write_mesh_file(mesh, dir.join(REFERENCE_MESH_FILE))?;
+    }
+    Ok(scene.clone())
+}
+
 /// Write a solve's output directory and commit it; a failed solve becomes
 /// [`WorkflowError::SolveFailed`] (after the directory is in place).
 pub(crate) fn finish(
@@ -181,6 +215,7 @@ pub(crate) fn finish(
         failure,
     } = outcome;
     summary.peak_memory_bytes = peak_memory_bytes();
+    let scene = &write_mesh_files(&staging.dir, prepared, scene, &state)?;
     write_result(
         &staging.dir,
         prepared,

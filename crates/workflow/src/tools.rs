@@ -224,18 +224,27 @@ pub struct Compared {
 pub fn compare(state: &Path, points: &Path) -> Result<Compared, WorkflowError> {
     let l = load_state(state)?;
     let pts = read_point_cloud(points)?;
-    let mesh = &l.prepared.problem.mesh;
+    skin_distances(&l.prepared.problem.mesh, &l.geometry(), &pts, state)
+}
+
+/// Distances from `points` \[m\] to the `skin` of `mesh` in the geometry `x` (mirror copies of
+/// a part model included); `path` names the mesh's file in the error of a mesh without skin.
+pub fn skin_distances(
+    mesh: &mamma_hermite::Mesh,
+    x: &[Vector3<f64>],
+    points: &[Vector3<f64>],
+    path: &Path,
+) -> Result<Compared, WorkflowError> {
     if !mesh.face_sets().contains_key(SKIN) {
         let mut face_sets: Vec<String> = mesh.face_sets().keys().cloned().collect();
         face_sets.sort_unstable();
         return Err(WorkflowError::NoSkin {
-            path: state.to_path_buf(),
+            path: path.to_path_buf(),
             face_sets,
         });
     }
-    let x = l.geometry();
-    let skin = SkinSurface::skin(mirrored(Configuration::new(mesh, &x)?)?, SKIN_SUBDIVISIONS)?;
-    let c = skin.compare(&pts)?;
+    let skin = SkinSurface::skin(mirrored(Configuration::new(mesh, x)?)?, SKIN_SUBDIVISIONS)?;
+    let c = skin.compare(points)?;
     Ok(Compared {
         points: c.n,
         rms: c.rms,

@@ -375,8 +375,11 @@ fn exercise_scene(text: &str, solve: bool) -> &'static str {
         }
     };
     // the library's count agrees with the estimate (they saturate differently above the guard)
-    let elements = mesh_elements(&scene.mesh);
-    let n = scene.mesh.n_elements() as u128;
+    let Some(spec) = scene.mesh.generator() else {
+        return "mesh file";
+    };
+    let elements = mesh_elements(spec);
+    let n = spec.n_elements() as u128;
     if elements > MAX_ELEMENTS {
         assert!(
             n > MAX_ELEMENTS,
@@ -671,21 +674,21 @@ fn stage_statistics() {
 #[test]
 fn example_scenes_prepare_and_a_huge_mesh_is_recognised_before_building() {
     for (name, text) in example_scenes() {
-        let scene = Scene::from_str_at(&text, Path::new(&name)).unwrap();
-        assert!(mesh_elements(&scene.mesh) <= 28, "{name}");
-        assert_eq!(
-            scene.mesh.n_elements() as u128,
-            mesh_elements(&scene.mesh),
-            "{name}"
-        );
-        let p = scene.prepare(&text, Path::new(&name)).unwrap();
-        p.contributions(&text, Path::new(&name)).unwrap();
+        let path = scene_dir().join(&name);
+        let scene = Scene::from_str_at(&text, &path).unwrap();
+        if let Some(spec) = scene.mesh.generator() {
+            assert!(mesh_elements(spec) <= 28, "{name}");
+            assert_eq!(spec.n_elements() as u128, mesh_elements(spec), "{name}");
+        }
+        let p = scene.prepare(&text, &path).unwrap();
+        p.contributions(&text, &path).unwrap();
     }
     // 1e9 elements parse fine (`prepare` rejects them, `regression_scene_1e9_elements_aborts`)
     let text = block_scene().replace("elements = [1, 1, 1]", "elements = [1000, 1000, 1000]");
     let scene = Scene::from_str_at(&text, Path::new("big.toml")).unwrap();
-    assert_eq!(mesh_elements(&scene.mesh), 1_000_000_000);
-    assert_eq!(scene.mesh.n_elements(), 1_000_000_000);
+    let spec = scene.mesh.generator().unwrap();
+    assert_eq!(mesh_elements(spec), 1_000_000_000);
+    assert_eq!(spec.n_elements(), 1_000_000_000);
     println!(
         "scenes skipped by the mesh-size guard so far: {}",
         SKIPPED.load(Ordering::Relaxed)
