@@ -96,7 +96,7 @@ fn the_example_scenes_set_up_and_are_documented() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     names.sort();
-    assert_eq!(names.len(), 8, "{names:?}");
+    assert_eq!(names.len(), 10, "{names:?}");
     for path in &names {
         let text = fs::read_to_string(path).unwrap();
         println!("{}: {}", path.display(), set_up(&text, path));
