@@ -204,7 +204,7 @@ fn phantom(case: Case, level: usize, element: ElementKind) -> Scene {
         _ => Preset::PhantomCc,
     };
     let mut s = preset.phantom(mamma_workflow::demo::PHANTOM_SEMI_AXES, level);
-    if let MeshSpec::Phantom { element: el, .. } = &mut s.mesh {
+    if let Some(MeshSpec::Phantom { element: el, .. }) = s.mesh.generator_mut() {
         *el = element;
     }
     s.output.vtu = false;
@@ -212,7 +212,7 @@ fn phantom(case: Case, level: usize, element: ElementKind) -> Scene {
 }
 
 fn set_part(s: &mut Scene, p: PhantomPart) {
-    if let MeshSpec::Phantom { part, .. } = &mut s.mesh {
+    if let Some(MeshSpec::Phantom { part, .. }) = s.mesh.generator_mut() {
         *part = p;
     }
 }
@@ -293,9 +293,9 @@ fn block_with(f: &dyn Fn(&mut Scene)) -> Scene {
 }
 
 fn set_elements(s: &mut Scene, n: usize, kind: ElementKind) {
-    if let MeshSpec::Box {
+    if let Some(MeshSpec::Box {
         elements, element, ..
-    } = &mut s.mesh
+    }) = s.mesh.generator_mut()
     {
         *elements = [n; 3];
         *element = kind;
@@ -734,9 +734,9 @@ struct BlockError {
 /// part's volume fraction (two plates on the full model each carry two quarters).
 fn quarter_force(cfg: &Config, s: &Summary) -> f64 {
     let total: f64 = s.plates.iter().map(|p| p.normal_force).sum();
-    match &cfg.scene.mesh {
-        MeshSpec::Phantom { part, .. } => total / (4.0 * part.volume_fraction()),
-        MeshSpec::Box { .. } => total,
+    match cfg.scene.mesh.generator() {
+        Some(MeshSpec::Phantom { part, .. }) => total / (4.0 * part.volume_fraction()),
+        _ => total,
     }
 }
 
