@@ -45,7 +45,10 @@ fn prepare(text: &str, path: &Path) -> Result<mamma_scene::Prepared, mamma_scene
 /// The typed error of the regions of a scene that parses and builds otherwise.
 fn region_error(text: &str, path: &Path) -> RegionSceneError {
     let scene = Scene::from_str_at(text, path).unwrap_or_else(|e| panic!("{e}"));
-    let mesh = scene.mesh.build().unwrap();
+    let mesh = scene
+        .mesh
+        .build(path.parent().unwrap_or(Path::new(".")))
+        .unwrap();
     let material = scene.material.build().unwrap();
     let problem = mamma_mechanics::Problem::builder(mesh, material)
         .build()

@@ -11,7 +11,8 @@ use mamma_mechanics::{
 };
 use mamma_scene::regions::{MATERIAL_ENTRY_FIELDS, REGION_ENTRY_FIELDS};
 use mamma_scene::{
-    LabelMaterial, MirrorCopies, OutputSpec, RegionSelector, Scene, TissueClass, TrackedPoint,
+    LabelMaterial, MeshFileSpec, MeshSection, MirrorCopies, OutputSpec, RegionSelector, Scene,
+    TissueClass, TrackedPoint,
 };
 use serde::de::DeserializeOwned;
 use std::fs;
@@ -99,7 +100,7 @@ fn the_example_scenes_set_up_and_are_documented() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     names.sort();
-    assert!(names.len() >= 7, "{names:?}");
+    assert_eq!(names.len(), 12, "{names:?}");
     for path in &names {
         let text = fs::read_to_string(path).unwrap();
         println!("{}: {}", path.display(), set_up(&text, path));
@@ -204,6 +205,12 @@ fn every_field_and_variant_is_documented() {
         ("[[materials]]", own(&MATERIAL_ENTRY_FIELDS)),
         ("[[regions]]", own(&REGION_ENTRY_FIELDS)),
         ("[[regions]] labels", fields::<LabelMaterial>("")),
+        ("[mesh] file", fields::<MeshFileSpec>("file = \"m.json\"")),
+        ("[unload]", fields::<mamma_unload::UnloadSettings>("")),
+        (
+            "[unload.fixed_point]",
+            fields::<mamma_unload::FixedPoint>(""),
+        ),
     ];
     let selectors = variants::<RegionSelector>("select = \"zz_probe\"");
     let groups: Vec<(&str, Vec<String>)> = groups
@@ -240,6 +247,22 @@ fn every_field_and_variant_is_documented() {
         (
             "part",
             variants::<MeshSpec>("generator = \"phantom\"\npart = \"zz_probe\""),
+        ),
+        (
+            "state",
+            variants::<MeshSection>("file = \"m.json\"\nstate = \"zz_probe\""),
+        ),
+        (
+            "format",
+            variants::<MeshSection>("file = \"m.json\"\nformat = \"zz_probe\""),
+        ),
+        (
+            "method",
+            variants::<mamma_unload::UnloadSettings>("method = \"zz_probe\""),
+        ),
+        (
+            "acceleration",
+            variants::<mamma_unload::FixedPoint>("acceleration = { kind = \"zz_probe\" }"),
         ),
         ("law", variants::<MaterialSpec>("law = \"zz_probe\"")),
         ("mode", variants::<Incompressibility>("mode = \"zz_probe\"")),

@@ -15,6 +15,9 @@
 //! * [`tools`]: `mammogram`, `track`, `locate`, `compare` on saved states;
 //! * [`render`]: `mamma render`, a shaded picture of a state ([`render::render_state`]);
 //! * [`imaging`], [`track`]: the X-ray set-up and material-point tracking with mirror copies;
+//! * [`fit`]: `mamma fit` (a template fitted to a point cloud, report and picture) and
+//!   `mamma compare` against a mesh file;
+//! * [`unload`]: `mamma unload` and the loaded meshes of scenes ([`unload::unload_scene`]);
 //! * [`error`]: [`WorkflowError`] and its [`ErrorClass`].
 //!
 //! Run a scene file from Rust:
@@ -37,6 +40,7 @@ pub mod accuracy;
 pub mod demo;
 mod demo_pictures;
 pub mod error;
+pub mod fit;
 mod images;
 pub mod imaging;
 pub mod output;
@@ -47,6 +51,7 @@ pub mod run;
 pub mod summary;
 pub mod tools;
 pub mod track;
+pub mod unload;
 
 pub use error::{ErrorClass, WorkflowError};
 pub use progress::{Progress, Silent, SolveObserver};
