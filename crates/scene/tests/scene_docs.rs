@@ -152,9 +152,9 @@ fn variants<T: DeserializeOwned + std::fmt::Debug>(text: &str) -> Vec<String> {
     expected_names(m)
 }
 
-#[test]
-fn every_field_and_variant_is_documented() {
-    let doc = docs();
+/// The field names of every table of the schema, by group (the `[[regions]] select` variants'
+/// fields included).
+fn field_groups() -> Vec<(&'static str, Vec<String>)> {
     let groups: Vec<(&str, Vec<String>)> = vec![
         ("top level", fields::<Scene>("")),
         ("[mesh] box", fields::<MeshSpec>("generator = \"box\"")),
@@ -220,20 +220,12 @@ fn every_field_and_variant_is_documented() {
             ("[[regions]] select", fields::<RegionSelector>(&base))
         }))
         .collect();
-    let mut missing = Vec::new();
-    let mut n = 0;
-    for (group, names) in &groups {
-        assert!(!names.is_empty(), "{group}: no fields found");
-        for f in names {
-            n += 1;
-            // a field is named as `f`, or as the table `[f]` / `[[f]]` it introduces
-            let named = [format!("`{f}`"), format!("`[{f}]`"), format!("`[[{f}]]`")];
-            if !named.iter().any(|n| doc.contains(n)) {
-                missing.push(format!("{group}: field `{f}`"));
-            }
-        }
-    }
-    let kinds: Vec<(&str, Vec<String>)> = vec![
+    groups
+}
+
+/// The variant names of every enum of the schema, by the key that selects them.
+fn variant_kinds() -> Vec<(&'static str, Vec<String>)> {
+    vec![
         (
             "generator",
             variants::<MeshSpec>("generator = \"zz_probe\""),
@@ -285,13 +277,36 @@ fn every_field_and_variant_is_documented() {
             "ordering",
             variants::<SolverSettings>("ordering = \"zz_probe\""),
         ),
-        ("select", selectors.clone()),
+        (
+            "select",
+            variants::<RegionSelector>("select = \"zz_probe\""),
+        ),
         ("tissue", variants::<Probe<TissueClass>>("v = \"zz_probe\"")),
         (
             "copies",
             variants::<Probe<MirrorCopies>>("v = \"zz_probe\""),
         ),
-    ];
+    ]
+}
+
+#[test]
+fn every_field_and_variant_is_documented() {
+    let doc = docs();
+    let groups = field_groups();
+    let kinds = variant_kinds();
+    let mut missing = Vec::new();
+    let mut n = 0;
+    for (group, names) in &groups {
+        assert!(!names.is_empty(), "{group}: no fields found");
+        for f in names {
+            n += 1;
+            // a field is named as `f`, or as the table `[f]` / `[[f]]` it introduces
+            let named = [format!("`{f}`"), format!("`[{f}]`"), format!("`[[{f}]]`")];
+            if !named.iter().any(|n| doc.contains(n)) {
+                missing.push(format!("{group}: field `{f}`"));
+            }
+        }
+    }
     for (kind, names) in &kinds {
         assert!(names.len() >= 2, "{kind}: {names:?}");
         for v in names {
