@@ -5,6 +5,8 @@ use mamma_hermite::{BoxSpec, ElementKind};
 use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 
+mod common;
+
 fn block_problem(
     n: [usize; 3],
     kind: ElementKind,
@@ -12,24 +14,7 @@ fn block_problem(
     settings: SolverSettings,
 ) -> Problem {
     let mesh = BoxSpec::seed_block(n).build(kind).unwrap();
-    let bcs = vec![
-        BoundaryCondition::Symmetry {
-            faces: "x_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Symmetry {
-            faces: "y_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Symmetry {
-            faces: "z_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Displacement {
-            faces: "x_max".into(),
-            value: [Some(-0.030), None, None],
-        },
-    ];
+    let bcs = common::block_conditions();
     Problem::new(
         mesh,
         Box::new(NeoHookean::new(426.0).unwrap()),

@@ -49,24 +49,7 @@ fn finite_difference_tangent_reaches_the_analytic_solution() {
     let mesh = BoxSpec::seed_block([1, 1, 1])
         .build(ElementKind::Hermite)
         .unwrap();
-    let bcs = vec![
-        BoundaryCondition::Symmetry {
-            faces: "x_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Symmetry {
-            faces: "y_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Symmetry {
-            faces: "z_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Displacement {
-            faces: "x_max".into(),
-            value: [Some(-0.030), None, None],
-        },
-    ];
+    let bcs = common::block_conditions();
     let p = Problem::new(
         mesh,
         Box::new(NeoHookean::new(426.0).unwrap()),

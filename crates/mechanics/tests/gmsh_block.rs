@@ -7,6 +7,8 @@ use mamma_mechanics::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
+mod common;
+
 /// 80 x 120 x 160 mm in `n^3` hexahedra; physical surfaces 1..6 = x_min, x_max, y_min, y_max,
 /// z_min, z_max on surface entities 1..6; the hexahedra on volume entity 1. Nodes are tagged
 /// from 10 in steps of 3 (tags need not be contiguous).
@@ -115,24 +117,7 @@ fn a_gmsh_hexahedral_block_gives_the_exact_block_solution() {
     for name in ["x_min", "x_max", "y_min", "y_max", "z_min", "z_max"] {
         assert_eq!(mesh.face_set(name).unwrap().len(), 4, "{name}");
     }
-    let bcs = vec![
-        BoundaryCondition::Symmetry {
-            faces: "x_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Symmetry {
-            faces: "y_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Symmetry {
-            faces: "z_min".into(),
-            component: None,
-        },
-        BoundaryCondition::Displacement {
-            faces: "x_max".into(),
-            value: [Some(-0.030), None, None],
-        },
-    ];
+    let bcs = common::block_conditions();
     let problem = Problem::new(
         mesh,
         Box::new(NeoHookean::new(426.0).unwrap()),

@@ -6,6 +6,7 @@ use mamma_mechanics::*;
 /// The quarter phantom (Hermite, `level`) under gravity `[0, g, 0]` m/s^2 (`g > 0`: prone,
 /// hanging along +y; `g < 0`: supine), neo-Hookean `c1 = 426 Pa`, density 1000 kg/m^3, chest
 /// wall fixed, symmetry planes x = 0 and z = 0.
+#[allow(dead_code)] // the block tests include this module for `block_conditions` only
 pub fn gravity_phantom(
     level: usize,
     g: f64,
@@ -61,4 +62,28 @@ pub fn field_distance(level: usize, a: &State, b: &State) -> f64 {
         }
     }
     d
+}
+
+/// The conditions of the analytic block (the shared benchmark note): symmetry on `x_min`, `y_min`
+/// and `z_min`, `x_max` moved by -30 mm along x (80 -> 50 mm).
+#[allow(dead_code)] // not every test binary that includes this module solves the block
+pub fn block_conditions() -> Vec<BoundaryCondition> {
+    vec![
+        BoundaryCondition::Symmetry {
+            faces: "x_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "y_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Symmetry {
+            faces: "z_min".into(),
+            component: None,
+        },
+        BoundaryCondition::Displacement {
+            faces: "x_max".into(),
+            value: [Some(-0.030), None, None],
+        },
+    ]
 }
