@@ -73,16 +73,16 @@ fn contact(c: &mut Criterion) {
         plate.assemble(&ct, &mut sink).expect("contact");
         let rep = plate.report(&cr);
         let skin = problem.mesh.face_set("skin").expect("skin").len();
-        let per_face = plate
-            .as_any()
-            .and_then(|a| a.downcast_ref::<ContactSet>())
+        let any: &dyn std::any::Any = plate.as_ref();
+        let per_face = any
+            .downcast_ref::<ContactSet>()
             .map_or(0, ContactSet::points_per_face);
         eprintln!(
             "contact/ml/L{level}: {skin} skin faces ({} enforcement points), {} touched elements, {} active points, plate force {:.3} N",
             per_face * skin,
             sink.entries.len(),
-            rep[0]["active_points"],
-            rep[0]["normal_force"].as_f64().unwrap_or(f64::NAN)
+            rep.obstacles[0].active_points,
+            rep.obstacles[0].normal_force
         );
         for (mode, cx) in [("tangent", &ct), ("residual", &cr)] {
             g.bench_function(format!("ml/L{level}/{mode}"), |b| {
@@ -138,10 +138,8 @@ fn newton_iteration(c: &mut Criterion) {
     let problem = &prepared.problem;
     let (solver, state) = solve_and_cache(&prepared, &text, &path, "ml", level);
     let z = solver.unknowns_of(&state);
-    let plate = solver.contributions()[0]
-        .as_any()
-        .and_then(|a| a.downcast_ref::<ContactSet>())
-        .expect("the ML plate");
+    let any: &dyn std::any::Any = solver.contributions()[0].as_ref();
+    let plate = any.downcast_ref::<ContactSet>().expect("the ML plate");
     let settings = prepared.scene.contact.clone().unwrap_or_default();
     let layout = DofLayout::new(problem).expect("layout");
     let (u0, x0) =

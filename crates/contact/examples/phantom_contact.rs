@@ -69,12 +69,8 @@ fn main() {
     let t = std::time::Instant::now();
     let mut cuts = Vec::new();
     let sol = match solver.solve(&mut |ev| {
-        if let SolverEvent::CutBack {
-            load_factor,
-            reason,
-        } = ev
-        {
-            cuts.push(format!("{load_factor:.3}: {reason}"))
+        if let SolverEvent::CutBack { load_factor, cause } = ev {
+            cuts.push(format!("{load_factor:.3}: {cause}"))
         }
     }) {
         Ok(s) => s,
@@ -94,8 +90,8 @@ fn main() {
         t.elapsed().as_secs_f64(),
         sol.report.assembly_time_s,
         sol.report.solve_time_s,
-        rep[0]["normal_force"].as_f64().unwrap(),
-        rep[0]["max_penetration"].as_f64().unwrap(),
+        rep.obstacles[0].normal_force,
+        rep.obstacles[0].max_penetration,
         sol.state.volume_ratio(&p).unwrap() - 1.0
     );
     for c in cuts.iter().take(5) {

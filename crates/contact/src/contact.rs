@@ -35,7 +35,8 @@ use crate::points::{
 };
 use mamma_hermite::{BoundaryFace, LocalFace, MAX_FUNCTIONS};
 use mamma_mechanics::{
-    AugmentationPass, Contribution, ContributionContext, ElementSink, MechanicsError, Problem,
+    AugmentationPass, Contribution, ContributionContext, ContributionReport, ElementSink,
+    MechanicsError, ObstacleReport, Problem, UncoveredPenetration,
 };
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
@@ -261,38 +262,8 @@ pub struct AugmentationStats {
     pub last_step_errors: Vec<f64>,
 }
 
-/// Summary of one plate at a converged state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PlateReport {
-    /// Plate name.
-    pub name: String,
-    /// Force the body exerts on the plate \[N\] (3-vector).
-    pub force: [f64; 3],
-    /// Its component along the plate normal, pointing away from the body \[N\] (positive when
-    /// compressing).
-    pub normal_force: f64,
-    /// Magnitude of the in-plane component \[N\].
-    pub tangential_force: f64,
-    /// Deformed skin area in contact \[m^2\].
-    pub contact_area: f64,
-    /// Deformed area of the sticking points \[m^2\] (all of `contact_area` when frictionless).
-    pub stick_area: f64,
-    /// Deformed area of the slipping points \[m^2\].
-    pub slip_area: f64,
-    /// Largest accumulated tangential slip of a point in contact \[m\].
-    pub max_slip: f64,
-    /// Largest penetration of the surface \[m\], checked on a `CHECK_GRID x CHECK_GRID` grid
-    /// of every contact face under the plate (0 when separated).
-    pub max_penetration: f64,
-    /// Largest penetration at the enforcement points \[m\].
-    pub point_penetration: f64,
-    /// Whether the surface penetration (`max_penetration`) is within the tolerance.
-    pub tolerance_met: bool,
-    /// Number of enforcement points in contact.
-    pub active_points: usize,
-    /// Plate centre at the state \[m\].
-    pub position: [f64; 3],
-}
+/// Summary of one plate at a converged state (the mechanics layer's typed obstacle report).
+pub type PlateReport = ObstacleReport;
 
 /// Contact pressure at one enforcement point (for output).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -600,13 +571,14 @@ impl ContactSet {
     /// surface), so the state is unphysical there: add the face set to `surfaces`. Faces that
     /// carry a boundary condition (supports, symmetry planes) are not checked.
     ///
-    /// Returns `(plate name, face count, largest depth [m])` per offending plate.
+    /// Returns one [`UncoveredPenetration`] (plate name, face count, largest depth \[m\]) per
+    /// offending plate.
     pub fn uncovered_penetrations(
         &self,
         problem: &Problem,
         x: &[Vector3<f64>],
         lambda: f64,
-    ) -> Vec<(String, usize, f64)> {
+    ) -> Vec<UncoveredPenetration> {
         let mesh = &problem.mesh;
         let contact: std::collections::HashSet<BoundaryFace> = self.faces.iter().copied().collect();
         let mut skip: std::collections::HashSet<BoundaryFace> = std::collections::HashSet::new();
@@ -670,7 +642,11 @@ impl ContactSet {
                 }
             }
             if faces > 0 {
-                out.push((plate.name.clone(), faces, worst));
+                out.push(UncoveredPenetration {
+                    obstacle: plate.name.clone(),
+                    faces,
+                    depth: worst,
+                });
             }
         }
         out
@@ -1249,10 +1225,6 @@ impl Contribution for ContactSet {
         self.eps = self.eps0;
     }
 
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
-        Some(self)
-    }
-
     fn last_augmentation(&self) -> Option<AugmentationPass> {
         self.passes.last().map(|&worst| AugmentationPass {
             worst_penetration: worst,
@@ -1268,7 +1240,20 @@ impl Contribution for ContactSet {
         self.plates.iter().map(|p| p.n).collect()
     }
 
-    fn report(&self, ctx: &ContributionContext<'_>) -> serde_json::Value {
-        serde_json::to_value(self.plate_reports(ctx)).unwrap_or(serde_json::Value::Null)
+    fn surface_pressure(
+        &self,
+        ctx: &ContributionContext<'_>,
+        element: usize,
+        face: LocalFace,
+        st: [f64; 2],
+    ) -> Option<f64> {
+        self.pressure_at(ctx, element, face, st)
+    }
+
+    fn report(&self, ctx: &ContributionContext<'_>) -> ContributionReport {
+        ContributionReport {
+            obstacles: self.plate_reports(ctx),
+            uncovered: self.uncovered_penetrations(ctx.problem, ctx.geometry, ctx.load_factor),
+        }
     }
 }

@@ -71,8 +71,8 @@ fn frictionless_plate_gives_the_homogeneous_block_solution() {
         }
         // the plate report at the converged state
         let rep = &solver.reports_at(&sol.state)[0];
-        let force = rep[0]["normal_force"].as_f64().unwrap();
-        let pen = rep[0]["max_penetration"].as_f64().unwrap();
+        let force = rep.obstacles[0].normal_force;
+        let pen = rep.obstacles[0].max_penetration;
         let exact = 2.0 * 426.0 * (lx.powi(-2) - lx) * 0.120 * 0.160;
         let rel = (force - exact) / exact;
         let augs: usize = sol.report.steps.iter().map(|s| s.augmentations).sum();
@@ -171,14 +171,14 @@ fn faces_that_are_not_contact_surfaces_behind_a_plate_are_reported() {
     let found = only_x_max.uncovered_penetrations(&p, &x, 0.0);
     println!("{found:?}");
     assert_eq!(found.len(), 1);
-    assert_eq!(found[0].0, "plate");
-    assert!(found[0].1 >= 1);
+    assert_eq!(found[0].obstacle, "plate");
+    assert!(found[0].faces >= 1);
     // at least the 10 mm of the moved nodes (sampled), a little more between them (the cubic
     // overshoots with the nodal derivatives unchanged)
     assert!(
-        found[0].2 >= 0.010 - 1e-12 && found[0].2 < 0.02,
+        found[0].depth >= 0.010 - 1e-12 && found[0].depth < 0.02,
         "{}",
-        found[0].2
+        found[0].depth
     );
     // every free face a contact surface: nothing to report
     let all = ContactSet::new(&p, &[plate], &settings(&["x_max", "y_max", "z_max"])).unwrap();
@@ -224,9 +224,9 @@ fn penalty_growth_meets_the_tolerance_at_90_percent() {
         let mut solver = Solver::new(&p, vec![Box::new(contact)]).unwrap();
         let sol = solver.solve(&mut |_| {}).map_err(|f| f.error).unwrap();
         let rep = &solver.reports_at(&sol.state)[0];
-        let force = rep[0]["normal_force"].as_f64().unwrap();
-        let pen = rep[0]["max_penetration"].as_f64().unwrap();
-        let met = rep[0]["tolerance_met"].as_bool().unwrap();
+        let force = rep.obstacles[0].normal_force;
+        let pen = rep.obstacles[0].max_penetration;
+        let met = rep.obstacles[0].tolerance_met;
         let rel = (force - exact) / exact;
         println!(
             "penalty_growth {growth}: {} iterations, force {force:.4} N (exact {exact:.4}, rel {rel:.2e}), penetration {pen:.2e} m, tolerance met {met}",

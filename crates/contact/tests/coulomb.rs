@@ -100,10 +100,8 @@ fn drag(mu: f64, height: f64, drag: f64, settings: ContactSettings, kind: Elemen
         load_factor: 1.0,
         tangent: false,
     };
-    let cs = solver.contributions()[0]
-        .as_any()
-        .and_then(|a| a.downcast_ref::<ContactSet>())
-        .unwrap();
+    let any: &dyn std::any::Any = solver.contributions()[0].as_ref();
+    let cs = any.downcast_ref::<ContactSet>().unwrap();
     Outcome {
         report: cs.plate_reports(&ctx).swap_remove(0),
         samples: cs.point_samples(&ctx),

@@ -76,7 +76,7 @@ fn compress(mu: f64) -> Outcome {
         Err(f) => panic!("mu = {mu}: {}", f.error),
     };
     let rep = solver.reports_at(&sol.state).swap_remove(0);
-    let force = rep[1]["normal_force"].as_f64().unwrap();
+    let force = rep.obstacles[1].normal_force;
     // tangential motion of points of the right contact face, and the lateral bulge
     let mut face_slip: f64 = 0.0;
     let mut face_bulge: f64 = 0.0;

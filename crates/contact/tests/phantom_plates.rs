@@ -57,8 +57,8 @@ fn phantom_ml_and_cc_converge_at_the_coarse_level() {
             Err(f) => panic!("{view}: {}", f.error),
         };
         let rep = solver.reports_at(&sol.state).swap_remove(0);
-        let force = rep[0]["normal_force"].as_f64().unwrap();
-        let pen = rep[0]["max_penetration"].as_f64().unwrap();
+        let force = rep.obstacles[0].normal_force;
+        let pen = rep.obstacles[0].max_penetration;
         let vr = sol.state.volume_ratio(&p).unwrap();
         println!(
             "{view} level 1: {} unknowns, {} steps, {} iterations, {} cut-backs, plate force {force:.4} N, max penetration {pen:.2e} m, V/V0 - 1 = {:.1e}",
@@ -72,8 +72,8 @@ fn phantom_ml_and_cc_converge_at_the_coarse_level() {
         assert!(pen < 2e-5, "penetration {pen}");
         assert!((vr - 1.0).abs() < 1e-6);
         // the plate reached its final position and the body lies behind it
-        let pos = rep[0]["position"].as_array().unwrap();
+        let pos = rep.obstacles[0].position;
         let axis = if view == "ml" { 0 } else { 2 };
-        assert!((pos[axis].as_f64().unwrap() - [0.025, 0.0, 0.050][axis]).abs() < 1e-12);
+        assert!((pos[axis] - [0.025, 0.0, 0.050][axis]).abs() < 1e-12);
     }
 }

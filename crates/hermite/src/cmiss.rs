@@ -502,7 +502,7 @@ pub fn cmiss_from_text(
     if let Some(n) = node_value_dof.iter().position(|&g| g == usize::MAX) {
         return Err(at(0, format!("node {} belongs to no element", n + 1)));
     }
-    let interior = face_adjacency(&connectivity).map_err(|e| at(0, e.to_string()))?;
+    let interior = face_adjacency(&connectivity).map_err(|e| e.in_file(elem_path, 0))?;
     let inner: HashSet<(usize, LocalFace)> = interior.iter().flat_map(|&(a, b)| [a, b]).collect();
     let boundary: Vec<BoundaryFace> = (0..connectivity.len())
         .flat_map(|e| LocalFace::ALL.map(|face| BoundaryFace { element: e, face }))

@@ -1,5 +1,46 @@
 //! Errors of the mesh layer.
 
+/// What a file operation attempted, for [`MeshError::Io`] and [`crate::RegionError::LabelIo`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileAction {
+    /// Reading a file.
+    Read,
+    /// Writing a file (a temporary file, then a rename).
+    Write,
+    /// Creating a directory.
+    CreateDirectory,
+}
+
+impl std::fmt::Display for FileAction {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FileAction::Read => "read it",
+            FileAction::Write => "write it",
+            FileAction::CreateDirectory => "create the directory",
+        })
+    }
+}
+
+impl MeshError {
+    /// This error, located in file `path` at `line` ([`MeshError::InFile`]).
+    pub fn in_file(self, path: &std::path::Path, line: usize) -> Self {
+        MeshError::InFile {
+            path: path.display().to_string(),
+            line,
+            source: Box::new(self),
+        }
+    }
+
+    /// The [`MeshError::Io`] of `action` on `path` that failed with `e`.
+    pub fn io(path: &std::path::Path, action: FileAction, e: &std::io::Error) -> Self {
+        MeshError::Io {
+            path: path.display().to_string(),
+            action,
+            kind: e.kind(),
+        }
+    }
+}
+
 /// Everything that can go wrong building, refining or querying a mesh.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
@@ -47,7 +88,29 @@ pub enum MeshError {
         /// What is wrong.
         message: String,
     },
-    /// A mesh file could not be read or parsed.
+    /// A mesh built from a file is invalid (connectivity, orientation...): the mesh error and
+    /// the file and line it comes from (line 0: the whole file).
+    #[error("{path}:{line}: {source}")]
+    InFile {
+        /// Path of the file.
+        path: String,
+        /// The line.
+        line: usize,
+        /// The mesh error.
+        source: Box<MeshError>,
+    },
+    /// A file or directory could not be read, written or created (the operating system's
+    /// error kind).
+    #[error("{path}: cannot {action}: {kind}")]
+    Io {
+        /// Path of the file or directory.
+        path: String,
+        /// What was attempted.
+        action: FileAction,
+        /// The operating system's error kind.
+        kind: std::io::ErrorKind,
+    },
+    /// A mesh file's content is not a mesh (not UTF-8 text, an unknown format...).
     #[error("mesh file {path}: {message}")]
     File {
         /// Path of the file.

@@ -294,7 +294,7 @@ fn assemble(c: &Cursor, d: GmshData) -> Result<Mesh, MeshError> {
             face_sets,
         },
     )
-    .map_err(|e| c.err(0, e.to_string()))
+    .map_err(|e| e.in_file(c.path, 0))
 }
 
 /// Quadrangles of physical entities matched to the boundary faces of the hexahedra.
@@ -305,7 +305,7 @@ fn face_sets(
     node: &dyn Fn(usize, u64) -> Result<usize, MeshError>,
 ) -> Result<BTreeMap<String, Vec<BoundaryFace>>, MeshError> {
     let interior: HashSet<(usize, LocalFace)> = face_adjacency(elements)
-        .map_err(|e| c.err(0, e.to_string()))?
+        .map_err(|e| e.in_file(c.path, 0))?
         .into_iter()
         .flat_map(|(a, b)| [a, b])
         .collect();

@@ -196,7 +196,10 @@ impl LabelVolume {
         let dims = nifti_dims(path, &header.dim)?;
         let (affine, offset) = nifti_affine(path, &header)?;
         let labels = nifti_labels(path, obj.into_volume())?;
-        Self::new(dims, affine, offset, labels).map_err(|e| file_error(path, e.to_string()))
+        Self::new(dims, affine, offset, labels).map_err(|e| RegionError::InLabelFile {
+            file: path.display().to_string(),
+            source: Box::new(e),
+        })
     }
 
     /// Write the volume as a single-file NIfTI-1 `.nii` (int32 labels, sform in millimetres),
@@ -210,8 +213,13 @@ impl LabelVolume {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
         let tmp = path.with_extension("nii.partial");
-        std::fs::write(&tmp, &bytes).map_err(|e| file_error(path, e.to_string()))?;
-        std::fs::rename(&tmp, path).map_err(|e| file_error(path, e.to_string()))
+        let io = |e: std::io::Error| RegionError::LabelIo {
+            file: path.display().to_string(),
+            action: crate::FileAction::Write,
+            kind: e.kind(),
+        };
+        std::fs::write(&tmp, &bytes).map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
     }
 
     /// The 352 bytes before the data of a `.nii` file (header and an empty extension flag).

@@ -47,7 +47,7 @@ pub use basis::{
 pub use blocks::{Block, BlockMap, mesh_blocks};
 pub use cmiss::{cmiss_from_text, cmiss_text, read_cmiss, write_cmiss};
 pub use dual::Dual8;
-pub use error::{FitError, MeshError};
+pub use error::{FileAction, FitError, MeshError};
 pub use fit::{
     FitIteration, FitReport, FitSettings, FitStop, FittedMesh, Outliers, PlaneConstraint, Planes,
     Smoothing, SmoothingReference, SurfaceFit,

@@ -7,10 +7,10 @@
 //! boundary, ...) at the line of the offending item. Floats are written in the shortest form that
 //! reads back to the same `f64`, so a round trip is exact.
 
-use crate::MeshError;
 use crate::build::face_adjacency;
 use crate::mesh::{BoundaryFace, DofInfo, ElementKind, InteriorFace, Mesh};
 use crate::topology::LocalFace;
+use crate::{FileAction, MeshError};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashSet};
@@ -141,10 +141,7 @@ pub fn write_mesh_file(mesh: &Mesh, path: impl AsRef<Path>) -> Result<(), MeshEr
 
 /// Write `text` to `path` through a temporary file in the same directory and a rename.
 pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), MeshError> {
-    let io = |e: std::io::Error| MeshError::File {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    };
+    let io = |e: std::io::Error| MeshError::io(path, FileAction::Write, &e);
     let tmp = path.with_extension(format!(
         "{}.tmp",
         path.extension().and_then(|e| e.to_str()).unwrap_or("")
@@ -153,14 +150,14 @@ pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), MeshError> {
     std::fs::rename(&tmp, path).map_err(io)
 }
 
-/// Read a file as UTF-8 text; I/O and encoding failures are [`MeshError::File`].
+/// Read a file as UTF-8 text; an I/O failure is [`MeshError::Io`], other encodings
+/// [`MeshError::File`].
 pub(crate) fn read_text(path: &Path) -> Result<String, MeshError> {
-    let file = |message: String| MeshError::File {
+    let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, FileAction::Read, &e))?;
+    String::from_utf8(bytes).map_err(|_| MeshError::File {
         path: path.display().to_string(),
-        message,
-    };
-    let bytes = std::fs::read(path).map_err(|e| file(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|_| file("not UTF-8 text".into()))
+        message: "not UTF-8 text".into(),
+    })
 }
 
 /// Read a mesh file.
@@ -198,7 +195,11 @@ pub fn mesh_from_json(text: &str, path: &Path) -> Result<Mesh, MeshError> {
     let fail = |key: &str, index: usize, message: String| {
         at(item_line(text, key, index).unwrap_or(0), message)
     };
-    validate(&file, &fail)?;
+    // errors of the mesh itself (not of a line of the file) are located at the file
+    validate(&file, &fail).map_err(|e| match e {
+        MeshError::Parse { .. } => e,
+        e => e.in_file(path, 0),
+    })?;
     Ok(assemble(file))
 }
 
@@ -344,8 +345,7 @@ fn check_faces(
     f: &MeshFileV1,
     fail: &dyn Fn(&str, usize, String) -> MeshError,
 ) -> Result<(), MeshError> {
-    let interior: HashSet<(usize, LocalFace)> = face_adjacency(&f.elements)
-        .map_err(|e| fail("elements", 0, e.to_string()))?
+    let interior: HashSet<(usize, LocalFace)> = face_adjacency(&f.elements)?
         .into_iter()
         .flat_map(|(a, b)| [a, b])
         .collect();

@@ -87,7 +87,33 @@ pub enum RegionError {
         /// What is wrong.
         reason: String,
     },
-    /// A label volume file that cannot be read or written.
+    /// A mesh error while preparing a region's selector (an unknown face set of a skin layer).
+    #[error("region `{region}`: {source}")]
+    Mesh {
+        /// Region name.
+        region: String,
+        /// The mesh error.
+        source: MeshError,
+    },
+    /// A label volume file could not be read or written (the operating system's error kind).
+    #[error("label volume {file}: cannot {action}: {kind}")]
+    LabelIo {
+        /// Path of the file.
+        file: String,
+        /// What was attempted.
+        action: crate::FileAction,
+        /// The operating system's error kind.
+        kind: std::io::ErrorKind,
+    },
+    /// A label volume whose content is invalid (its grid or labels rejected), with its file.
+    #[error("label volume {file}: {source}")]
+    InLabelFile {
+        /// Path of the file.
+        file: String,
+        /// The error.
+        source: Box<RegionError>,
+    },
+    /// A label volume file that the NIfTI reader rejects, or whose values are not labels.
     #[error("label volume {file}: {message}")]
     LabelFile {
         /// Path of the file.
@@ -607,7 +633,10 @@ fn prepare_selector(
         }
         Selector::SkinLayer { faces, depth } => {
             let layer =
-                SkinLayer::new(mesh, &faces, depth).map_err(|e| invalid(name, e.to_string()))?;
+                SkinLayer::new(mesh, &faces, depth).map_err(|source| RegionError::Mesh {
+                    region: name.to_string(),
+                    source,
+                })?;
             Ok(Prepared::Skin(layer, t))
         }
     }

@@ -3,8 +3,8 @@
 
 use mamma_hermite::region::Shape;
 use mamma_hermite::{
-    BoxSpec, ElementKind, LabelVolume, Mesh, PhantomPart, PhantomSpec, RegionError, RegionRule,
-    Regions, Rule, Selector, SkinLayer, VolumeQuadrature,
+    BoxSpec, ElementKind, LabelVolume, Mesh, MeshError, PhantomPart, PhantomSpec, RegionError,
+    RegionRule, Regions, Rule, Selector, SkinLayer, VolumeQuadrature,
 };
 use nalgebra::{Matrix3, Vector3};
 use std::collections::{BTreeMap, BTreeSet};
@@ -217,10 +217,20 @@ fn selector_errors_are_typed() {
         ),
         (Selector::Elements { elements: vec![0] }, 0),
     ] {
-        assert!(matches!(
-            Regions::new(&mesh, vec![select("bad", sel, tissue)]),
-            Err(RegionError::InvalidSelector { .. })
-        ));
+        let e = Regions::new(&mesh, vec![select("bad", sel.clone(), tissue)]).unwrap_err();
+        match (&sel, &e) {
+            // a skin layer's faces and depth are checked by the mesh layer, whose error it keeps
+            (Selector::SkinLayer { depth, .. }, RegionError::Mesh { region, source }) => {
+                assert_eq!(region, "bad");
+                if *depth > 0.0 {
+                    assert!(matches!(source, MeshError::UnknownFaceSet { .. }), "{e}");
+                } else {
+                    assert!(matches!(source, MeshError::InvalidParameter { .. }), "{e}");
+                }
+            }
+            (_, RegionError::InvalidSelector { .. }) => {}
+            _ => panic!("{sel:?}: unexpected {e:?}"),
+        }
     }
 }
 

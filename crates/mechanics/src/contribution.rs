@@ -14,7 +14,9 @@
 use crate::MechanicsError;
 use crate::dofs::DofLayout;
 use crate::problem::Problem;
+use mamma_hermite::LocalFace;
 use nalgebra::{DMatrix, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// What a contribution sees.
 pub struct ContributionContext<'a> {
@@ -65,7 +67,12 @@ impl ElementSink {
 }
 
 /// A term added to the virtual work (contact with rigid plates, ...).
-pub trait Contribution: Send + Sync {
+///
+/// Reports reach callers typed, through [`Contribution::report`] and
+/// [`Contribution::surface_pressure`]. A caller that built a concrete contribution and needs its
+/// own API back (a test sampling the contact set's points) can upcast `&dyn Contribution` to
+/// `&dyn Any` and downcast there; library layers above do not.
+pub trait Contribution: std::any::Any + Send + Sync {
     /// A short name for reports.
     fn name(&self) -> String;
 
@@ -136,16 +143,81 @@ pub trait Contribution: Send + Sync {
         None
     }
 
-    /// The contribution as `Any`, so that callers can reach the concrete type (e.g. to sample
-    /// the contact pressure for output). Default `None`.
-    fn as_any(&self) -> Option<&dyn std::any::Any> {
+    /// Normal pressure \[Pa\] this contribution applies on the deformed surface at face
+    /// coordinates `st` of the boundary face `(element, face)` at the state in `ctx` (contact
+    /// pressure of a plate, for output); `None` when the face is not one of its surfaces.
+    /// Default `None`.
+    fn surface_pressure(
+        &self,
+        _ctx: &ContributionContext<'_>,
+        _element: usize,
+        _face: LocalFace,
+        _st: [f64; 2],
+    ) -> Option<f64> {
         None
     }
 
-    /// A JSON summary of the converged state (forces, areas...), for reports.
-    fn report(&self, _ctx: &ContributionContext<'_>) -> serde_json::Value {
-        serde_json::Value::Null
+    /// A typed summary of the state in `ctx` (forces on the obstacles, contact areas,
+    /// penetrations, boundary faces passing through an obstacle), for reports. Default empty.
+    fn report(&self, _ctx: &ContributionContext<'_>) -> ContributionReport {
+        ContributionReport::default()
     }
+}
+
+/// What a contribution reports about a (converged) state: one [`ObstacleReport`] per rigid
+/// obstacle it models (a compression plate) and the boundary faces that pass through an
+/// obstacle without being one of its contact surfaces.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContributionReport {
+    /// One report per obstacle, in the contribution's order.
+    pub obstacles: Vec<ObstacleReport>,
+    /// Boundary faces outside the contact surfaces that penetrate an obstacle.
+    pub uncovered: Vec<UncoveredPenetration>,
+}
+
+/// Summary of one rigid obstacle (a compression plate) at a state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleReport {
+    /// Obstacle name.
+    pub name: String,
+    /// Force the body exerts on the obstacle \[N\] (3-vector).
+    pub force: [f64; 3],
+    /// Its component along the obstacle normal, pointing away from the body \[N\] (positive
+    /// when compressing).
+    pub normal_force: f64,
+    /// Magnitude of the in-plane component \[N\].
+    pub tangential_force: f64,
+    /// Deformed skin area in contact \[m^2\].
+    pub contact_area: f64,
+    /// Deformed area of the sticking points \[m^2\] (all of `contact_area` when frictionless).
+    pub stick_area: f64,
+    /// Deformed area of the slipping points \[m^2\].
+    pub slip_area: f64,
+    /// Largest accumulated tangential slip of a point in contact \[m\].
+    pub max_slip: f64,
+    /// Largest penetration of the surface \[m\], checked on a grid of every contact face under
+    /// the obstacle (0 when separated).
+    pub max_penetration: f64,
+    /// Largest penetration at the enforcement points \[m\].
+    pub point_penetration: f64,
+    /// Whether the surface penetration (`max_penetration`) is within the tolerance.
+    pub tolerance_met: bool,
+    /// Number of enforcement points in contact.
+    pub active_points: usize,
+    /// Obstacle centre at the state \[m\].
+    pub position: [f64; 3],
+}
+
+/// Boundary faces that are not contact surfaces of an obstacle but pass through it: the state
+/// is unphysical there (add their face set to the obstacle's surfaces).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UncoveredPenetration {
+    /// Obstacle name.
+    pub obstacle: String,
+    /// Number of offending boundary faces.
+    pub faces: usize,
+    /// Largest depth below the obstacle surface \[m\].
+    pub depth: f64,
 }
 
 /// What one augmentation pass of a contribution did.

@@ -24,6 +24,66 @@ pub enum PressureLayout {
 /// Marker for a constrained unknown in [`DofLayout::free_index`].
 pub const CONSTRAINED: u32 = u32::MAX;
 
+/// One unknown of the Newton system, named for a user (see the numbering in the module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Unknown {
+    /// Displacement component `component` (0 x, 1 y, 2 z) of a mesh dof of `node`; `order` 0 is
+    /// the nodal value, 1-3 a first, cross or triple-cross derivative (Hermite).
+    Displacement {
+        /// Mesh node.
+        node: usize,
+        /// Component (0 x, 1 y, 2 z).
+        component: usize,
+        /// Derivative order of the mesh dof (0 = value).
+        order: u8,
+    },
+    /// The pressure at a mesh node (trilinear pressure of Hermite elements).
+    NodalPressure {
+        /// Mesh node.
+        node: usize,
+    },
+    /// The constant pressure of a trilinear element.
+    ElementPressure {
+        /// Element.
+        element: usize,
+    },
+}
+
+impl Unknown {
+    /// The mesh node the unknown belongs to (an element pressure: the element's first node).
+    pub fn node(&self, mesh: &Mesh) -> usize {
+        match *self {
+            Unknown::Displacement { node, .. } | Unknown::NodalPressure { node } => node,
+            Unknown::ElementPressure { element } => mesh.elements()[element][0],
+        }
+    }
+}
+
+impl std::fmt::Display for Unknown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        const AXES: [&str; 3] = ["x", "y", "z"];
+        match *self {
+            Unknown::Displacement {
+                node,
+                component,
+                order: 0,
+            } => write!(f, "the {} displacement of node {node}", AXES[component % 3]),
+            Unknown::Displacement {
+                node,
+                component,
+                order,
+            } => write!(
+                f,
+                "an order-{order} derivative of the {} displacement at node {node}",
+                AXES[component % 3]
+            ),
+            Unknown::NodalPressure { node } => write!(f, "the pressure at node {node}"),
+            Unknown::ElementPressure { element } => write!(f, "the pressure of element {element}"),
+        }
+    }
+}
+
 /// The unknowns of a problem and its Dirichlet conditions.
 #[derive(Clone, Debug)]
 pub struct DofLayout {
@@ -131,6 +191,31 @@ impl DofLayout {
             p_per_element,
             local_len,
         })
+    }
+
+    /// The unknown behind free index `free` (a row of the Newton system), or `None` past the
+    /// end.
+    pub fn unknown_of_free(&self, mesh: &Mesh, free: usize) -> Option<Unknown> {
+        let k = self.free_index.iter().position(|&f| f as usize == free)?;
+        Some(self.unknown(mesh, k))
+    }
+
+    /// The unknown with global index `k` (`3 g + c` for displacements, then the pressures).
+    pub fn unknown(&self, mesh: &Mesh, k: usize) -> Unknown {
+        if k < self.n_u {
+            let dof = mesh.dofs()[k / 3];
+            return Unknown::Displacement {
+                node: dof.node,
+                component: k % 3,
+                order: dof.order,
+            };
+        }
+        match self.pressure {
+            PressureLayout::PerElement => Unknown::ElementPressure {
+                element: k - self.n_u,
+            },
+            _ => Unknown::NodalPressure { node: k - self.n_u },
+        }
     }
 
     /// Total number of unknowns.

@@ -45,7 +45,7 @@ pub enum MechanicsError {
     /// The load step was cut back to the minimum without converging; the last converged state is
     /// kept.
     #[error(
-        "load step fell below the minimum {min_step:e} at load factor {attempted:.6}; last converged load factor {last_converged:.6} ({reason})"
+        "load step fell below the minimum {min_step:e} at load factor {attempted:.6}; last converged load factor {last_converged:.6} ({cause})"
     )]
     StepTooSmall {
         /// Minimum step allowed.
@@ -55,11 +55,23 @@ pub enum MechanicsError {
         /// Load factor of the last converged state.
         last_converged: f64,
         /// The failure that caused the last cut-back.
-        reason: String,
+        cause: Box<MechanicsError>,
     },
     /// The linear solver failed (singular matrix, non-finite result).
     #[error("linear solver: {0}")]
-    LinearSolver(String),
+    LinearSolver(#[from] crate::linsolve::LinearSolverError),
+    /// The tangent is singular at an unknown of the Newton system: a zero pivot that the
+    /// static regularisation could not absorb, mapped to the unknown it belongs to.
+    #[error(
+        "the tangent is singular at {unknown}: part of the body is free to move there (under-constrained near node {node}) or an element is degenerate"
+    )]
+    SingularAt {
+        /// The unknown whose pivot vanished.
+        unknown: crate::dofs::Unknown,
+        /// The mesh node it belongs to (a pressure of a trilinear element: the element's
+        /// first node).
+        node: usize,
+    },
     /// The scene leaves rigid-body motions free.
     #[error("the problem is under-constrained: free rigid-body motion {free} ({hint})")]
     UnderConstrained {
@@ -125,6 +137,7 @@ impl MechanicsError {
                 | MechanicsError::Material { .. }
                 | MechanicsError::Diverged { .. }
                 | MechanicsError::LinearSolver(_)
+                | MechanicsError::SingularAt { .. }
         )
     }
 }

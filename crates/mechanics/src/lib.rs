@@ -30,9 +30,13 @@ pub mod regions;
 pub mod solver;
 pub mod state;
 
-pub use contribution::{AugmentationPass, Contribution, ContributionContext, ElementSink};
-pub use dofs::DofLayout;
+pub use contribution::{
+    AugmentationPass, Contribution, ContributionContext, ContributionReport, ElementSink,
+    ObstacleReport, UncoveredPenetration,
+};
+pub use dofs::{DofLayout, Unknown};
 pub use error::{MechanicsError, ProblemField};
+pub use linsolve::LinearSolverError;
 pub use problem::{
     BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Predictor,
     Problem, ProblemBuilder, SolverSettings, TangentKind, Traction,
@@ -41,7 +45,7 @@ pub use regions::{
     DEFAULT_MATERIAL, MaterialRegions, NamedMaterial, PointLaw, Region, RegionKind, TissueMap,
 };
 pub use solver::{
-    IterationReport, Solution, SolveFailure, SolveReport, Solver, SolverEvent, StageStatistics,
-    StepReport,
+    IterationReport, SingularTangent, Solution, SolveFailure, SolveReport, Solver, SolverEvent,
+    StageStatistics, StepReport,
 };
 pub use state::{PointValues, State};

@@ -27,7 +27,7 @@
 use crate::MechanicsError;
 use faer::Par;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::ldlt::factor::{LdltParams, LdltRegularization};
+use faer::linalg::cholesky::ldlt::factor::{LdltError, LdltParams, LdltRegularization};
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
@@ -122,6 +122,91 @@ impl SymmetricMatrix {
     }
 }
 
+/// Why a sparse factorisation or solve failed.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum LinearSolverError {
+    /// A pivot was zero or non-finite even after the static regularisation (`LDL^T`), or no
+    /// pivot could be found at an elimination step (LU): the matrix is singular there. `row` is
+    /// the row of the matrix passed to the solver (the free-unknown index of the Newton system);
+    /// [`crate::DofLayout::unknown_of_free`] names it.
+    #[error("a zero pivot at row {row}: the matrix is singular")]
+    ZeroPivot {
+        /// Row of the matrix (free-unknown index) whose pivot vanished.
+        row: usize,
+    },
+    /// The matrix holds NaN or infinite entries.
+    #[error("non-finite matrix entries")]
+    NonFiniteMatrix,
+    /// The solve produced NaN or infinite values.
+    #[error("the linear solve produced a non-finite result")]
+    NonFiniteResult,
+    /// A solve was requested before any factorisation.
+    #[error("solve before factorisation")]
+    NotFactored,
+    /// A fill-reducing ordering is not a permutation of the rows.
+    #[error("invalid ordering (not a permutation of 0..{rows})")]
+    InvalidOrdering {
+        /// Number of rows.
+        rows: usize,
+    },
+    /// faer ran out of memory or overflowed its index type.
+    #[error("{stage}: {source:?}")]
+    Faer {
+        /// Which stage failed.
+        stage: SolverStage,
+        /// faer's error.
+        source: faer::sparse::FaerError,
+    },
+    /// METIS failed to bisect a graph of the nested-dissection ordering.
+    #[error("METIS bisection failed ({0})")]
+    Metis(MetisFailure),
+}
+
+/// A stage of the sparse solvers, for [`LinearSolverError::Faer`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolverStage {
+    /// Symbolic `LDL^T` analysis.
+    SymbolicCholesky,
+    /// Symbolic LU analysis.
+    SymbolicLu,
+    /// Numeric LU factorisation.
+    NumericLu,
+    /// The approximate-minimum-degree ordering.
+    Amd,
+}
+
+impl std::fmt::Display for SolverStage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SolverStage::SymbolicCholesky => "symbolic LDLT analysis",
+            SolverStage::SymbolicLu => "symbolic LU analysis",
+            SolverStage::NumericLu => "numeric LU factorisation",
+            SolverStage::Amd => "AMD ordering",
+        })
+    }
+}
+
+/// How a METIS call failed (the `metis` crate's error kinds).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MetisFailure {
+    /// The input graph was rejected (METIS_ERROR_INPUT, or a malformed graph).
+    Input,
+    /// METIS ran out of memory.
+    Memory,
+    /// Any other METIS error.
+    Other,
+}
+
+impl std::fmt::Display for MetisFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            MetisFailure::Input => "invalid input graph",
+            MetisFailure::Memory => "out of memory",
+            MetisFailure::Other => "METIS error",
+        })
+    }
+}
+
 /// Statistics of one factorisation and solve.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SolveInfo {
@@ -195,7 +280,10 @@ pub fn symbolic_statistics(
         SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, a.n)),
         CholeskySymbolicParams::default(),
     )
-    .map_err(|e| MechanicsError::LinearSolver(format!("symbolic analysis failed: {e:?}")))?;
+    .map_err(|source| LinearSolverError::Faer {
+        stage: SolverStage::SymbolicCholesky,
+        source,
+    })?;
     Ok(FactorStatistics::of(&symbolic))
 }
 
@@ -207,19 +295,24 @@ fn permutation_pair(
     let mut inv = vec![usize::MAX; ordering.len()];
     for (k, &i) in ordering.iter().enumerate() {
         if i >= inv.len() || inv[i] != usize::MAX {
-            return Err(MechanicsError::LinearSolver(
-                "invalid ordering (not a permutation)".into(),
-            ));
+            return Err(LinearSolverError::InvalidOrdering { rows: n }.into());
         }
         inv[i] = k;
     }
     if ordering.len() != n {
-        return Err(MechanicsError::LinearSolver(
-            "invalid ordering (not a permutation)".into(),
-        ));
+        return Err(LinearSolverError::InvalidOrdering { rows: n }.into());
     }
     Ok((ordering.to_vec(), inv))
 }
+
+/// A pivot of the scaled `LDL^T` factorisation smaller in magnitude than this is regularised
+/// (static pivoting, as PARDISO does; scaled units, where a nonsingular tangent's pivots are of
+/// order one).
+pub const REGULARISATION_EPSILON: f64 = 1e-13;
+
+/// The value (with the pivot's sign) a regularised pivot takes; iterative refinement removes
+/// the perturbation when the tangent is nonsingular.
+pub const REGULARISATION_DELTA: f64 = 1e-8;
 
 /// Sparse `LDL^T` with a reusable symbolic analysis.
 pub struct LdltSolver {
@@ -231,7 +324,7 @@ pub struct LdltSolver {
     par: Par,
     factor_mem: MemBuffer,
     solve_mem: MemBuffer,
-    last_regularised: usize,
+    regularised_rows: Vec<usize>,
     factored: bool,
 }
 
@@ -272,7 +365,10 @@ impl LdltSolver {
             ord,
             CholeskySymbolicParams::default(),
         )
-        .map_err(|e| MechanicsError::LinearSolver(format!("symbolic analysis failed: {e:?}")))?;
+        .map_err(|source| LinearSolverError::Faer {
+            stage: SolverStage::SymbolicCholesky,
+            source,
+        })?;
         let par = if threads == 1 {
             Par::Seq
         } else {
@@ -303,9 +399,52 @@ impl LdltSolver {
             par,
             factor_mem,
             solve_mem,
-            last_regularised: 0,
+            regularised_rows: Vec::new(),
             factored: false,
         })
+    }
+
+    /// The row of the matrix eliminated at step `k` of the factorisation (faer's ordering,
+    /// the caller's fill-reducing ordering composed with its own post-ordering).
+    fn original_row(&self, k: usize) -> usize {
+        self.symbolic
+            .perm()
+            .map_or(k, |p| p.arrays().0.get(k).copied().unwrap_or(k))
+    }
+
+    /// Pivots of the last factorisation that the static regularisation replaced (magnitude
+    /// below [`REGULARISATION_EPSILON`] in scaled units): 0 for a nonsingular tangent.
+    pub fn regularised_pivots(&self) -> usize {
+        self.regularised_rows.len()
+    }
+
+    /// Rows of the matrix (in the caller's numbering) whose pivots the last factorisation
+    /// regularised, in elimination order.
+    pub fn regularised_rows(&self) -> &[usize] {
+        &self.regularised_rows
+    }
+
+    /// The pivots `D` of the factorisation in elimination order (scaled units), read from the
+    /// factor's storage: the first entry of each column (simplicial) or the diagonal of each
+    /// supernode's dense column-major block (supernodal).
+    fn pivots(&self) -> Vec<f64> {
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(l) => {
+                let cp = l.col_ptr();
+                (0..cp.len() - 1).map(|j| self.l_values[cp[j]]).collect()
+            }
+            SymbolicCholeskyRaw::Supernodal(l) => {
+                let (begin, end, val) =
+                    (l.supernode_begin(), l.supernode_end(), l.col_ptr_for_val());
+                let mut d = Vec::with_capacity(self.scale.len());
+                for s in 0..l.n_supernodes() {
+                    let width = end[s] - begin[s];
+                    let rows = (val[s + 1] - val[s]) / width;
+                    d.extend((0..width).map(|k| self.l_values[val[s] + k * rows + k]));
+                }
+                d
+            }
+        }
     }
 
     /// Number of stored entries of the factor.
@@ -355,9 +494,7 @@ impl LdltSolver {
             }
         }
         if d.iter().any(|v| !v.is_finite()) {
-            return Err(MechanicsError::LinearSolver(
-                "non-finite matrix entries".into(),
-            ));
+            return Err(LinearSolverError::NonFiniteMatrix.into());
         }
         for j in 0..n {
             for p in a.col_ptr[j]..a.col_ptr[j + 1] {
@@ -372,8 +509,8 @@ impl LdltSolver {
         // system is not singular.
         let reg = LdltRegularization {
             dynamic_regularization_signs: None,
-            dynamic_regularization_delta: 1e-8,
-            dynamic_regularization_epsilon: 1e-13,
+            dynamic_regularization_delta: REGULARISATION_DELTA,
+            dynamic_regularization_epsilon: REGULARISATION_EPSILON,
         };
         let stack = MemStack::new(&mut self.factor_mem);
         let r = self.symbolic.factorize_numeric_ldlt(
@@ -388,14 +525,25 @@ impl LdltSolver {
         match r {
             Ok(_) => {
                 self.factored = true;
-                self.last_regularised = 0;
+                // a regularised pivot is exactly +-delta (faer's count is not returned by the
+                // high-level factorisation): read them back from the factor
+                let pivots = self.pivots();
+                self.regularised_rows = (0..pivots.len())
+                    .filter(|&k| pivots[k].abs() == REGULARISATION_DELTA)
+                    .map(|k| self.original_row(k))
+                    .collect();
                 Ok(())
             }
-            Err(e) => {
+            Err(LdltError::ZeroPivot { index }) => {
                 self.factored = false;
-                Err(MechanicsError::LinearSolver(format!(
-                    "LDLT factorisation failed: {e:?} (a zero pivot: the system is singular, e.g. an under-constrained scene)"
-                )))
+                self.regularised_rows.clear();
+                // faer's simplicial factorisation reports the step one-based
+                let simplicial = matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_));
+                let k = index.saturating_sub(simplicial as usize);
+                Err(LinearSolverError::ZeroPivot {
+                    row: self.original_row(k),
+                }
+                .into())
             }
         }
     }
@@ -410,12 +558,10 @@ impl LdltSolver {
         max_refinement: usize,
     ) -> Result<SolveInfo, MechanicsError> {
         if !self.factored {
-            return Err(MechanicsError::LinearSolver(
-                "solve before factorisation".into(),
-            ));
+            return Err(LinearSolverError::NotFactored.into());
         }
         let mut info = SolveInfo {
-            regularised_pivots: self.last_regularised,
+            regularised_pivots: self.regularised_rows.len(),
             ..Default::default()
         };
         let Self {
@@ -498,8 +644,13 @@ impl LuSolver {
             col_ptr[j + 1] += col_ptr[j];
         }
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = faer::sparse::linalg::solvers::SymbolicLu::try_new(sym)
-            .map_err(|e| MechanicsError::LinearSolver(format!("symbolic LU failed: {e:?}")))?;
+        let symbolic =
+            faer::sparse::linalg::solvers::SymbolicLu::try_new(sym).map_err(|source| {
+                LinearSolverError::Faer {
+                    stage: SolverStage::SymbolicLu,
+                    source,
+                }
+            })?;
         let nnz = row_idx.len();
         Ok(Self {
             n,
@@ -536,9 +687,7 @@ impl LuSolver {
             }
         }
         if self.values.iter().any(|v| !v.is_finite()) {
-            return Err(MechanicsError::LinearSolver(
-                "non-finite matrix entries".into(),
-            ));
+            return Err(LinearSolverError::NonFiniteMatrix.into());
         }
         let sym = SymbolicSparseColMatRef::new_checked(
             self.n,
@@ -551,11 +700,7 @@ impl LuSolver {
         faer::set_global_parallelism(Par::Seq);
         let lu =
             faer::sparse::linalg::solvers::Lu::try_new_with_symbolic(self.symbolic.clone(), mat)
-                .map_err(|e| {
-                    MechanicsError::LinearSolver(format!(
-                        "LU factorisation failed: {e:?} (a singular system)"
-                    ))
-                })?;
+                .map_err(|e| lu_error(e, SolverStage::NumericLu))?;
         self.lu = Some(lu);
         Ok(())
     }
@@ -577,9 +722,7 @@ impl LuSolver {
     ) -> Result<SolveInfo, MechanicsError> {
         use faer::linalg::solvers::Solve;
         let Some(lu) = self.lu.as_ref() else {
-            return Err(MechanicsError::LinearSolver(
-                "solve before factorisation".into(),
-            ));
+            return Err(LinearSolverError::NotFactored.into());
         };
         let mut info = SolveInfo::default();
         let n = self.n;
@@ -635,11 +778,22 @@ fn scaled_refined_solve(
         b[i] *= scale[i];
     }
     if !info.relative_residual.is_finite() {
-        return Err(MechanicsError::LinearSolver(
-            "linear solve produced a non-finite result".into(),
-        ));
+        return Err(LinearSolverError::NonFiniteResult.into());
     }
     Ok(())
+}
+
+/// A faer LU error as a [`LinearSolverError`] (a structurally singular step becomes a zero
+/// pivot at that elimination step).
+fn lu_error(e: faer::sparse::linalg::LuError, stage: SolverStage) -> MechanicsError {
+    match e {
+        faer::sparse::linalg::LuError::SymbolicSingular { index } => {
+            LinearSolverError::ZeroPivot { row: index }.into()
+        }
+        faer::sparse::linalg::LuError::Generic(source) => {
+            LinearSolverError::Faer { stage, source }.into()
+        }
+    }
 }
 
 /// Approximate-minimum-degree ordering of a graph given by its adjacency lists (faer's AMD);
@@ -672,7 +826,10 @@ pub fn amd_order(adjacency: &[Vec<usize>]) -> Result<Vec<usize>, MechanicsError>
         amd::Control::default(),
         MemStack::new(&mut mem),
     )
-    .map_err(|e| MechanicsError::LinearSolver(format!("AMD ordering failed: {e:?}")))?;
+    .map_err(|source| LinearSolverError::Faer {
+        stage: SolverStage::Amd,
+        source,
+    })?;
     Ok(perm)
 }
 
@@ -693,6 +850,82 @@ pub fn norm(x: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A symmetric matrix from its dense lower triangle (entries with `|a| > 0` stored).
+    fn sparse_of(dense: &[Vec<f64>]) -> SymmetricMatrix {
+        let n = dense.len();
+        let cols: Vec<Vec<usize>> = (0..n)
+            .map(|j| (j..n).filter(|&i| i == j || dense[i][j] != 0.0).collect())
+            .collect();
+        let mut a = SymmetricMatrix::from_columns(&cols);
+        for (j, rows) in cols.iter().enumerate() {
+            for &i in rows {
+                let p = a.position(i, j).unwrap();
+                a.values[p] = dense[i][j];
+            }
+        }
+        a
+    }
+
+    /// A singular tangent is reported, not hidden by the static regularisation: the rows whose
+    /// pivots were regularised are named in the caller's numbering, through faer's ordering,
+    /// for the simplicial and the supernodal factor.
+    #[test]
+    fn regularised_pivots_name_the_singular_rows() {
+        // simplicial: a diagonal matrix with one zero, and a pure Neumann 1D Laplacian (rank n-1,
+        // null vector of ones: exactly one pivot vanishes, up to rounding)
+        let mut diag = vec![vec![0.0; 6]; 6];
+        for (i, row) in diag.iter_mut().enumerate() {
+            row[i] = if i == 4 { 0.0 } else { 1.0 + i as f64 };
+        }
+        let a = sparse_of(&diag);
+        let mut s = LdltSolver::analyse(&a, None, None, 1).unwrap();
+        s.factorize(&a).unwrap();
+        assert_eq!(s.regularised_rows(), &[4]);
+        let n = 30;
+        let mut lap = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            lap[i][i] = if i == 0 || i == n - 1 { 1.0 } else { 2.0 };
+            if i + 1 < n {
+                lap[i + 1][i] = -1.0;
+            }
+        }
+        let a = sparse_of(&lap);
+        let mut s = LdltSolver::analyse(&a, None, None, 1).unwrap();
+        s.factorize(&a).unwrap();
+        assert_eq!(s.regularised_pivots(), 1, "{:?}", s.regularised_rows());
+        // the same Laplacian with a Dirichlet end is nonsingular: nothing regularised
+        lap[0][0] = 2.0;
+        let a = sparse_of(&lap);
+        let mut s = LdltSolver::analyse(&a, None, None, 1).unwrap();
+        s.factorize(&a).unwrap();
+        assert_eq!(s.regularised_pivots(), 0);
+        // supernodal: a dense SPD matrix (B B^T + n I) with row and column 37 removed
+        let (n, r) = (120, 37);
+        let b: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| ((i * 7 + j * 13) % 17) as f64 / 17.0 - 0.5)
+                    .collect()
+            })
+            .collect();
+        let mut dense = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            for j in 0..=i {
+                let v: f64 = (0..n).map(|k| b[i][k] * b[j][k]).sum();
+                dense[i][j] = if i == r || j == r { 0.0 } else { v }
+                    + if i == j && i != r { n as f64 } else { 0.0 };
+            }
+        }
+        let a = sparse_of(&dense);
+        let mut s = LdltSolver::analyse(&a, None, None, 1).unwrap();
+        assert!(
+            s.statistics().supernodes > 0,
+            "expected a supernodal factor"
+        );
+        s.factorize(&a).unwrap();
+        assert_eq!(s.regularised_rows(), &[r]);
+    }
 
     /// 1D Laplacian (SPD) and a small saddle point system.
     #[test]

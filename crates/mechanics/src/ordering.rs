@@ -224,15 +224,21 @@ fn bisect(
     let (xadj, adjncy) = induced_csr(adj, set, local);
     clear_local(set, local);
     let mut part = vec![0; set.len()];
-    let failed = |e: String| MechanicsError::LinearSolver(format!("METIS bisection failed: {e}"));
+    let failed = |e: metis::Error| {
+        crate::linsolve::LinearSolverError::Metis(match e {
+            metis::Error::Input => crate::linsolve::MetisFailure::Input,
+            metis::Error::Memory => crate::linsolve::MetisFailure::Memory,
+            metis::Error::Other => crate::linsolve::MetisFailure::Other,
+        })
+    };
     let _serial = METIS_LOCK
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner());
     metis::Graph::new(1, 2, &xadj, &adjncy)
-        .map_err(|e| failed(e.to_string()))?
+        .map_err(|e| failed(e.into()))?
         .set_option(metis::option::Seed(METIS_SEED))
         .part_recursive(&mut part)
-        .map_err(|e| failed(format!("{e:?}")))?;
+        .map_err(failed)?;
     Ok(part)
 }
 

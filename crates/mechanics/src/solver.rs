@@ -21,7 +21,7 @@
 use crate::MechanicsError;
 use crate::assembly::{Assembled, Assembler, split_displacement};
 use crate::contribution::{AugmentationPass, Contribution, ContributionContext};
-use crate::dofs::{CONSTRAINED, PressureLayout};
+use crate::dofs::{CONSTRAINED, DofLayout, PressureLayout};
 use crate::linsolve::{LdltSolver, norm};
 use crate::problem::{NewtonKind, Predictor, Problem};
 use crate::state::State;
@@ -109,6 +109,25 @@ pub struct SolveReport {
     /// The largest accepted load increment (a good `initial_step` for a similar solve).
     #[serde(default)]
     pub largest_step: f64,
+    /// The first factorisation whose tangent was singular (pivots the static regularisation
+    /// replaced), and where: `None` when every tangent was nonsingular.
+    #[serde(default)]
+    pub singular_tangent: Option<SingularTangent>,
+}
+
+/// A factorisation with regularised (near-zero) pivots: the tangent was singular, typically
+/// because part of the body is free to move (a disconnected piece, a face with no support), or
+/// an element is degenerate.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SingularTangent {
+    /// Pivots the regularisation replaced.
+    pub regularised_pivots: usize,
+    /// Newton iterations of the solve before this factorisation.
+    pub newton_iteration: usize,
+    /// The unknown of the first regularised pivot (in elimination order).
+    pub unknown: Option<crate::dofs::Unknown>,
+    /// Its mesh node.
+    pub node: Option<usize>,
 }
 
 /// Time and work per stage of a solve, for profiling (`docs/performance.md`). Times are wall
@@ -244,8 +263,8 @@ pub enum SolverEvent<'a> {
     CutBack {
         /// Load factor that failed.
         load_factor: f64,
-        /// Why.
-        reason: String,
+        /// The failure of the step.
+        cause: &'a MechanicsError,
     },
     /// A contribution augmented its multipliers after a converged Newton solve.
     Augmented {
@@ -298,7 +317,7 @@ pub use crate::ordering::{node_block_ordering, node_block_ordering_with};
 /// combination of rigid modes is not constrained.
 pub fn check_rigid_body_modes(
     problem: &Problem,
-    layout: &crate::dofs::DofLayout,
+    layout: &DofLayout,
     resisted: &[Vector3<f64>],
 ) -> Result<(), MechanicsError> {
     let mesh = &problem.mesh;
@@ -396,6 +415,27 @@ pub fn check_rigid_body_modes(
             free: free.join("; "),
             hint: "add boundary conditions (fixed faces, symmetry planes) or plates that hold these motions".into(),
         })
+    }
+}
+
+/// A zero pivot of the linear solver as [`MechanicsError::SingularAt`], naming the unknown and
+/// node of its row; other errors unchanged.
+fn singular_at(
+    e: MechanicsError,
+    layout: &DofLayout,
+    mesh: &mamma_hermite::Mesh,
+) -> MechanicsError {
+    match e {
+        MechanicsError::LinearSolver(crate::linsolve::LinearSolverError::ZeroPivot { row }) => {
+            match layout.unknown_of_free(mesh, row) {
+                Some(unknown) => MechanicsError::SingularAt {
+                    unknown,
+                    node: unknown.node(mesh),
+                },
+                None => e,
+            }
+        }
+        e => e,
     }
 }
 
@@ -513,7 +553,7 @@ impl<'p> Solver<'p> {
 
     /// The contributions' [`Contribution::report`]s (plate forces, areas, ...) at `state`, in
     /// the order of [`Solver::contributions`].
-    pub fn reports_at(&self, state: &State) -> Vec<serde_json::Value> {
+    pub fn reports_at(&self, state: &State) -> Vec<crate::ContributionReport> {
         let x = state.geometry(self.problem);
         let ctx = ContributionContext {
             problem: self.problem,
@@ -642,7 +682,9 @@ impl<'p> Solver<'p> {
             }
             let lu = self.lu.as_mut().expect("analysed");
             let tf = Instant::now();
-            lu.factorize(&self.assembler.matrix, upper)?;
+            let (layout, mesh) = (&self.assembler.layout, &self.problem.mesh);
+            lu.factorize(&self.assembler.matrix, upper)
+                .map_err(|e| singular_at(e, layout, mesh))?;
             timing.stages.factorisations += 1;
             timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
             let ts = Instant::now();
@@ -684,7 +726,19 @@ impl<'p> Solver<'p> {
         }
         let lin = self.linear.as_mut().expect("analysed");
         let tf = Instant::now();
-        lin.factorize(&self.assembler.matrix)?;
+        let layout = &self.assembler.layout;
+        let mesh = &self.problem.mesh;
+        lin.factorize(&self.assembler.matrix)
+            .map_err(|e| singular_at(e, layout, mesh))?;
+        if let (Some(&row), None) = (lin.regularised_rows().first(), &timing.singular_tangent) {
+            let unknown = layout.unknown_of_free(mesh, row);
+            timing.singular_tangent = Some(SingularTangent {
+                regularised_pivots: lin.regularised_pivots(),
+                newton_iteration: timing.newton_iterations,
+                unknown,
+                node: unknown.map(|u| u.node(mesh)),
+            });
+        }
         timing.stages.factorisations += 1;
         timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
         let ts = Instant::now();
@@ -709,9 +763,7 @@ impl<'p> Solver<'p> {
             timing.stages.linear_solves += 1;
             timing.stages.linear_solve_s += t.elapsed().as_secs_f64();
         } else {
-            return Err(MechanicsError::LinearSolver(
-                "no factorisation to reuse".into(),
-            ));
+            return Err(crate::linsolve::LinearSolverError::NotFactored.into());
         }
         timing.solve_time_s += t.elapsed().as_secs_f64();
         Ok(())
@@ -906,7 +958,7 @@ impl<'p> Solver<'p> {
         run.report.cutbacks += 1;
         observer(&SolverEvent::CutBack {
             load_factor: lam_new,
-            reason: e.to_string(),
+            cause: &e,
         });
         run.dlam *= 0.5;
         let min_step = self.problem.settings.min_step;
@@ -915,7 +967,7 @@ impl<'p> Solver<'p> {
                 min_step,
                 attempted: lam_new,
                 last_converged: run.lam,
-                reason: e.to_string(),
+                cause: Box::new(e),
             });
         }
         Ok(())

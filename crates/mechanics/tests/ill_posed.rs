@@ -140,3 +140,78 @@ fn inverted_and_zero_volume_meshes_are_errors() {
         }
     }
 }
+
+/// Two unit hexahedra (Gmsh 4.1 text) that share no node: element 1 on `[0, 1]^3` with its face
+/// `x = 0` as the physical surface `fixed`, element 2 on `[2, 3] x [0, 1]^2`, held by nothing.
+fn two_loose_hexahedra() -> String {
+    let corners = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [1.0, 1.0, 1.0],
+        [0.0, 1.0, 1.0],
+    ];
+    let mut nodes = String::new();
+    let mut coords = String::new();
+    for (shift, base) in [(0.0, 1), (2.0, 9)] {
+        for (k, c) in corners.iter().enumerate() {
+            nodes += &format!("{}\n", base + k);
+            coords += &format!("{} {} {}\n", c[0] + shift, c[1], c[2]);
+        }
+    }
+    format!(
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n1\n2 1 \"fixed\"\n$EndPhysicalNames\n\
+         $Entities\n0 0 1 1\n1 0 0 0 0 1 1 1 1 0\n1 0 0 0 3 1 1 0 0\n$EndEntities\n\
+         $Nodes\n1 16 1 16\n3 1 0 16\n{nodes}{coords}$EndNodes\n\
+         $Elements\n2 3 1 3\n3 1 5 2\n1 1 2 3 4 5 6 7 8\n2 9 10 11 12 13 14 15 16\n\
+         2 1 3 1\n3 1 4 8 5\n$EndElements\n"
+    )
+}
+
+/// A piece of the body held by nothing (here a second element sharing no node with the
+/// supported one) leaves the tangent singular although no global rigid motion is free: the
+/// solver reports the regularised pivots and names a node of the loose piece.
+#[test]
+fn a_loose_piece_is_reported_as_a_singular_tangent_at_its_nodes() {
+    let mesh =
+        mamma_hermite::gmsh_from_text(&two_loose_hexahedra(), std::path::Path::new("loose.msh"))
+            .unwrap();
+    assert_eq!(mesh.n_elements(), 2);
+    let loose: Vec<usize> = mesh.elements()[1].to_vec();
+    let p = Problem::builder(mesh, law())
+        .incompressibility(Incompressibility::Mixed)
+        .boundary(BoundaryCondition::Fixed {
+            faces: "fixed".into(),
+        })
+        .gravity(Gravity {
+            density: 1000.0,
+            acceleration: [0.0, -9.81, 0.0],
+        })
+        .build()
+        .unwrap();
+    let mut solver = Solver::new(&p, vec![]).expect("no global rigid motion is free");
+    let report = match solver.solve(&mut |_| {}) {
+        Ok(sol) => sol.report,
+        Err(f) => {
+            println!("failed as expected: {}", f.error);
+            f.report
+        }
+    };
+    let singular = report
+        .singular_tangent
+        .expect("the loose element makes the tangent singular");
+    println!("{singular:?}");
+    assert!(singular.regularised_pivots >= 1);
+    let node = singular.node.expect("the pivot's row maps to a node");
+    assert!(
+        loose.contains(&node),
+        "node {node} is not one of the loose element's {loose:?}"
+    );
+    assert_eq!(
+        singular.newton_iteration, 0,
+        "the first tangent is singular"
+    );
+}

@@ -75,8 +75,9 @@ pub enum MeshFileError {
     Missing {
         /// The resolved path.
         path: PathBuf,
-        /// The reason.
-        message: String,
+        /// The operating system's error kind (`NotFound` for the missing half of a CMISS
+        /// `.exnode`/`.exelem` pair).
+        kind: std::io::ErrorKind,
     },
     /// The format is not given and neither the extension nor the content tells it.
     UnknownFormat {
@@ -166,7 +167,7 @@ impl MeshFileSpec {
         let path = self.resolved(scene_dir);
         let text = std::fs::read_to_string(&path).map_err(|e| MeshFileError::Missing {
             path: path.clone(),
-            message: e.to_string(),
+            kind: e.kind(),
         })?;
         let format = self
             .detect_format(&path, &text)
@@ -179,7 +180,7 @@ impl MeshFileSpec {
                 if let Some(missing) = [&node, &elem].into_iter().find(|p| !p.is_file()) {
                     return Err(MeshFileError::Missing {
                         path: missing.clone(),
-                        message: "the other file of the CMISS pair is not there".into(),
+                        kind: std::io::ErrorKind::NotFound,
                     });
                 }
                 read_cmiss(&node, &elem)

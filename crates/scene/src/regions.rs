@@ -443,11 +443,12 @@ fn region_named(e: &RegionError) -> Option<&str> {
         | RegionError::UnknownLabel { region, .. }
         | RegionError::DuplicateLabel { region, .. }
         | RegionError::NotCovered { region, .. }
-        | RegionError::InvalidSelector { region, .. } => {
-            Some(region.split(':').next().unwrap_or(region))
-        }
+        | RegionError::InvalidSelector { region, .. }
+        | RegionError::Mesh { region, .. } => Some(region.split(':').next().unwrap_or(region)),
         RegionError::OverlappingLabelMaps { second, .. } => Some(second),
-        RegionError::LabelFile { .. } => None,
+        RegionError::LabelFile { .. }
+        | RegionError::LabelIo { .. }
+        | RegionError::InLabelFile { .. } => None,
     }
 }
 

@@ -308,9 +308,9 @@ impl Scene {
         };
         let from_file = matches!(self.mesh.source, MeshSource::File(_));
         self.mesh.build(dir).map_err(|e| match e {
-            MeshFileError::Missing { path: p, message } => at_key(
+            MeshFileError::Missing { path: p, kind } => at_key(
                 "file",
-                format!("[mesh] file: cannot read {}: {message}", p.display()),
+                format!("[mesh] file: cannot read {}: {kind}", p.display()),
             ),
             MeshFileError::UnknownFormat { path: p } => at_key(
                 "file",
@@ -333,6 +333,23 @@ impl Scene {
                 file: PathBuf::from(p),
                 line: None,
                 message: format!("the mesh file of {}: {message}", path.display()),
+            },
+            MeshFileError::Mesh(MeshError::Io { path: p, kind, .. }) => SceneError {
+                file: PathBuf::from(p),
+                line: None,
+                message: format!(
+                    "the mesh file of {}: cannot read it: {kind}",
+                    path.display()
+                ),
+            },
+            MeshFileError::Mesh(MeshError::InFile {
+                path: p,
+                line,
+                source,
+            }) => SceneError {
+                file: PathBuf::from(p),
+                line: (line > 0).then_some(line),
+                message: format!("the mesh file of {}: {source}", path.display()),
             },
             MeshFileError::Mesh(e) if from_file => at_key("file", format!("[mesh] file: {e}")),
             MeshFileError::Mesh(e) => at_key(mesh_key(&e), format!("[mesh] {e}")),

@@ -28,12 +28,8 @@ fn main() {
     }
     let t = Instant::now();
     let mut log = |e: &SolverEvent<'_>| {
-        if let SolverEvent::CutBack {
-            load_factor,
-            reason,
-        } = e
-        {
-            eprintln!("cut back at {load_factor:.3}: {reason}");
+        if let SolverEvent::CutBack { load_factor, cause } = e {
+            eprintln!("cut back at {load_factor:.3}: {cause}");
         }
     };
     match spec.solve_observed(kind, &mut log) {

@@ -103,9 +103,7 @@ fn solve(problem: Problem, view: &str) -> Solved {
     let sol = solver
         .solve(&mut |_| {})
         .unwrap_or_else(|f| panic!("{view}: {}", f.error));
-    let force = solver.reports_at(&sol.state)[0][0]["normal_force"]
-        .as_f64()
-        .unwrap();
+    let force = solver.reports_at(&sol.state)[0].obstacles[0].normal_force;
     let iterations = sol.report.newton_iterations;
     Solved {
         problem,

@@ -194,7 +194,7 @@ impl WorkflowError {
                 ErrorClass::Io
             }
             WorkflowError::Vtu(VtuError::Io { .. }) => ErrorClass::Io,
-            WorkflowError::Mesh(MeshError::File { .. }) => ErrorClass::Io,
+            WorkflowError::Mesh(MeshError::File { .. } | MeshError::Io { .. }) => ErrorClass::Io,
             WorkflowError::FitPicture { .. } => ErrorClass::Io,
             WorkflowError::Unload {
                 error: UnloadError::InvalidParameter { .. } | UnloadError::Unsupported { .. },

@@ -69,10 +69,11 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, WorkflowError> {
     };
     spec.read(Path::new("")).map_err(|e| match e {
         mamma_scene::mesh::MeshFileError::Mesh(e) => WorkflowError::Mesh(e),
-        mamma_scene::mesh::MeshFileError::Missing { path, message } => {
-            WorkflowError::Mesh(mamma_hermite::MeshError::File {
+        mamma_scene::mesh::MeshFileError::Missing { path, kind } => {
+            WorkflowError::Mesh(mamma_hermite::MeshError::Io {
                 path: path.display().to_string(),
-                message,
+                action: mamma_hermite::FileAction::Read,
+                kind,
             })
         }
         mamma_scene::mesh::MeshFileError::UnknownFormat { path } => {
@@ -168,9 +169,8 @@ pub fn fit_points(opts: &FitOptions) -> Result<FitSummary, WorkflowError> {
     let time_s = t0.elapsed().as_secs_f64();
     let (report_path, picture) = companions(&opts.out);
     if let Some(dir) = opts.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| mamma_hermite::MeshError::File {
-            path: dir.display().to_string(),
-            message: e.to_string(),
+        std::fs::create_dir_all(dir).map_err(|e| {
+            mamma_hermite::MeshError::io(dir, mamma_hermite::FileAction::CreateDirectory, &e)
         })?;
     }
     write_mesh_file(&fitted.mesh, &opts.out)?;

@@ -3,7 +3,6 @@
 
 use crate::error::WorkflowError;
 use crate::summary::Summary;
-use mamma_contact::ContactSet;
 use mamma_hermite::LocalFace;
 use mamma_io::vtu::{SampledMesh, sample_mesh, write_pvd, write_vtu};
 use mamma_io::{SavedState, write_json_atomic};
@@ -80,14 +79,11 @@ fn contact_pressure(
         tangent: false,
     };
     for c in contributions {
-        let Some(cs) = c.as_any().and_then(|a| a.downcast_ref::<ContactSet>()) else {
-            continue;
-        };
         for (i, &(e, xi)) in sources.iter().enumerate() {
             for face in LocalFace::ALL {
                 if (xi[face.axis] - face.side as f64).abs() < ON_FACE {
                     let [b, cc] = face.tangent_axes();
-                    if let Some(p) = cs.pressure_at(&ctx, e, face, [xi[b], xi[cc]]) {
+                    if let Some(p) = c.surface_pressure(&ctx, e, face, [xi[b], xi[cc]]) {
                         contact[i] = contact[i].max(p);
                     }
                 }

@@ -3,8 +3,7 @@
 
 use crate::error::WorkflowError;
 use crate::track::track;
-use mamma_contact::ContactSet;
-use mamma_mechanics::{BoundaryCondition, ContributionContext, Solver, State};
+use mamma_mechanics::{BoundaryCondition, Solver, State};
 use mamma_scene::Prepared;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -221,35 +220,25 @@ pub fn summarise(
         })
         .collect();
     let layout = &solver.assembler().layout;
-    let ctx = ContributionContext {
-        problem,
-        layout,
-        displacement: &state.displacement,
-        geometry: &x,
-        load_factor: state.load_factor,
-        tangent: false,
-    };
     let mut plates = Vec::new();
     let mut warnings = Vec::new();
-    for c in solver.contributions() {
-        if let Some(cs) = c.as_any().and_then(|a| a.downcast_ref::<ContactSet>()) {
-            for (plate, faces, depth) in cs.uncovered_penetrations(problem, &x, state.load_factor) {
-                warnings.push(format!(
-                    "plate {plate}: {faces} boundary face(s) that are not contact surfaces pass through it (up to {:.3} mm): add their face set to the plate's `surfaces`",
-                    depth * 1e3
-                ));
-            }
-            for r in cs.plate_reports(&ctx) {
-                plates.push(PlateSummary {
-                    name: r.name,
-                    force: r.force,
-                    normal_force: r.normal_force,
-                    contact_area: r.contact_area,
-                    max_penetration: r.max_penetration,
-                    tolerance_met: r.tolerance_met,
-                });
-            }
+    for report in solver.reports_at(state) {
+        for u in report.uncovered {
+            warnings.push(format!(
+                "plate {}: {} boundary face(s) that are not contact surfaces pass through it (up to {:.3} mm): add their face set to the plate's `surfaces`",
+                u.obstacle,
+                u.faces,
+                u.depth * 1e3
+            ));
         }
+        plates.extend(report.obstacles.into_iter().map(|r| PlateSummary {
+            name: r.name,
+            force: r.force,
+            normal_force: r.normal_force,
+            contact_area: r.contact_area,
+            max_penetration: r.max_penetration,
+            tolerance_met: r.tolerance_met,
+        }));
     }
     let mats: Vec<[f64; 3]> = prepared.scene.points.iter().map(|p| p.material).collect();
     let tracked = track(mesh, &x, &mats)?;
@@ -300,8 +289,9 @@ pub fn summarise(
 }
 
 /// Fill a [`summarise`]d summary with the solve's history: load steps, Newton iterations,
-/// cut-backs, the iteration report, the wall time \[s\], and the warning for load steps accepted
-/// on stagnation (residual small but no longer halving).
+/// cut-backs, the iteration report, the wall time \[s\], the warning for load steps accepted
+/// on stagnation (residual small but no longer halving), and the warning for a singular tangent
+/// (regularised pivots, naming the node).
 pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveReport, wall: f64) {
     summary.load_steps = report.steps.len();
     summary.newton_iterations = report.newton_iterations;
@@ -314,4 +304,21 @@ pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveRe
             report.stagnated_steps
         ));
     }
+    if let Some(w) = singular_tangent_warning(report) {
+        summary.warnings.push(w);
+    }
+}
+
+/// The warning for a solve whose tangent was singular: where, and what usually causes it.
+pub fn singular_tangent_warning(report: &mamma_mechanics::SolveReport) -> Option<String> {
+    let s = report.singular_tangent?;
+    let at = match (s.unknown, s.node) {
+        (Some(u), _) => format!(" at {u}"),
+        (None, Some(n)) => format!(" near node {n}"),
+        (None, None) => String::new(),
+    };
+    Some(format!(
+        "the tangent was singular{at} (Newton iteration {}, {} pivot(s) regularised): part of the body is free to move there (under-constrained: a piece held by no support or plate) or an element is degenerate",
+        s.newton_iteration, s.regularised_pivots
+    ))
 }

@@ -89,6 +89,7 @@ fn variant(e: &MechanicsError) -> &'static str {
         MechanicsError::Diverged { .. } => "Diverged",
         MechanicsError::StepTooSmall { .. } => "StepTooSmall",
         MechanicsError::LinearSolver(_) => "LinearSolver",
+        MechanicsError::SingularAt { .. } => "SingularAt",
         MechanicsError::UnderConstrained { .. } => "UnderConstrained",
         MechanicsError::OutOfMemory { .. } => "OutOfMemory",
         MechanicsError::InvalidParameter { .. } => "InvalidParameter",
@@ -148,12 +149,8 @@ fn solve(
         let fscale = solver.force_scale();
         let mut cuts = Vec::new();
         let result = solver.solve(&mut |ev| {
-            if let SolverEvent::CutBack {
-                load_factor,
-                reason,
-            } = ev
-            {
-                cuts.push((*load_factor, reason.clone()));
+            if let SolverEvent::CutBack { load_factor, cause } = ev {
+                cuts.push((*load_factor, cause.to_string()));
             }
         });
         out.cuts = cuts;
@@ -204,7 +201,8 @@ fn solve(
             tangent: false,
         };
         if let Some(c) = solver.contributions().first() {
-            out.plates = c.report(&ctx);
+            out.plates =
+                serde_json::to_value(c.report(&ctx).obstacles).unwrap_or(serde_json::Value::Null);
         }
         out.volume_ratio = state.volume_ratio(p).unwrap_or(f64::NAN);
         out.u = state.displacement;
