@@ -11,6 +11,7 @@ mod render;
 use clap::{Parser, Subcommand};
 use mamma_hermite::{FitSettings, PhantomPart, Smoothing};
 use mamma_scene::accuracy::parse_length;
+use mamma_workflow::chain::demo_from_prone;
 use mamma_workflow::demo::{DemoOptions, demo};
 use mamma_workflow::fit::{self, FitOptions, Template};
 use mamma_workflow::imaging::ViewKind;
@@ -152,6 +153,12 @@ enum Command {
         /// Mammogram pixel size [m].
         #[arg(long, default_value_t = 0.5e-3)]
         pixel: f64,
+        /// Start from an imaged prone shape: this loaded scene (e.g.
+        /// examples/scenes/phantom-prone-imaged.toml, made from the phantom at --level) is
+        /// unloaded, CC and ML are simulated from the recovered reference, the tumour located
+        /// in them is tracked back into the prone image; prints the error there.
+        #[arg(long, value_name = "SCENE")]
+        from_prone: Option<PathBuf>,
     },
     /// Render a simulated mammogram of a solved state (16-bit PNG + JSON sidecar).
     Mammogram {
@@ -287,6 +294,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             phantom,
             level,
             pixel,
+            from_prone,
         } => {
             let opts = DemoOptions {
                 out,
@@ -297,7 +305,10 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 level,
                 pixel,
             };
-            run_demo(&opts, &bars)?;
+            match from_prone {
+                Some(scene) => run_prone_demo(&opts, &scene, &bars)?,
+                None => run_demo(&opts, &bars)?,
+            }
         }
         Command::Mammogram {
             state,
@@ -400,6 +411,24 @@ fn run_demo(opts: &DemoOptions, bars: &Bars) -> Result<(), CliError> {
         s.wall_time_s
     );
     say!("report: {}", opts.out.join("report.md").display());
+    Ok(())
+}
+
+/// `mamma demo --from-prone`: the unloading and the errors in the prone and reference frames.
+fn run_prone_demo(opts: &DemoOptions, scene: &Path, bars: &Bars) -> Result<(), CliError> {
+    let s = demo_from_prone(opts, scene, bars)?;
+    let (c, u) = (&s.chain, &s.chain.unload);
+    say!(
+        "mamma demo --from-prone: unloaded in {} iterations (forward check {:.3e} mm); located tumour: error {:.3} mm in the prone image, {:.3} mm in the reference (self-consistent demo: {:.3} mm; without unloading: {:.3} mm) ({:.1} s)",
+        u.iterations,
+        u.geometry_error_m.unwrap_or(f64::NAN) * 1e3,
+        c.prone.error_prone_mm,
+        c.prone.error_reference_mm,
+        s.truth.prone.error_prone_mm,
+        s.without_unloading.error_prone_mm,
+        s.wall_time_s
+    );
+    say!("summary: {}", opts.out.join("summary.json").display());
     Ok(())
 }
 

@@ -171,9 +171,21 @@ pub fn solve_state(
     progress: &dyn Progress,
 ) -> Result<DemoState, WorkflowError> {
     let kind = preset.short_name();
-    let scene = preset.phantom(phantom, level);
-    let text = toml::to_string(&scene)?;
     let path = PathBuf::from(format!("<built-in phantom-{kind}>"));
+    solve_scene_state(preset, preset.phantom(phantom, level), &path, progress)
+}
+
+/// Stage 1 on any scene of a preset's kind (the preset names the state and its view): solve
+/// `scene`, read from `path` (a mesh file is relative to it). A failed solve is an error.
+pub fn solve_scene_state(
+    preset: Preset,
+    scene: Scene,
+    path: &Path,
+    progress: &dyn Progress,
+) -> Result<DemoState, WorkflowError> {
+    let kind = preset.short_name();
+    let text = toml::to_string(&scene)?;
+    let path = path.to_path_buf();
     let prepared = scene.clone().prepare(&text, &path)?;
     let contributions = prepared.contributions(&text, &path)?;
     let o = solve_prepared(&prepared, contributions, &path, kind, progress, None)?;
@@ -337,34 +349,51 @@ pub fn locate_tumour(
         .map(|s| render_view(s, &ref_map, std::slice::from_ref(&inclusion), pixel))
         .collect::<Result<_, _>>()?;
     if let Some(dir) = out {
-        for v in &views {
-            let kind = v.kind.name();
-            v.image
-                .write_png(dir.join(format!("mammogram-{kind}.png")))?;
-            display_png(&v.image, &dir.join(format!("mammogram-{kind}-display.png")))?;
-        }
+        write_mammograms(dir, &views)?;
     }
     let located = localise_views(&views, &reference, tumour, size)?;
-    if let Some(dir) = out
-        && located.sets.len() >= 2
-    {
-        let extent = |a: usize| {
-            mesh.node_positions()
-                .iter()
-                .map(|p| p[a])
-                .fold(0.0, f64::max)
-        };
-        let estimate = Vector3::from(located.localisation.estimate);
-        draw_candidates(
-            &dir.join("candidates.png"),
-            [extent(0), extent(1), extent(2)],
-            &located.sets[0].points,
-            &located.sets[1].points,
-            &estimate,
-            &tumour,
-        )?;
+    if let Some(dir) = out {
+        write_candidates(dir, mesh, &located, tumour)?;
     }
     Ok(located)
+}
+
+/// Write each view's mammogram into `dir` (`mammogram-{view}.png`, 16-bit with its sidecar, and
+/// `mammogram-{view}-display.png`).
+pub(crate) fn write_mammograms(
+    dir: &Path,
+    views: &[RenderedView<'_>],
+) -> Result<(), WorkflowError> {
+    for v in views {
+        let kind = v.kind.name();
+        v.image
+            .write_png(dir.join(format!("mammogram-{kind}.png")))?;
+        display_png(&v.image, &dir.join(format!("mammogram-{kind}-display.png")))?;
+    }
+    Ok(())
+}
+
+/// The first two candidate sets of `located` (CC, ML) drawn over the extent of the reference
+/// `mesh` into `dir/candidates.png`, with the estimate and `truth`; nothing with fewer sets.
+pub(crate) fn write_candidates(
+    dir: &Path,
+    mesh: &mamma_hermite::Mesh,
+    located: &Localised,
+    truth: Vector3<f64>,
+) -> Result<(), WorkflowError> {
+    if located.sets.len() < 2 {
+        return Ok(());
+    }
+    let pos = mesh.node_positions();
+    let extent: [f64; 3] = std::array::from_fn(|a| pos.iter().map(|p| p[a]).fold(0.0, f64::max));
+    draw_candidates(
+        &dir.join("candidates.png"),
+        extent,
+        &located.sets[0].points,
+        &located.sets[1].points,
+        &Vector3::from(located.localisation.estimate),
+        &truth,
+    )
 }
 
 /// Stage 4: the true and the localised tumour tracked into every state (appended to each
@@ -437,7 +466,7 @@ pub fn validate(opts: &DemoOptions) -> Result<(), WorkflowError> {
 
 /// Write a solved state's VTU grid and state file into `dir` (`{kind}.vtu`,
 /// `{kind}-state.json`).
-fn write_state(dir: &Path, s: &DemoState) -> Result<(), WorkflowError> {
+pub(crate) fn write_state(dir: &Path, s: &DemoState) -> Result<(), WorkflowError> {
     let kind = s.preset.short_name();
     if let Some(grid) = &s.grid {
         write_vtu(dir.join(format!("{kind}.vtu")), grid)?;

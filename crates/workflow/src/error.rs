@@ -157,6 +157,14 @@ pub enum WorkflowError {
         #[source]
         source: Box<RenderError>,
     },
+    /// A point to be carried between configurations lies outside the body.
+    #[error("the {what} at ({:.2}, {:.2}, {:.2}) mm lies outside the body", point[0] * 1e3, point[1] * 1e3, point[2] * 1e3)]
+    OutsideBody {
+        /// What the point is (`tumour`, `located tumour`).
+        what: &'static str,
+        /// Where \[m\].
+        point: [f64; 3],
+    },
     /// Localisation needs two views or more.
     #[error("locate needs at least two views")]
     TooFewViews,
@@ -215,6 +223,7 @@ impl WorkflowError {
             | WorkflowError::NoSkin { .. }
             | WorkflowError::Roi { .. }
             | WorkflowError::TooFewViews
+            | WorkflowError::OutsideBody { .. }
             | WorkflowError::Contact(_) => ErrorClass::BadInput,
             WorkflowError::Render(e) => render_class(e),
         }

@@ -18,6 +18,8 @@
 //! * [`fit`]: `mamma fit` (a template fitted to a point cloud, report and picture) and
 //!   `mamma compare` against a mesh file;
 //! * [`unload`]: `mamma unload` and the loaded meshes of scenes ([`unload::unload_scene`]);
+//! * [`chain`]: the chain from an imaged prone shape (unload, compress, locate, track back;
+//!   `mamma demo --from-prone`, [`chain::demo_from_prone`]);
 //! * [`error`]: [`WorkflowError`] and its [`ErrorClass`].
 //!
 //! Run a scene file from Rust:
@@ -37,6 +39,7 @@
 //! ```
 
 pub mod accuracy;
+pub mod chain;
 pub mod demo;
 mod demo_pictures;
 pub mod error;

@@ -213,14 +213,7 @@ pub fn unload_scene(
     opts: &UnloadOptions,
 ) -> Result<UnloadSummary, WorkflowError> {
     let (text, mut scene) = read_scene(scene_path)?;
-    if scene.mesh.state != MeshState::Loaded {
-        return Err(SceneError {
-            file: scene_path.to_path_buf(),
-            line: find_line(&text, "generator").or_else(|| find_line(&text, "file")),
-            message: "[mesh] `mamma unload` needs a loaded mesh: set state = \"loaded\"".into(),
-        }
-        .into());
-    }
+    require_loaded(&scene, &text, scene_path)?;
     if opts.threads > 0 {
         scene.solver.threads = opts.threads;
     }
@@ -254,6 +247,33 @@ pub fn unload_scene(
         }
         Err(stop) => Err(stop.into()),
     }
+}
+
+/// A scene whose mesh is not declared loaded is an error at its `[mesh]` source line.
+pub fn require_loaded(scene: &Scene, text: &str, path: &Path) -> Result<(), WorkflowError> {
+    if scene.mesh.state == MeshState::Loaded {
+        return Ok(());
+    }
+    Err(SceneError {
+        file: path.to_path_buf(),
+        line: find_line(text, "generator").or_else(|| find_line(text, "file")),
+        message: "[mesh] unloading needs a loaded mesh: set state = \"loaded\"".into(),
+    }
+    .into())
+}
+
+/// Unload a scene prepared on its loaded mesh and check the reference forward (the scene's
+/// loads solved from it, [`UnloadSummary::geometry_error_m`]): nothing is written. A failed
+/// unloading is [`WorkflowError::Unload`] without an output directory.
+pub fn unload_and_check(
+    prepared: Prepared,
+    text: &str,
+    path: &Path,
+) -> Result<(UnloadedScene, UnloadSummary), WorkflowError> {
+    let u = unload_prepared(prepared, text, path)?;
+    let mut summary = UnloadSummary::new(path, &u.unloaded.report);
+    forward_check(&u, &mut summary)?;
+    Ok((u, summary))
 }
 
 /// Solve the scene's loads (no plates) forward from the recovered reference and measure how far
