@@ -5,9 +5,9 @@
 //! the density.
 //!
 //! `cargo run --release -p mamma-unload --example round_trips -- LEVEL... [--sweep RATIO,...]
-//! [--plain] [--inverse-only]` prints one markdown row per case and method (the sweep at level 1,
-//! prone and supine; `--plain` adds the unaccelerated fixed point to the sweep, `--inverse-only`
-//! leaves the fixed point out); `-- LEVEL... --timing` times one forward solve
+//! [--plain] [--inverse-only]` prints one markdown row per case and method (prone and supine at
+//! each level: at the default density 1000 kg/m^3, then at each ratio of the sweep; `--plain` adds
+//! the unaccelerated fixed point to the sweep, `--inverse-only` leaves the fixed point out); `-- LEVEL... --timing` times one forward solve
 //! and one inverse unloading of the prone phantom, alternately, `TIMING_REPEATS` times each, and
 //! prints the fastest of each and their ratio.
 use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
@@ -207,9 +207,11 @@ fn main() {
             run_case(level, g, None, fixed_point, false);
         }
     }
-    for &ratio in &sweep {
-        for g in [G, -G] {
-            run_case(1, g, Some(ratio), fixed_point, plain);
+    for &level in &levels {
+        for &ratio in &sweep {
+            for g in [G, -G] {
+                run_case(level, g, Some(ratio), fixed_point, plain);
+            }
         }
     }
 }

@@ -19,7 +19,8 @@
 //! localisation on the same mammograms (the true compressions, the true reference), so the
 //! chain's error can be read against the localisation's own. Output (written atomically):
 //! `summary.json` ([`ProneDemoSummary`]), `reference.mesh.json`, the mammograms, the candidate
-//! sets, the 3D pictures, and a state and VTU file per simulated compression.
+//! sets, the 3D pictures (the reference, CC, ML and the prone state solved from the reference
+//! with the tumour marked), and a state and VTU file per state.
 
 use crate::demo::{
     DemoOptions, DemoState, LocalisationSummary, Localised, RenderedView, StateSummary,
@@ -117,6 +118,21 @@ pub fn solve_compressions(
         .collect()
 }
 
+/// The imaged scene's own loads solved from the reference written into `dir` by
+/// [`solve_compressions`] (what `mamma run` on the loaded scene does after unloading): the prone
+/// state, for its picture and the tracked points (named `prone`).
+pub fn solve_imaged_loads(
+    dir: &Path,
+    scene_path: &Path,
+    progress: &dyn Progress,
+) -> Result<DemoState, WorkflowError> {
+    let (_, mut scene) = read_scene(scene_path)?;
+    scene.mesh = MeshSection::file(REFERENCE_MESH_FILE);
+    scene.unload = None;
+    let path = dir.join(Preset::PhantomProne.file_name());
+    solve_scene_state(Preset::PhantomProne, scene, &path, progress)
+}
+
 /// Stage 3: each mammogram of `images` with the view of the simulated compression of the same
 /// kind in `model` (its detector kept): back-projecting these views' regions of interest maps
 /// the real images through the model. A view without a model compression is
@@ -192,7 +208,8 @@ pub struct ChainSummary {
     pub localisation: LocalisationSummary,
     /// The located tumour in the prone image and the errors.
     pub prone: TrackedBack,
-    /// The compressions simulated from the reference.
+    /// The compressions simulated from the reference and the imaged loads solved from it
+    /// (`prone`), with the tracked tumour.
     pub states: Vec<StateSummary>,
 }
 
@@ -394,6 +411,7 @@ pub fn demo_from_prone(
         known.tumour_prone,
     )?;
     write_candidates(&dir, reference, &located, tumour_ref)?;
+    model.push(solve_imaged_loads(&dir, scene, progress)?);
     track_forward(&mut model, v3(tumour_ref), located.localisation.estimate)?;
     draw_pictures(&dir, &model, &located, v3(tumour_ref), opts.tumour_size)?;
     for s in &model {

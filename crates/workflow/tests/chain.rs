@@ -83,6 +83,25 @@ fn check_without_unloading(s: &ProneDemoSummary) {
     assert!(naive > 10.0 * s.chain.prone.error_prone_mm);
 }
 
+/// The prone state solved from the recovered reference reproduces the image (the forward
+/// check: every sample point within `geometry_error_points_m`), so the estimate tracked through
+/// it is where [`track_back`](mamma_workflow::chain::track_back) put it by the imaged geometry,
+/// to that distance (interpolation is linear in the geometry: the same element point, positions
+/// differing by at most the largest coefficient difference at the sample points; 1e-6 m bounds
+/// both).
+fn check_the_prone_state(s: &ProneDemoSummary) {
+    let names: Vec<&str> = s.chain.states.iter().map(|st| st.name.as_str()).collect();
+    assert_eq!(names, ["cc", "ml", "prone"]);
+    let tracked = s.chain.states[2]
+        .points
+        .iter()
+        .find(|p| p.name == "tumour (estimate)")
+        .and_then(|p| p.deformed)
+        .expect("the estimate is tracked into the prone state");
+    let d = (Vector3::from(tracked) - Vector3::from(s.chain.prone.estimate_prone)).norm();
+    assert!(d <= ROUND_TRIP_M, "tracked {tracked:?} vs carried: {d} m");
+}
+
 #[test]
 fn demo_from_prone_locates_the_tumour_in_the_prone_image_within_the_self_consistent_demos_error() {
     let out = scratch("demo").join("out");
@@ -103,6 +122,7 @@ fn demo_from_prone_locates_the_tumour_in_the_prone_image_within_the_self_consist
     assert!(u.geometry_error_m.unwrap() <= ROUND_TRIP_M);
     check_against_the_self_consistent_demo(&s);
     check_without_unloading(&s);
+    check_the_prone_state(&s);
     let json: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let written = json["chain"]["prone"]["error_prone_mm"].as_f64().unwrap();
@@ -115,6 +135,8 @@ fn demo_from_prone_locates_the_tumour_in_the_prone_image_within_the_self_consist
         "mammogram-ml.png",
         "candidates.png",
         "picture-reference.png",
+        "picture-prone.png",
+        "prone-state.json",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
