@@ -7,7 +7,8 @@
 //! `cargo run --release -p mamma-unload --example round_trips -- LEVEL... [--sweep RATIO,...]
 //! [--plain] [--inverse-only]` prints one markdown row per case and method (prone and supine at
 //! each level: at the default density 1000 kg/m^3, then at each ratio of the sweep; `--plain` adds
-//! the unaccelerated fixed point to the sweep, `--inverse-only` leaves the fixed point out); `-- LEVEL... --timing` times one forward solve
+//! the unaccelerated fixed point to the sweep, `--inverse-only` leaves the fixed point out,
+//! `--fixed-point-only` the inverse formulation); `-- LEVEL... --timing` times one forward solve
 //! and one inverse unloading of the prone phantom, alternately, `TIMING_REPEATS` times each, and
 //! prints the fastest of each and their ratio.
 use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
@@ -68,7 +69,15 @@ fn row(
     }
 }
 
-fn run_case(level: usize, g: f64, ratio: Option<f64>, fixed_point: bool, plain: bool) {
+/// Which methods a run compares.
+#[derive(Clone, Copy)]
+struct Methods {
+    inverse: bool,
+    fixed_point: bool,
+    plain: bool,
+}
+
+fn run_case(level: usize, g: f64, ratio: Option<f64>, methods: Methods) {
     let density = ratio.map_or(1000.0, |r| r * 2.0 * C1 / (G * DEPTH));
     let ratio = density * G * DEPTH / (2.0 * C1);
     let name = if g > 0.0 { "prone" } else { "supine" };
@@ -96,12 +105,13 @@ fn run_case(level: usize, g: f64, ratio: Option<f64>, fixed_point: bool, plain: 
     );
     let loaded = original.with_geometry(sol.state.geometry(&fwd)).unwrap();
     let body = LoadedBody::new(problem(loaded, g, density)).unwrap();
-    let inverse = InverseSolver::new(&body).and_then(|mut s| Ok(s.unload()));
-    match inverse {
-        Ok(out) => row(&case, "inverse", &original, forward_s, out),
-        Err(e) => println!("| {case} | inverse | setup failed: {e} |"),
+    if methods.inverse {
+        match InverseSolver::new(&body).and_then(|mut s| Ok(s.unload())) {
+            Ok(out) => row(&case, "inverse", &original, forward_s, out),
+            Err(e) => println!("| {case} | inverse | setup failed: {e} |"),
+        }
     }
-    if !fixed_point {
+    if !methods.fixed_point {
         return;
     }
     let anderson = FixedPoint::default().unload(&body);
@@ -112,7 +122,7 @@ fn run_case(level: usize, g: f64, ratio: Option<f64>, fixed_point: bool, plain: 
         forward_s,
         anderson,
     );
-    if plain {
+    if methods.plain {
         let p = FixedPoint::default()
             .acceleration(Acceleration::None)
             .unload(&body);
@@ -180,8 +190,12 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .map(|r| r.split(',').filter_map(|v| v.parse().ok()).collect())
         .unwrap_or_default();
-    let plain = args.iter().any(|a| a == "--plain");
-    let fixed_point = !args.iter().any(|a| a == "--inverse-only");
+    let has = |flag: &str| args.iter().any(|a| a == flag);
+    let methods = Methods {
+        inverse: !has("--fixed-point-only"),
+        fixed_point: !has("--inverse-only"),
+        plain: has("--plain"),
+    };
     let levels: Vec<usize> = args
         .iter()
         .enumerate()
@@ -204,13 +218,21 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|");
     for &level in &levels {
         for g in [G, -G] {
-            run_case(level, g, None, fixed_point, false);
+            run_case(
+                level,
+                g,
+                None,
+                Methods {
+                    plain: false,
+                    ..methods
+                },
+            );
         }
     }
     for &level in &levels {
         for &ratio in &sweep {
             for g in [G, -G] {
-                run_case(level, g, Some(ratio), fixed_point, plain);
+                run_case(level, g, Some(ratio), methods);
             }
         }
     }
