@@ -4,8 +4,9 @@
 //! cargo run --release -p mamma-study --example localisation -- OUT_DIR SECTION [FINE_LEVEL]
 //! ```
 //!
-//! with `SECTION` one of `coarse` (the level-1 mismatches, the c1 invariance, the level-1
-//! timing), `fine` (the finer-mesh mismatches and the level-2 timing), `detection` (detection
+//! with `SECTION` one of `coarse` (the level-1 mismatches, the stiff tumour, the c1 invariance,
+//! the level-1 timing), `fine` (the finer-mesh mismatches and the level-2 timing), `combined`
+//! (all mismatches together at the finer level), `detection` (detection
 //! against the noise level, `OUT_DIR/detection.svg`), `oblique` (CC + MLO and three views) or
 //! `all` (default). Each section writes `OUT_DIR/SECTION.md` (its tables) and
 //! `OUT_DIR/SECTION.json` (its cases), so the sections can run as separate processes;
@@ -16,6 +17,7 @@ use mamma_study::svg::{Panel, Series, chart};
 use mamma_study::{
     Mismatch, ModelSpec, NoisePoint, Pair, PipelineOptions, RoiSource, Row, SolvedView, Tumour,
     ViewKind, depths, mismatch_rows, noise_study, solve_views,
+    study::{ALL_COMBINED, STIFF_TUMOUR_QUADRATURE},
 };
 use mamma_tracking::{ImagingModel, LesionDetector, Noise};
 use nalgebra::Vector3;
@@ -24,6 +26,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 const CC_ML: [ViewKind; 2] = [ViewKind::Cc, ViewKind::Ml];
+
+/// The estimate views, the sites and their depths.
+type Cases<'a> = (&'a [SolvedView], &'a [Vector3<f64>], &'a [f64]);
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -47,7 +52,7 @@ fn main() {
         ),
         None => (section, None),
     };
-    for name in ["coarse", "fine", "detection", "oblique"] {
+    for name in ["coarse", "fine", "combined", "detection", "oblique"] {
         if !(all || section == name) {
             continue;
         }
@@ -62,6 +67,7 @@ fn main() {
         let rows = match name {
             "coarse" => coarse(&base, &estimate, &sites, &depth, only.as_deref(), &mut md),
             "fine" => fine_mesh(&base, fine, &estimate, &sites, &depth, &mut md),
+            "combined" => combined(&base, fine, (&estimate, &sites, &depth), &mut md),
             _ => {
                 let noise = detection(&estimate, &sites, &mut md);
                 std::fs::write(out.join("detection.svg"), noise_chart(&noise)).expect("svg");
@@ -123,12 +129,29 @@ fn fine_mesh(
     let name = format!("mesh level {fine}");
     let mut rows = mismatch_rows(&name, &views, estimate, sites, depth, options).expect("views");
     for m in Mismatch::standard(base, fine) {
-        if m.truth.level == fine && m.name != name {
+        if m.truth.level == fine && m.name != name && m.name != ALL_COMBINED {
             rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
         }
     }
     write_tables(&rows, &format!("CC + ML, truth level {fine}"), md);
     timing(&views, md);
+    rows
+}
+
+/// All mismatches combined (the finer mesh, friction, plates, the stiff tumour), per site.
+fn combined(base: &ModelSpec, fine: usize, cases: Cases<'_>, md: &mut String) -> Vec<Row> {
+    let (estimate, sites, depth) = cases;
+    let mut rows = Vec::new();
+    for m in Mismatch::standard(base, fine) {
+        if m.name == ALL_COMBINED {
+            rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
+        }
+    }
+    write_tables(
+        &rows,
+        &format!("CC + ML, all combined (truth level {fine})"),
+        md,
+    );
     rows
 }
 
@@ -157,7 +180,7 @@ fn timed_solve(spec: &ModelSpec, kinds: &[ViewKind], md: &mut String) -> Vec<Sol
 }
 
 /// Solve one mismatch's truth views and localise every site (a failed solve is one row per site
-/// saying so).
+/// saying so); a site-dependent truth (a stiff tumour) is solved once per site.
 fn run_mismatch(
     m: &Mismatch,
     estimate: &[SolvedView],
@@ -166,16 +189,47 @@ fn run_mismatch(
     depth: &[f64],
     md: &mut String,
 ) -> Vec<Row> {
+    if !m.per_site() {
+        return run_truth(&m.name, &m.truth, estimate, kinds, sites, depth, md);
+    }
+    let mut rows = Vec::new();
+    for (site, d) in sites.iter().zip(depth) {
+        let truth = m.truth_at(site);
+        let line = format!(
+            "{} at ({:.0}, {:.0}, {:.0}) mm",
+            m.name,
+            site.x * 1e3,
+            site.y * 1e3,
+            site.z * 1e3
+        );
+        let mut one = run_truth(&line, &truth, estimate, kinds, &[*site], &[*d], md);
+        one.iter_mut().for_each(|r| r.mismatch = m.name.clone());
+        rows.extend(one);
+    }
+    rows
+}
+
+/// Solve one truth model's views and localise the sites.
+fn run_truth(
+    name: &str,
+    spec: &ModelSpec,
+    estimate: &[SolvedView],
+    kinds: &[ViewKind],
+    sites: &[Vector3<f64>],
+    depth: &[f64],
+    md: &mut String,
+) -> Vec<Row> {
     let t = Instant::now();
-    let truth = match solve_views(&m.truth, kinds) {
+    let truth = match solve_views(spec, kinds) {
         Ok(t) => t,
         Err(e) => {
-            let _ = writeln!(md, "- truth `{}`: **did not converge**: {e}", m.name);
+            let _ = writeln!(md, "- truth `{name}`: **did not converge**: {e}");
+            eprintln!("{}", md.lines().last().unwrap_or(""));
             return sites
                 .iter()
                 .zip(depth)
                 .map(|(s, d)| Row {
-                    mismatch: m.name.clone(),
+                    mismatch: name.into(),
                     site: *s,
                     depth: *d,
                     result: Err(format!("truth did not converge: {e}")),
@@ -185,7 +239,7 @@ fn run_mismatch(
     };
     let solve = t.elapsed().as_secs_f64();
     let rows = mismatch_rows(
-        &m.name,
+        name,
         &truth,
         estimate,
         sites,
@@ -193,10 +247,22 @@ fn run_mismatch(
         PipelineOptions::default(),
     )
     .expect("views");
+    let tumour = truth[0]
+        .tumour_volume()
+        .map(|v| {
+            format!(
+                " (stiff tumour: {:.1} mm^3 of Gauss-point volume in the part)",
+                mm3(v)
+            )
+        })
+        .unwrap_or_default();
     let _ = writeln!(
         md,
-        "- truth `{}`: solved in {solve:.1} s, {} sites localised in {:.1} s",
-        m.name,
+        "- truth `{name}`: solved in {solve:.1} s ({} Newton iterations){tumour}, {} sites localised in {:.1} s",
+        truth
+            .iter()
+            .map(|v| v.report.newton_iterations)
+            .sum::<usize>(),
         sites.len(),
         t.elapsed().as_secs_f64() - solve
     );
@@ -391,8 +457,8 @@ fn noise_chart(pts: &[NoisePoint]) -> String {
     ])
 }
 
-/// CC + MLO (and CC + ML + MLO) on the full phantom: the inverse crime, plates +1 mm and
-/// friction 0.2 as truths.
+/// CC + MLO (and CC + ML + MLO) on the full phantom: the inverse crime, plates +1 mm, friction
+/// 0.2, the stiff tumour and the three combined (level 1) as truths.
 fn oblique(sites: &[Vector3<f64>], md: &mut String) -> Vec<Row> {
     let full = &ModelSpec {
         part: PhantomPart::Full,
@@ -406,6 +472,20 @@ fn oblique(sites: &[Vector3<f64>], md: &mut String) -> Vec<Row> {
         Mismatch::new("CC+MLO, none", full, |_| {}),
         Mismatch::new("CC+MLO, plates +1 mm", full, |m| m.plate_offset = 1e-3),
         Mismatch::new("CC+MLO, friction 0.2", full, |m| m.friction = 0.2),
+        Mismatch::new("CC+MLO, stiff tumour 5x (quadrature 8)", full, |m| {
+            m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE);
+            m.stiff_tumour = Some(Mismatch::stiff_tumour());
+        }),
+        Mismatch::new(
+            "CC+MLO, friction 0.2 + plates +1 mm + stiff tumour (level 1)",
+            full,
+            |m| {
+                m.friction = 0.2;
+                m.plate_offset = 1e-3;
+                m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE);
+                m.stiff_tumour = Some(Mismatch::stiff_tumour());
+            },
+        ),
     ];
     for m in &mismatches {
         rows.extend(run_mismatch(m, &estimate, &kinds, sites, depth, md));

@@ -19,7 +19,7 @@ pub mod pipeline;
 pub mod study;
 pub mod svg;
 
-pub use model::{ChestWall, ModelSpec, SolvedView, ViewKind};
+pub use model::{ChestWall, ModelSpec, SolvedView, StiffTumour, ViewKind};
 pub use pipeline::{CaseResult, Pair, PipelineOptions, RoiSource, Tumour, ViewResult, find_roi};
 pub use study::{Mismatch, NoisePoint, Row, depths, mismatch_rows, noise_study, solve_views};
 

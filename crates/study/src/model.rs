@@ -15,11 +15,12 @@
 
 use crate::StudyError;
 use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
-use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec};
-use mamma_material::NeoHookean;
+use mamma_hermite::region::Shape;
+use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, Selector};
+use mamma_material::{MaterialSpec, NeoHookean};
 use mamma_mechanics::{
-    BoundaryCondition, Incompressibility, Problem, SolveReport, Solver, SolverSettings, State,
-    solver::Observer,
+    BoundaryCondition, Incompressibility, MaterialRegions, Problem, SolveReport, Solver,
+    SolverSettings, State, solver::Observer,
 };
 use mamma_tracking::{Configuration, Mirror};
 use nalgebra::Vector3;
@@ -31,6 +32,25 @@ pub const PHANTOM_C1: f64 = 426.0;
 pub const DEFAULT_COMPRESSION: f64 = 0.375;
 /// Default MLO angle between the compression axis and `x` \[rad\] (45 deg).
 pub const DEFAULT_MLO_ANGLE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// Stiffness ratio of the study's stiff tumour to the tissue (`c1` ratio): malignant tumours are
+/// 3-6x the fat's small-strain modulus, high-grade ductal carcinoma up to 13x (Samani et al.
+/// 2007); 5x is the common demonstration (GIBBON's breast demo), inside the malignant range.
+pub const STIFF_TUMOUR_RATIO: f64 = 5.0;
+
+/// The material region of a stiff tumour: a sphere of neo-Hookean `c1_ratio * c1` (mixed u-p,
+/// as the tissue) in the truth model, the rest of the body the default material. The sphere is
+/// given in the whole breast's coordinates; a part with symmetry planes holds its mirror image
+/// `(|x|, y, |z|)` (and so, through the mirrors, one sphere per quadrant the site is not on).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StiffTumour {
+    /// Centre in the whole breast \[m\].
+    pub centre: [f64; 3],
+    /// Radius \[m\].
+    pub radius: f64,
+    /// `c1` of the tumour over the tissue's.
+    pub c1_ratio: f64,
+}
 
 /// A mammographic view.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -125,6 +145,9 @@ pub struct ModelSpec {
     pub solver: SolverSettings,
     /// Contact settings.
     pub contact: ContactSettings,
+    /// A stiff tumour region (truth models only). Default none: homogeneous.
+    #[serde(default)]
+    pub stiff_tumour: Option<StiffTumour>,
 }
 
 impl Default for ModelSpec {
@@ -141,6 +164,7 @@ impl Default for ModelSpec {
             chest_wall: ChestWall::Auto,
             solver: SolverSettings::default(),
             contact: ContactSettings::default(),
+            stiff_tumour: None,
         }
     }
 }
@@ -296,15 +320,7 @@ impl ModelSpec {
         observer: &mut Observer<'_>,
     ) -> Result<SolvedView, StudyError> {
         let plates = self.plates(kind)?;
-        let problem = Problem::new(
-            self.mesh()?,
-            Box::new(NeoHookean::new(self.c1)?),
-            Incompressibility::Mixed,
-            self.boundary(),
-            None,
-            vec![],
-            self.solver.clone(),
-        )?;
+        let problem = self.problem()?;
         let contact = ContactSet::new(&problem, &plates, &self.contact)?;
         let (state, report) = {
             let mut solver = Solver::new(&problem, vec![Box::new(contact)])?;
@@ -326,7 +342,57 @@ impl ModelSpec {
     }
 }
 
+impl ModelSpec {
+    /// The mechanics problem: mixed (exactly incompressible) neo-Hookean, the chest wall and
+    /// symmetry conditions, the stiff tumour as a material region if there is one.
+    pub fn problem(&self) -> Result<Problem, StudyError> {
+        let problem = Problem::new(
+            self.mesh()?,
+            Box::new(NeoHookean::new(self.c1)?),
+            Incompressibility::Mixed,
+            self.boundary(),
+            None,
+            vec![],
+            self.solver.clone(),
+        )?;
+        let Some(t) = self.stiff_tumour else {
+            return Ok(problem);
+        };
+        let mut centre = t.centre;
+        for axis in [0, 2] {
+            if self.mirrored(axis) {
+                centre[axis] = centre[axis].abs();
+            }
+        }
+        let regions = MaterialRegions::new()
+            .material(
+                "tumour",
+                MaterialSpec::NeoHookean {
+                    c1: t.c1_ratio * self.c1,
+                },
+                Incompressibility::Mixed,
+            )
+            .region(
+                "tumour",
+                Selector::Within(Shape::Sphere {
+                    centre,
+                    radius: t.radius,
+                }),
+                "tumour",
+            );
+        Ok(problem.with_regions(regions)?)
+    }
+}
+
 impl SolvedView {
+    /// The reference volume of the stiff tumour region by quadrature (the Gauss points inside
+    /// the sphere times their weights) \[m^3\]; `None` for a homogeneous model.
+    pub fn tumour_volume(&self) -> Option<f64> {
+        self.problem
+            .tissues()
+            .and_then(|t| t.reference_volumes().get(1).copied())
+    }
+
     /// The deformed configuration with the mirrors.
     pub fn configuration(&self) -> Result<Configuration<'_>, StudyError> {
         Ok(Configuration::new(&self.problem.mesh, &self.x)?.with_mirrors(self.spec.mirrors())?)

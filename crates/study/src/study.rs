@@ -2,7 +2,7 @@
 //! mismatches, tumour sites across the breast, and the detection of the lesion in noisy images.
 
 use crate::StudyError;
-use crate::model::{ModelSpec, SolvedView, ViewKind};
+use crate::model::{ModelSpec, STIFF_TUMOUR_RATIO, SolvedView, StiffTumour, ViewKind};
 use crate::pipeline::{CaseResult, Pair, PipelineOptions, RoiSource, Tumour, find_roi};
 use mamma_tracking::{ImagingModel, LesionDetector, Noise, PLATEAU_LEVEL, SkinSurface};
 use nalgebra::Vector3;
@@ -21,6 +21,19 @@ pub const SITES: [[f64; 3]; 7] = [
 
 /// Tumour radius of the study \[m\] (5 mm diameter, the demo's).
 pub const TUMOUR_RADIUS: f64 = 2.5e-3;
+
+/// Gauss order per direction of the stiff-tumour truths (8^3 points per element). The region is
+/// resolved at the Gauss points: at the default order 4 a 2.5 mm sphere holds no point of the
+/// level-1 mesh at 3 of the 7 sites (no point at 2 sites at level 2); at order 8 it holds points
+/// at every site (measured quadrature volumes in `docs/tracking.md`).
+pub const STIFF_TUMOUR_QUADRATURE: usize = 8;
+
+/// Gauss order of the all-combined truth at the finer level (6^3 points per element: every
+/// site's sphere holds points at level 2, at a third of order 8's cost).
+pub const COMBINED_QUADRATURE: usize = 6;
+
+/// Name of the all-combined mismatch.
+pub const ALL_COMBINED: &str = "all combined";
 
 /// A truth model: the estimate model changed by one or more mismatches.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -42,10 +55,36 @@ impl Mismatch {
         }
     }
 
+    /// The truth model of a case at `site`: the stiff tumour (if any) moved to the site.
+    pub fn truth_at(&self, site: &Vector3<f64>) -> ModelSpec {
+        let mut truth = self.truth.clone();
+        if let Some(t) = &mut truth.stiff_tumour {
+            t.centre = (*site).into();
+        }
+        truth
+    }
+
+    /// Whether the truth depends on the site (a stiff tumour): solved once per site.
+    pub fn per_site(&self) -> bool {
+        self.truth.stiff_tumour.is_some()
+    }
+
+    /// The study's stiff tumour at the origin (moved to each site by [`Mismatch::truth_at`]).
+    pub fn stiff_tumour() -> StiffTumour {
+        StiffTumour {
+            centre: [0.0; 3],
+            radius: TUMOUR_RADIUS,
+            c1_ratio: STIFF_TUMOUR_RATIO,
+        }
+    }
+
     /// The study's list for the estimate model `base`: none (the inverse crime), a finer mesh
     /// (`fine_level`), friction 0.1-0.3, plate offsets +-1-2 mm, c1 +-30 %, and two combinations:
     /// friction 0.2 with plates +1 mm at the base level (friction on the finer meshes waits for
-    /// the frictional-contact work), the finer mesh with plates +1 mm.
+    /// the frictional-contact work), the finer mesh with plates +1 mm; the quadrature control
+    /// (order [`STIFF_TUMOUR_QUADRATURE`], homogeneous), the stiff tumour (same order), and all
+    /// combined (the finer mesh at order [`COMBINED_QUADRATURE`], friction 0.2, plates +1 mm,
+    /// the stiff tumour).
     pub fn standard(base: &ModelSpec, fine_level: usize) -> Vec<Self> {
         let mut out = vec![
             Self::new("none (same model)", base, |_| {}),
@@ -82,6 +121,25 @@ impl Mismatch {
                 m.plate_offset = 1e-3;
             },
         ));
+        let q = STIFF_TUMOUR_QUADRATURE;
+        out.push(Self::new(&format!("quadrature {q} (control)"), base, |m| {
+            m.solver.quadrature = Some(q)
+        }));
+        out.push(Self::new(
+            &format!("stiff tumour {STIFF_TUMOUR_RATIO}x (quadrature {q})"),
+            base,
+            |m| {
+                m.solver.quadrature = Some(q);
+                m.stiff_tumour = Some(Self::stiff_tumour());
+            },
+        ));
+        out.push(Self::new(ALL_COMBINED, base, |m| {
+            m.level = fine_level;
+            m.solver.quadrature = Some(COMBINED_QUADRATURE);
+            m.friction = 0.2;
+            m.plate_offset = 1e-3;
+            m.stiff_tumour = Some(Self::stiff_tumour());
+        }));
         out
     }
 }

@@ -4,7 +4,11 @@
 //! does not change a displacement-driven homogeneous incompressible neo-Hookean solution.
 
 use mamma_hermite::PhantomPart;
-use mamma_study::{ModelSpec, Pair, PipelineOptions, StudyError, Tumour, ViewKind, solve_views};
+use mamma_study::study::STIFF_TUMOUR_QUADRATURE;
+use mamma_study::{
+    Mismatch, ModelSpec, Pair, PipelineOptions, StiffTumour, StudyError, Tumour, ViewKind,
+    solve_views,
+};
 use nalgebra::Vector3;
 
 #[test]
@@ -80,4 +84,81 @@ fn c1_does_not_change_a_displacement_driven_homogeneous_solution() {
             .fold(0.0, f64::max);
     println!("c1 x 1.3: max geometry difference {d:.2e} m");
     assert!(d < 1e-8, "{d}");
+}
+
+/// Reference volume of the stiff tumour region of a quarter model at order 8 \[m^3\].
+fn tumour_volume(site: [f64; 3]) -> Result<f64, StudyError> {
+    let spec = ModelSpec {
+        solver: mamma_mechanics::SolverSettings {
+            quadrature: Some(STIFF_TUMOUR_QUADRATURE),
+            ..Default::default()
+        },
+        stiff_tumour: Some(StiffTumour {
+            centre: site,
+            ..Mismatch::stiff_tumour()
+        }),
+        ..ModelSpec::default()
+    };
+    let problem = spec.problem()?;
+    Ok(problem.tissues().expect("a region").reference_volumes()[1])
+}
+
+#[test]
+fn stiff_tumour_is_mirrored_into_the_quarter_and_resolved_at_order_8() {
+    let r = Mismatch::stiff_tumour().radius;
+    let sphere = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    // a site in the mirrored quadrant x < 0: its image (|x|, y, |z|) lies in the quarter (not
+    // mirrored, the sphere would select no Gauss point)
+    let v = tumour_volume([-0.015, 0.070, 0.020]).unwrap();
+    // on both symmetry planes the quarter holds a quarter of the sphere
+    let q = tumour_volume([0.0, 0.100, 0.0]).unwrap();
+    println!(
+        "tumour volume by quadrature: {:.1} mm^3 (sphere {:.1}), on the planes {:.1} (quarter {:.1})",
+        v * 1e9,
+        sphere * 1e9,
+        q * 1e9,
+        sphere / 4.0 * 1e9
+    );
+    // Gauss points resolve a 5 mm sphere in 20 mm elements to within a factor 1.5
+    assert!((v / sphere - 1.0).abs() < 0.5, "{v}");
+    assert!((4.0 * q / sphere - 1.0).abs() < 0.5, "{q}");
+}
+
+#[test]
+fn stiff_tumour_compresses_less_than_the_homogeneous_tissue_at_the_same_points() {
+    let site = mamma_study::study::SITES[0];
+    let homogeneous = ModelSpec {
+        solver: mamma_mechanics::SolverSettings {
+            quadrature: Some(STIFF_TUMOUR_QUADRATURE),
+            ..Default::default()
+        },
+        ..ModelSpec::default()
+    };
+    let stiff = Mismatch::new("stiff", &homogeneous, |m| {
+        m.stiff_tumour = Some(Mismatch::stiff_tumour())
+    })
+    .truth_at(&Vector3::from(site));
+    let a = homogeneous.solve(ViewKind::Cc).unwrap();
+    let b = stiff.solve(ViewKind::Cc).unwrap();
+    // the tumour's Gauss points of the stiff model; mean F_zz there in both solutions
+    let points = b.problem.tissues().unwrap().point_tissues();
+    let q = b.problem.quadrature();
+    let mut fzz = [0.0; 2];
+    let mut n = 0;
+    for e in 0..b.problem.mesh.n_elements() {
+        for (g, xi) in q.points.iter().enumerate() {
+            if points.at(e, g) != 1 {
+                continue;
+            }
+            for (k, v) in [&a, &b].into_iter().enumerate() {
+                fzz[k] += v.state.evaluate(&v.problem, e, *xi).unwrap().f[(2, 2)];
+            }
+            n += 1;
+        }
+    }
+    let [soft, hard] = fzz.map(|f| f / n as f64);
+    println!("tumour points {n}: mean F_zz homogeneous {soft:.4}, stiff {hard:.4}");
+    assert!(n > 0);
+    // compressed along z: F_zz < 1; the 5x stiffer sphere deforms less
+    assert!(soft < 1.0 && hard > soft, "{soft} {hard}");
 }
