@@ -100,7 +100,7 @@ fn coarse(
 ) -> Vec<Row> {
     let wanted = |n: &str| only.is_none_or(|o| o.iter().any(|w| w == n));
     let mut rows = Vec::new();
-    for m in Mismatch::standard(base, 2) {
+    for m in Mismatch::standard(base, 2, sites) {
         if m.truth.level == base.level && wanted(&m.name) {
             rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
         }
@@ -128,7 +128,7 @@ fn fine_mesh(
     let options = PipelineOptions::default();
     let name = format!("mesh level {fine}");
     let mut rows = mismatch_rows(&name, &views, estimate, sites, depth, options).expect("views");
-    for m in Mismatch::standard(base, fine) {
+    for m in Mismatch::standard(base, fine, sites) {
         if m.truth.level == fine && m.name != name && m.name != ALL_COMBINED {
             rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
         }
@@ -142,7 +142,7 @@ fn fine_mesh(
 fn combined(base: &ModelSpec, fine: usize, cases: Cases<'_>, md: &mut String) -> Vec<Row> {
     let (estimate, sites, depth) = cases;
     let mut rows = Vec::new();
-    for m in Mismatch::standard(base, fine) {
+    for m in Mismatch::standard(base, fine, sites) {
         if m.name == ALL_COMBINED {
             rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
         }
@@ -473,17 +473,17 @@ fn oblique(sites: &[Vector3<f64>], md: &mut String) -> Vec<Row> {
         Mismatch::new("CC+MLO, plates +1 mm", full, |m| m.plate_offset = 1e-3),
         Mismatch::new("CC+MLO, friction 0.2", full, |m| m.friction = 0.2),
         Mismatch::new("CC+MLO, stiff tumour 5x (quadrature 8)", full, |m| {
-            m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE);
-            m.stiff_tumour = Some(Mismatch::stiff_tumour());
-        }),
+            m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE)
+        })
+        .with_tumour_at_site(Mismatch::stiff_tumour()),
         Mismatch::new(
-            "CC+MLO, friction 0.2 + plates +1 mm + stiff tumour (level 1)",
+            "CC+MLO, friction 0.2 + plates +1 mm + stiff tumours (level 1)",
             full,
             |m| {
                 m.friction = 0.2;
                 m.plate_offset = 1e-3;
                 m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE);
-                m.stiff_tumour = Some(Mismatch::stiff_tumour());
+                m.stiff_tumours = Mismatch::stiff_tumours(sites);
             },
         ),
     ];

@@ -39,7 +39,8 @@ pub const DEFAULT_MLO_ANGLE: f64 = std::f64::consts::FRAC_PI_4;
 pub const STIFF_TUMOUR_RATIO: f64 = 5.0;
 
 /// The material region of a stiff tumour: a sphere of neo-Hookean `c1_ratio * c1` (mixed u-p,
-/// as the tissue) in the truth model, the rest of the body the default material. The sphere is
+/// as the tissue) in the truth model, the rest of the body the default material. Several
+/// tumours of a model share one material: the first one's `c1_ratio`. The sphere is
 /// given in the whole breast's coordinates; a part with symmetry planes holds its mirror image
 /// `(|x|, y, |z|)` (and so, through the mirrors, one sphere per quadrant the site is not on).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -145,9 +146,9 @@ pub struct ModelSpec {
     pub solver: SolverSettings,
     /// Contact settings.
     pub contact: ContactSettings,
-    /// A stiff tumour region (truth models only). Default none: homogeneous.
+    /// Stiff tumour regions (truth models only). Default none: homogeneous.
     #[serde(default)]
-    pub stiff_tumour: Option<StiffTumour>,
+    pub stiff_tumours: Vec<StiffTumour>,
 }
 
 impl Default for ModelSpec {
@@ -164,7 +165,7 @@ impl Default for ModelSpec {
             chest_wall: ChestWall::Auto,
             solver: SolverSettings::default(),
             contact: ContactSettings::default(),
-            stiff_tumour: None,
+            stiff_tumours: Vec::new(),
         }
     }
 }
@@ -355,38 +356,35 @@ impl ModelSpec {
             vec![],
             self.solver.clone(),
         )?;
-        let Some(t) = self.stiff_tumour else {
+        if self.stiff_tumours.is_empty() {
             return Ok(problem);
-        };
-        let mut centre = t.centre;
-        for axis in [0, 2] {
-            if self.mirrored(axis) {
-                centre[axis] = centre[axis].abs();
-            }
         }
-        let regions = MaterialRegions::new()
-            .material(
-                "tumour",
-                MaterialSpec::NeoHookean {
-                    c1: t.c1_ratio * self.c1,
-                },
-                Incompressibility::Mixed,
-            )
-            .region(
-                "tumour",
-                Selector::Within(Shape::Sphere {
-                    centre,
-                    radius: t.radius,
-                }),
-                "tumour",
-            );
+        let c1 = self.stiff_tumours[0].c1_ratio * self.c1;
+        let mut regions = MaterialRegions::new().material(
+            "tumour",
+            MaterialSpec::NeoHookean { c1 },
+            Incompressibility::Mixed,
+        );
+        for (k, t) in self.stiff_tumours.iter().enumerate() {
+            let mut centre = t.centre;
+            for axis in [0, 2] {
+                if self.mirrored(axis) {
+                    centre[axis] = centre[axis].abs();
+                }
+            }
+            let sphere = Shape::Sphere {
+                centre,
+                radius: t.radius,
+            };
+            regions = regions.region(&format!("tumour {k}"), Selector::Within(sphere), "tumour");
+        }
         Ok(problem.with_regions(regions)?)
     }
 }
 
 impl SolvedView {
-    /// The reference volume of the stiff tumour region by quadrature (the Gauss points inside
-    /// the sphere times their weights) \[m^3\]; `None` for a homogeneous model.
+    /// The reference volume of the stiff tumour material by quadrature (the Gauss points inside
+    /// the spheres times their weights) \[m^3\]; `None` for a homogeneous model.
     pub fn tumour_volume(&self) -> Option<f64> {
         self.problem
             .tissues()

@@ -42,6 +42,10 @@ pub struct Mismatch {
     pub name: String,
     /// The truth model.
     pub truth: ModelSpec,
+    /// A stiff tumour placed at each case's site ([`Mismatch::truth_at`]): the truth is solved
+    /// once per site.
+    #[serde(default)]
+    pub tumour_at_site: Option<StiffTumour>,
 }
 
 impl Mismatch {
@@ -52,21 +56,42 @@ impl Mismatch {
         Self {
             name: name.into(),
             truth,
+            tumour_at_site: None,
         }
+    }
+
+    /// The same mismatch with `tumour` placed at each case's site.
+    pub fn with_tumour_at_site(mut self, tumour: StiffTumour) -> Self {
+        self.tumour_at_site = Some(tumour);
+        self
     }
 
     /// The truth model of a case at `site`: the stiff tumour (if any) moved to the site.
     pub fn truth_at(&self, site: &Vector3<f64>) -> ModelSpec {
         let mut truth = self.truth.clone();
-        if let Some(t) = &mut truth.stiff_tumour {
-            t.centre = (*site).into();
+        if let Some(t) = self.tumour_at_site {
+            truth.stiff_tumours.push(StiffTumour {
+                centre: (*site).into(),
+                ..t
+            });
         }
         truth
     }
 
-    /// Whether the truth depends on the site (a stiff tumour): solved once per site.
+    /// Whether the truth depends on the site (a stiff tumour at the site): solved per site.
     pub fn per_site(&self) -> bool {
-        self.truth.stiff_tumour.is_some()
+        self.tumour_at_site.is_some()
+    }
+
+    /// The study's stiff tumour at every one of `sites` at once.
+    pub fn stiff_tumours(sites: &[Vector3<f64>]) -> Vec<StiffTumour> {
+        sites
+            .iter()
+            .map(|s| StiffTumour {
+                centre: (*s).into(),
+                ..Self::stiff_tumour()
+            })
+            .collect()
     }
 
     /// The study's stiff tumour at the origin (moved to each site by [`Mismatch::truth_at`]).
@@ -84,8 +109,9 @@ impl Mismatch {
     /// the frictional-contact work), the finer mesh with plates +1 mm; the quadrature control
     /// (order [`STIFF_TUMOUR_QUADRATURE`], homogeneous), the stiff tumour (same order), and all
     /// combined (the finer mesh at order [`COMBINED_QUADRATURE`], friction 0.2, plates +1 mm,
-    /// the stiff tumour).
-    pub fn standard(base: &ModelSpec, fine_level: usize) -> Vec<Self> {
+    /// the stiff tumour at every one of `sites` at once: one truth for all cases, as the
+    /// frictional solve at the finer level is too slow to repeat per site).
+    pub fn standard(base: &ModelSpec, fine_level: usize, sites: &[Vector3<f64>]) -> Vec<Self> {
         let mut out = vec![
             Self::new("none (same model)", base, |_| {}),
             Self::new(&format!("mesh level {fine_level}"), base, |m| {
@@ -125,20 +151,20 @@ impl Mismatch {
         out.push(Self::new(&format!("quadrature {q} (control)"), base, |m| {
             m.solver.quadrature = Some(q)
         }));
-        out.push(Self::new(
-            &format!("stiff tumour {STIFF_TUMOUR_RATIO}x (quadrature {q})"),
-            base,
-            |m| {
-                m.solver.quadrature = Some(q);
-                m.stiff_tumour = Some(Self::stiff_tumour());
-            },
-        ));
+        out.push(
+            Self::new(
+                &format!("stiff tumour {STIFF_TUMOUR_RATIO}x (quadrature {q})"),
+                base,
+                |m| m.solver.quadrature = Some(q),
+            )
+            .with_tumour_at_site(Self::stiff_tumour()),
+        );
         out.push(Self::new(ALL_COMBINED, base, |m| {
             m.level = fine_level;
             m.solver.quadrature = Some(COMBINED_QUADRATURE);
             m.friction = 0.2;
             m.plate_offset = 1e-3;
-            m.stiff_tumour = Some(Self::stiff_tumour());
+            m.stiff_tumours = Self::stiff_tumours(sites);
         }));
         out
     }

@@ -93,10 +93,10 @@ fn tumour_volume(site: [f64; 3]) -> Result<f64, StudyError> {
             quadrature: Some(STIFF_TUMOUR_QUADRATURE),
             ..Default::default()
         },
-        stiff_tumour: Some(StiffTumour {
+        stiff_tumours: vec![StiffTumour {
             centre: site,
             ..Mismatch::stiff_tumour()
-        }),
+        }],
         ..ModelSpec::default()
     };
     let problem = spec.problem()?;
@@ -134,10 +134,9 @@ fn stiff_tumour_compresses_less_than_the_homogeneous_tissue_at_the_same_points()
         },
         ..ModelSpec::default()
     };
-    let stiff = Mismatch::new("stiff", &homogeneous, |m| {
-        m.stiff_tumour = Some(Mismatch::stiff_tumour())
-    })
-    .truth_at(&Vector3::from(site));
+    let stiff = Mismatch::new("stiff", &homogeneous, |_| {})
+        .with_tumour_at_site(Mismatch::stiff_tumour())
+        .truth_at(&Vector3::from(site));
     let a = homogeneous.solve(ViewKind::Cc).unwrap();
     let b = stiff.solve(ViewKind::Cc).unwrap();
     // the tumour's Gauss points of the stiff model; mean F_zz there in both solutions
