@@ -14,7 +14,7 @@ use mamma_scene::accuracy::parse_length;
 use mamma_workflow::demo::{DemoOptions, demo};
 use mamma_workflow::fit::{self, FitOptions, Template};
 use mamma_workflow::imaging::ViewKind;
-use mamma_workflow::tools::{self, LocateView, MammogramSpec, parse_vec3};
+use mamma_workflow::tools::{self, LocateRoi, LocateView, MammogramSpec, parse_vec3};
 use mamma_workflow::unload::{UnloadOptions, unload_scene};
 use mamma_workflow::{ErrorClass, RunOptions, WorkflowError, run_scene};
 use print::say;
@@ -189,11 +189,17 @@ enum Command {
     /// Locate a lesion from regions of interest in two or more views (prints JSON).
     ///
     /// Each --view is STATE:VIEW:U0,V0,U1,V1 with the ROI rectangle in mm on the detector that
-    /// `mamma mammogram` fits for that state and view (see the PNG's JSON sidecar).
+    /// `mamma mammogram` fits for that state and view (see the PNG's JSON sidecar). Each
+    /// --marked is STATE:VIEW:PNG:C0,R0,C1,R1, a pixel rectangle marked on a PNG that `mamma
+    /// mammogram` or `mamma demo` wrote (columns C0..C1, rows R0..R1, half-open; the detector
+    /// from the PNG's JSON sidecar). The views of both kinds are intersected.
     Locate {
         /// STATE:VIEW:U0,V0,U1,V1 (repeat for each view).
-        #[arg(long = "view", required = true)]
+        #[arg(long = "view", required_unless_present = "marked")]
         views: Vec<String>,
+        /// STATE:VIEW:PNG:C0,R0,C1,R1 (repeat for each marked image).
+        #[arg(long = "marked")]
+        marked: Vec<String>,
         /// Pixel size of the fitted detector [m].
         #[arg(long, default_value_t = 0.5e-3)]
         pixel: f64,
@@ -319,9 +325,10 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
         Command::Track { state, points } => print::json(&tools::track_points(&state, &points)?),
         Command::Locate {
             views,
+            marked,
             pixel,
             spacing,
-        } => locate(&views, pixel, spacing)?,
+        } => locate(&views, &marked, pixel, spacing)?,
         Command::Render(args) => render::run(&args)?,
         Command::Compare { state, points } => print::json(&fit::compare(&state, &points)?),
         Command::Fit {
@@ -403,28 +410,49 @@ fn run_demo(opts: &DemoOptions, bars: &Bars) -> Result<(), CliError> {
     Ok(())
 }
 
-/// `mamma locate`: the parsed `--view`s, their candidate sets intersected, as JSON.
-fn locate(views: &[String], pixel: f64, spacing: f64) -> Result<(), CliError> {
-    let parsed: Vec<(PathBuf, ViewKind, [f64; 4])> = views
+/// `mamma locate`: the parsed `--view`s and `--marked` images, their candidate sets
+/// intersected, as JSON.
+fn locate(views: &[String], marked: &[String], pixel: f64, spacing: f64) -> Result<(), CliError> {
+    let parsed: Vec<(PathBuf, ViewKind, Rect)> = views
         .iter()
-        .map(|v| parse_view(v))
+        .map(|v| parse_view(v, 3))
+        .chain(marked.iter().map(|v| parse_view(v, 4)))
         .collect::<Result<_, _>>()?;
     let lv: Vec<LocateView<'_>> = parsed
         .iter()
         .map(|(s, v, r)| LocateView {
             state: s,
             view: *v,
-            roi_mm: *r,
+            roi: match r {
+                Rect::Mm(r) => LocateRoi::DetectorMm(*r),
+                Rect::Pixels(png, r) => LocateRoi::MarkedPng {
+                    png,
+                    min: [r[0], r[1]],
+                    max: [r[2], r[3]],
+                },
+            },
         })
         .collect();
     print::json(&tools::locate(&lv, pixel, spacing)?);
     Ok(())
 }
 
-fn parse_view(s: &str) -> Result<(PathBuf, ViewKind, [f64; 4]), CliError> {
+/// The rectangle of a `--view` (mm on the fitted detector) or a `--marked` image (pixels).
+enum Rect {
+    Mm([f64; 4]),
+    Pixels(PathBuf, [usize; 4]),
+}
+
+/// Parse STATE:VIEW:U0,V0,U1,V1 (`fields` 3) or STATE:VIEW:PNG:C0,R0,C1,R1 (`fields` 4).
+fn parse_view(s: &str, fields: usize) -> Result<(PathBuf, ViewKind, Rect), CliError> {
     let bad = || CliError::View(s.to_string());
-    let mut parts = s.rsplitn(3, ':');
+    let mut parts = s.rsplitn(fields, ':');
     let roi = parts.next().ok_or_else(bad)?;
+    let png = if fields == 4 {
+        Some(PathBuf::from(parts.next().ok_or_else(bad)?))
+    } else {
+        None
+    };
     let view: ViewKind = parts.next().ok_or_else(bad)?.parse()?;
     let state = parts.next().ok_or_else(bad)?;
     let r: Vec<f64> = roi
@@ -435,7 +463,16 @@ fn parse_view(s: &str) -> Result<(PathBuf, ViewKind, [f64; 4]), CliError> {
     if r.len() != 4 || r.iter().any(|v| !v.is_finite()) {
         return Err(bad());
     }
-    Ok((PathBuf::from(state), view, [r[0], r[1], r[2], r[3]]))
+    let rect = match png {
+        None => Rect::Mm([r[0], r[1], r[2], r[3]]),
+        Some(png) => {
+            if r.iter().any(|v| *v < 0.0 || v.fract() != 0.0) {
+                return Err(bad());
+            }
+            Rect::Pixels(png, [r[0], r[1], r[2], r[3]].map(|v| v as usize))
+        }
+    };
+    Ok((PathBuf::from(state), view, rect))
 }
 
 /// Errors of the command line: the workflows' and the malformed options clap cannot check.
@@ -444,8 +481,11 @@ enum CliError {
     /// A workflow failed.
     #[error(transparent)]
     Workflow(#[from] WorkflowError),
-    /// A `--view` of `locate` is not STATE:VIEW:U0,V0,U1,V1.
-    #[error("--view `{0}`: expected STATE:VIEW:U0,V0,U1,V1")]
+    /// A `--view` of `locate` is not STATE:VIEW:U0,V0,U1,V1 (or a `--marked` not
+    /// STATE:VIEW:PNG:C0,R0,C1,R1 with pixel indices).
+    #[error(
+        "`{0}`: expected STATE:VIEW:U0,V0,U1,V1 (--view) or STATE:VIEW:PNG:C0,R0,C1,R1 (--marked)"
+    )]
     View(String),
     /// An unknown view name.
     #[error(transparent)]

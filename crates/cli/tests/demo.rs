@@ -162,16 +162,18 @@ fn check_mammogram(tmp: &Scratch, out: &Path, site: &str) {
     assert_eq!(side["inclusions"].as_array().unwrap().len(), 1);
 }
 
-/// locate: 6 mm square ROIs around the tumour's projection in each view.
+/// locate: 6 mm square ROIs around the tumour's projection in each view, given in detector mm
+/// (`--view`) and as the same squares marked in pixels on the demo's PNGs (`--marked`).
 fn check_locate(out: &Path, states: &[serde_json::Value], truth: Vector3<f64>) {
     let cc_state = out.join("cc-state.json");
     let ml_state = out.join("ml-state.json");
-    let mut views = Vec::new();
+    let (mut views, mut marked) = (Vec::new(), Vec::new());
     for (state, view, name, k) in [
-        (&cc_state, "cc", "mammogram-cc.json", 0),
-        (&ml_state, "ml", "mammogram-ml.json", 1),
+        (&cc_state, "cc", "mammogram-cc", 0),
+        (&ml_state, "ml", "mammogram-ml", 1),
     ] {
-        let (o, u, v) = frame(&out.join(name));
+        let sidecar = out.join(format!("{name}.json"));
+        let (o, u, v) = frame(&sidecar);
         let c = deformed_of(&states[k], "tumour (truth)") - o;
         let (cu, cv) = (c.dot(&u) * 1e3, c.dot(&v) * 1e3);
         views.push(format!(
@@ -182,11 +184,31 @@ fn check_locate(out: &Path, states: &[serde_json::Value], truth: Vector3<f64>) {
             cu + 3.0,
             cv + 3.0
         ));
+        // the pixels whose centres lie in the square: columns ceil(u0/p - 1/2) to
+        // floor(u1/p - 1/2), the end one past the last
+        let p = json(&sidecar)["detector"]["pixel_size"].as_f64().unwrap() * 1e3;
+        let lo = |mm: f64| (mm / p - 0.5).ceil() as usize;
+        let hi = |mm: f64| (mm / p - 0.5).floor() as usize + 1;
+        marked.push(format!(
+            "{}:{view}:{}:{},{},{},{}",
+            state.display(),
+            out.join(format!("{name}.png")).display(),
+            lo(cu - 3.0),
+            lo(cv - 3.0),
+            hi(cu + 3.0),
+            hi(cv + 3.0)
+        ));
     }
-    let r = mamma(&["locate", "--view", &views[0], "--view", &views[1]]);
-    r.success();
-    let l: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
-    let centroid = Vector3::from(vec3(&l["centroid"]));
+    let located = |args: &[&str]| {
+        let r = mamma(args);
+        r.success();
+        let l: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+        (
+            Vector3::from(vec3(&l["centroid"])),
+            l["volume"].as_f64().unwrap(),
+        )
+    };
+    let (centroid, volume) = located(&["locate", "--view", &views[0], "--view", &views[1]]);
     let d = (centroid - truth).norm();
     println!(
         "locate with 6 mm ROIs: centroid ({:.2}, {:.2}, {:.2}) mm, {:.3} mm from the truth, {:.1} mm^3",
@@ -194,9 +216,18 @@ fn check_locate(out: &Path, states: &[serde_json::Value], truth: Vector3<f64>) {
         centroid.y * 1e3,
         centroid.z * 1e3,
         d * 1e3,
-        l["volume"].as_f64().unwrap() * 1e9
+        volume * 1e9
     );
     assert!(d < 1.5e-3);
+    let (on_png, png_volume) = located(&["locate", "--marked", &marked[0], "--marked", &marked[1]]);
+    println!(
+        "locate with the squares marked on the PNGs: {:.3} mm from the mm ROIs, {:.1} mm^3",
+        (on_png - centroid).norm() * 1e3,
+        png_volume * 1e9
+    );
+    // the same pixels: the same candidate sets
+    assert!((on_png - centroid).norm() < 1e-12, "{on_png} {centroid}");
+    assert_eq!(png_volume, volume);
 }
 
 /// compare: points on the deformed skin of the CC state (and their mirror images) are on the

@@ -8,8 +8,8 @@ use mamma_hermite::faces::SKIN;
 use mamma_io::SavedState;
 use mamma_scene::{Prepared, Scene};
 use mamma_tracking::{
-    CandidateSet, Configuration, InverseMap, RenderOptions, Roi, SkinSurface, localise,
-    read_point_cloud,
+    CandidateSet, Configuration, InverseMap, RenderOptions, Roi, SkinSurface,
+    candidates_from_marked_png, localise, read_point_cloud,
 };
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -128,15 +128,33 @@ pub fn track_points(state: &Path, points: &[[f64; 3]]) -> Result<Vec<Tracked>, W
         .collect())
 }
 
-/// One view of `mamma locate`: a state, a view and an ROI rectangle on the fitted detector in mm
-/// `[u0, v0, u1, v1]` (as in the mammogram's sidecar).
+/// One view of `mamma locate`: a state, a view and the region of interest.
 pub struct LocateView<'a> {
     /// State file.
     pub state: &'a Path,
     /// The view.
     pub view: ViewKind,
-    /// ROI in detector mm.
-    pub roi_mm: [f64; 4],
+    /// The region of interest.
+    pub roi: LocateRoi<'a>,
+}
+
+/// Where the region of interest of a `mamma locate` view is given.
+#[derive(Clone, Copy, Debug)]
+pub enum LocateRoi<'a> {
+    /// A rectangle on the detector `mamma mammogram` fits for the state and view, in mm
+    /// `[u0, v0, u1, v1]` (as in the mammogram's sidecar).
+    DetectorMm([f64; 4]),
+    /// A pixel rectangle marked on a PNG written by `mamma mammogram` (or `mamma demo`):
+    /// columns `min[0]..max[0]`, rows `min[1]..max[1]`, half-open; the detector is read from the
+    /// PNG's JSON sidecar, so the image may have any pixel size.
+    MarkedPng {
+        /// The PNG (its sidecar `*.json` beside it).
+        png: &'a Path,
+        /// First column and row.
+        min: [usize; 2],
+        /// One past the last column and row.
+        max: [usize; 2],
+    },
 }
 
 /// Result of `mamma locate`.
@@ -161,7 +179,14 @@ fn candidate_set(
     let reference = mirrored(Configuration::reference(mesh))?;
     let x = l.geometry();
     let sv = StateView::new(mesh, &x, v.view, pixel)?;
-    let r = v.roi_mm;
+    let r = match v.roi {
+        LocateRoi::DetectorMm(r) => r,
+        LocateRoi::MarkedPng { png, min, max } => {
+            return Ok(candidates_from_marked_png(
+                &sv.view, &reference, png, min, max, spacing,
+            )?);
+        }
+    };
     let roi = Roi::DetectorRect {
         min: [r[0].min(r[2]) * 1e-3, r[1].min(r[3]) * 1e-3],
         max: [r[0].max(r[2]) * 1e-3, r[1].max(r[3]) * 1e-3],
