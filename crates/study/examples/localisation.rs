@@ -17,7 +17,7 @@ use mamma_study::svg::{Panel, Series, chart};
 use mamma_study::{
     Mismatch, ModelSpec, NoisePoint, Pair, PipelineOptions, RoiSource, Row, SolvedView, Tumour,
     ViewKind, depths, mismatch_rows, noise_study, solve_views,
-    study::{ALL_COMBINED, STIFF_TUMOUR_QUADRATURE},
+    study::{ALL_COMBINED, COMBINED_QUADRATURE, STIFF_TUMOUR_QUADRATURE},
 };
 use mamma_tracking::{ImagingModel, LesionDetector, Noise};
 use nalgebra::Vector3;
@@ -394,6 +394,7 @@ fn detection(estimate: &[SolvedView], sites: &[Vector3<f64>], md: &mut String) -
     let pair = Pair::new(estimate, estimate, PipelineOptions::default()).expect("views");
     let sigmas = [0.0, 0.005, 0.01, 0.02, 0.04, 0.08, 0.16];
     let pts = noise_study(&pair, sites, &sigmas, 3, 0.3e-3).expect("noise study");
+    noise_free_detections(&pair, sites, md);
     let _ = writeln!(
         md,
         "\n### Detection against the noise level (Gaussian on A, blur 0.3 mm, {} sites x 3 seeds x 2 views)\n",
@@ -421,6 +422,58 @@ fn detection(estimate: &[SolvedView], sites: &[Vector3<f64>], md: &mut String) -
         );
     }
     pts
+}
+
+/// Per site and view, the noise-free detection (blur 0.3 mm) against the true projected centre:
+/// where the failures of the noise study come from.
+fn noise_free_detections(pair: &Pair<'_>, sites: &[Vector3<f64>], md: &mut String) {
+    let source = RoiSource::Detected {
+        imaging: ImagingModel {
+            blur: 0.3e-3,
+            ..Default::default()
+        },
+        detector: LesionDetector {
+            body_level: mamma_tracking::PLATEAU_LEVEL,
+            ..LesionDetector::default()
+        },
+    };
+    let _ = writeln!(
+        md,
+        "\n### Noise-free detection per site and view (blur 0.3 mm)\n\n| site [mm] | view | true centre [px] | detected centre [px] | distance [mm] | SNR |\n|---|---|---|---|---|---|"
+    );
+    for site in sites {
+        let t = Tumour {
+            centre: *site,
+            radius: mamma_study::study::TUMOUR_RADIUS,
+        };
+        let images = pair.render_all(&t).expect("rendered");
+        for (kind, img) in pair.kinds().into_iter().zip(&images) {
+            let truth = mamma_tracking::inclusion_centre(img).unwrap_or([f64::NAN; 2]);
+            let found = match mamma_study::find_roi(&source, kind, img) {
+                Ok((_, c, snr)) => {
+                    let d = (c[0] - truth[0]).hypot(c[1] - truth[1]) * img.detector.pixel_size;
+                    format!(
+                        "({:.1}, {:.1}) | {:.2} | {:.1}",
+                        c[0],
+                        c[1],
+                        d * 1e3,
+                        snr.unwrap_or(f64::NAN)
+                    )
+                }
+                Err(e) => format!("missed: {e} | | "),
+            };
+            let _ = writeln!(
+                md,
+                "| ({:.0}, {:.0}, {:.0}) | {} | ({:.1}, {:.1}) | {found} |",
+                site.x * 1e3,
+                site.y * 1e3,
+                site.z * 1e3,
+                kind.name(),
+                truth[0],
+                truth[1]
+            );
+        }
+    }
 }
 
 fn noise_chart(pts: &[NoisePoint]) -> String {
@@ -458,7 +511,8 @@ fn noise_chart(pts: &[NoisePoint]) -> String {
 }
 
 /// CC + MLO (and CC + ML + MLO) on the full phantom: the inverse crime, plates +1 mm, friction
-/// 0.2, the stiff tumour and the three combined (level 1) as truths.
+/// 0.2, the seven stiff tumours in one truth (a solve per site at order 8 is too slow on the
+/// full phantom) and the three combined (level 1) as truths.
 fn oblique(sites: &[Vector3<f64>], md: &mut String) -> Vec<Row> {
     let full = &ModelSpec {
         part: PhantomPart::Full,
@@ -472,17 +526,17 @@ fn oblique(sites: &[Vector3<f64>], md: &mut String) -> Vec<Row> {
         Mismatch::new("CC+MLO, none", full, |_| {}),
         Mismatch::new("CC+MLO, plates +1 mm", full, |m| m.plate_offset = 1e-3),
         Mismatch::new("CC+MLO, friction 0.2", full, |m| m.friction = 0.2),
-        Mismatch::new("CC+MLO, stiff tumour 5x (quadrature 8)", full, |m| {
-            m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE)
-        })
-        .with_tumour_at_site(Mismatch::stiff_tumour()),
+        Mismatch::new("CC+MLO, stiff tumours 5x (quadrature 8)", full, |m| {
+            m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE);
+            m.stiff_tumours = Mismatch::stiff_tumours(sites);
+        }),
         Mismatch::new(
-            "CC+MLO, friction 0.2 + plates +1 mm + stiff tumours (level 1)",
+            "CC+MLO, friction 0.2 + plates +1 mm + stiff tumours (quadrature 6)",
             full,
             |m| {
                 m.friction = 0.2;
                 m.plate_offset = 1e-3;
-                m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE);
+                m.solver.quadrature = Some(COMBINED_QUADRATURE);
                 m.stiff_tumours = Mismatch::stiff_tumours(sites);
             },
         ),
