@@ -11,13 +11,14 @@
 //! `all` (default). Each section writes `OUT_DIR/SECTION.md` (its tables) and
 //! `OUT_DIR/SECTION.json` (its cases), so the sections can run as separate processes;
 //! `coarse=NAME;NAME K` runs only the named mismatches (and `c1-invariance`, `timing`) into
-//! `coarse-K.md`.
+//! `coarse-K.md`, `combined=NAME K` likewise (`all combined (level 1)`, `all combined (level
+//! 2)`).
 use mamma_hermite::PhantomPart;
 use mamma_study::svg::{Panel, Series, chart};
 use mamma_study::{
     Mismatch, ModelSpec, NoisePoint, Pair, PipelineOptions, RoiSource, Row, SolvedView, Tumour,
     ViewKind, depths, mismatch_rows, noise_study, solve_views,
-    study::{ALL_COMBINED, COMBINED_QUADRATURE, STIFF_TUMOUR_QUADRATURE},
+    study::{ALL_COMBINED, STIFF_TUMOUR_QUADRATURE},
 };
 use mamma_tracking::{ImagingModel, LesionDetector, Noise};
 use nalgebra::Vector3;
@@ -67,7 +68,13 @@ fn main() {
         let rows = match name {
             "coarse" => coarse(&base, &estimate, &sites, &depth, only.as_deref(), &mut md),
             "fine" => fine_mesh(&base, fine, &estimate, &sites, &depth, &mut md),
-            "combined" => combined(&base, fine, (&estimate, &sites, &depth), &mut md),
+            "combined" => combined(
+                &base,
+                fine,
+                (&estimate, &sites, &depth),
+                only.as_deref(),
+                &mut md,
+            ),
             _ => {
                 let noise = detection(&estimate, &sites, &mut md);
                 std::fs::write(out.join("detection.svg"), noise_chart(&noise)).expect("svg");
@@ -101,7 +108,7 @@ fn coarse(
     let wanted = |n: &str| only.is_none_or(|o| o.iter().any(|w| w == n));
     let mut rows = Vec::new();
     for m in Mismatch::standard(base, 2, sites) {
-        if m.truth.level == base.level && wanted(&m.name) {
+        if m.truth.level == base.level && !m.name.starts_with(ALL_COMBINED) && wanted(&m.name) {
             rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
         }
     }
@@ -129,7 +136,7 @@ fn fine_mesh(
     let name = format!("mesh level {fine}");
     let mut rows = mismatch_rows(&name, &views, estimate, sites, depth, options).expect("views");
     for m in Mismatch::standard(base, fine, sites) {
-        if m.truth.level == fine && m.name != name && m.name != ALL_COMBINED {
+        if m.truth.level == fine && m.name != name && !m.name.starts_with(ALL_COMBINED) {
             rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
         }
     }
@@ -138,20 +145,23 @@ fn fine_mesh(
     rows
 }
 
-/// All mismatches combined (the finer mesh, friction, plates, the stiff tumour), per site.
-fn combined(base: &ModelSpec, fine: usize, cases: Cases<'_>, md: &mut String) -> Vec<Row> {
+/// All mismatches combined (friction, plates, the stiff tumours; at the base and the finer
+/// level), or those of `only`.
+fn combined(
+    base: &ModelSpec,
+    fine: usize,
+    cases: Cases<'_>,
+    only: Option<&[String]>,
+    md: &mut String,
+) -> Vec<Row> {
     let (estimate, sites, depth) = cases;
     let mut rows = Vec::new();
     for m in Mismatch::standard(base, fine, sites) {
-        if m.name == ALL_COMBINED {
+        if m.name.starts_with(ALL_COMBINED) && only.is_none_or(|o| o.contains(&m.name)) {
             rows.extend(run_mismatch(&m, estimate, &CC_ML, sites, depth, md));
         }
     }
-    write_tables(
-        &rows,
-        &format!("CC + ML, all combined (truth level {fine})"),
-        md,
-    );
+    write_tables(&rows, "CC + ML, all combined", md);
     rows
 }
 
@@ -511,8 +521,8 @@ fn noise_chart(pts: &[NoisePoint]) -> String {
 }
 
 /// CC + MLO (and CC + ML + MLO) on the full phantom: the inverse crime, plates +1 mm, friction
-/// 0.2, the seven stiff tumours in one truth (a solve per site at order 8 is too slow on the
-/// full phantom) and the three combined (level 1) as truths.
+/// 0.2 and the seven stiff tumours in one truth (a solve per site at order 8 is too slow on the
+/// full phantom) as truths.
 fn oblique(sites: &[Vector3<f64>], md: &mut String) -> Vec<Row> {
     let full = &ModelSpec {
         part: PhantomPart::Full,
@@ -530,16 +540,6 @@ fn oblique(sites: &[Vector3<f64>], md: &mut String) -> Vec<Row> {
             m.solver.quadrature = Some(STIFF_TUMOUR_QUADRATURE);
             m.stiff_tumours = Mismatch::stiff_tumours(sites);
         }),
-        Mismatch::new(
-            "CC+MLO, friction 0.2 + plates +1 mm + stiff tumours (quadrature 6)",
-            full,
-            |m| {
-                m.friction = 0.2;
-                m.plate_offset = 1e-3;
-                m.solver.quadrature = Some(COMBINED_QUADRATURE);
-                m.stiff_tumours = Mismatch::stiff_tumours(sites);
-            },
-        ),
     ];
     for m in &mismatches {
         rows.extend(run_mismatch(m, &estimate, &kinds, sites, depth, md));

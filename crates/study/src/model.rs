@@ -10,8 +10,9 @@
 //! separation at load 1 is `2 (h (1 - compression) - plate_offset)`. A symmetry plane of the part
 //! replaces the plate on its side (the quarter model: CC and ML one plate each; MLO needs the full
 //! model, as no symmetry plane holds for an oblique compression). The chest wall slides
-//! (`u_y = 0`); in the full model it slides along `z` only (`u_x = 0` too), which removes the
-//! rigid translation along the plates that no symmetry plane holds there.
+//! (`u_y = 0`); in the full model it slides along `z` only (`u_x = 0` too; along `x` for the
+//! ML view, `u_z = 0`), which removes the rigid translation along the plates that no symmetry
+//! plane holds there.
 
 use crate::StudyError;
 use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
@@ -116,7 +117,8 @@ pub enum ChestWall {
     Auto,
     /// `u_y = 0`, free in its plane.
     Sliding,
-    /// `u_x = u_y = 0`: the wall slides along `z` only.
+    /// The wall slides along one axis only: `z` (`u_x = u_y = 0`) for CC and MLO, `x`
+    /// (`u_y = u_z = 0`) for ML, whose plates (normal `x`) would leave `z` free.
     SlidingInZ,
 }
 
@@ -265,19 +267,21 @@ impl ModelSpec {
         Ok(out)
     }
 
-    /// Dirichlet conditions: the chest wall and the part's symmetry planes.
-    pub fn boundary(&self) -> Vec<BoundaryCondition> {
-        let in_z = match self.chest_wall {
+    /// Dirichlet conditions of a view: the chest wall and the part's symmetry planes.
+    pub fn boundary(&self, kind: ViewKind) -> Vec<BoundaryCondition> {
+        let along_plates = match self.chest_wall {
             ChestWall::SlidingInZ => true,
             ChestWall::Sliding => false,
             ChestWall::Auto => self.part == PhantomPart::Full,
         };
         let faces = String::from("chest_wall");
-        let mut out = vec![if in_z {
-            BoundaryCondition::Displacement {
-                faces,
-                value: [Some(0.0), Some(0.0), None],
-            }
+        // the full ML view's plates (normal x) leave z free: the wall slides along x there
+        let value = match kind {
+            ViewKind::Ml => [None, Some(0.0), Some(0.0)],
+            ViewKind::Cc | ViewKind::Mlo => [Some(0.0), Some(0.0), None],
+        };
+        let mut out = vec![if along_plates {
+            BoundaryCondition::Displacement { faces, value }
         } else {
             BoundaryCondition::Symmetry {
                 faces,
@@ -321,7 +325,7 @@ impl ModelSpec {
         observer: &mut Observer<'_>,
     ) -> Result<SolvedView, StudyError> {
         let plates = self.plates(kind)?;
-        let problem = self.problem()?;
+        let problem = self.problem(kind)?;
         let contact = ContactSet::new(&problem, &plates, &self.contact)?;
         let (state, report) = {
             let mut solver = Solver::new(&problem, vec![Box::new(contact)])?;
@@ -346,12 +350,12 @@ impl ModelSpec {
 impl ModelSpec {
     /// The mechanics problem: mixed (exactly incompressible) neo-Hookean, the chest wall and
     /// symmetry conditions, the stiff tumour as a material region if there is one.
-    pub fn problem(&self) -> Result<Problem, StudyError> {
+    pub fn problem(&self, kind: ViewKind) -> Result<Problem, StudyError> {
         let problem = Problem::new(
             self.mesh()?,
             Box::new(NeoHookean::new(self.c1)?),
             Incompressibility::Mixed,
-            self.boundary(),
+            self.boundary(kind),
             None,
             vec![],
             self.solver.clone(),

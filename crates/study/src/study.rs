@@ -108,9 +108,10 @@ impl Mismatch {
     /// friction 0.2 with plates +1 mm at the base level (friction on the finer meshes waits for
     /// the frictional-contact work), the finer mesh with plates +1 mm; the quadrature control
     /// (order [`STIFF_TUMOUR_QUADRATURE`], homogeneous), the stiff tumour (same order), and all
-    /// combined (the finer mesh at order [`COMBINED_QUADRATURE`], friction 0.2, plates +1 mm,
-    /// the stiff tumour at every one of `sites` at once: one truth for all cases, as the
-    /// frictional solve at the finer level is too slow to repeat per site).
+    /// combined twice: friction 0.2, plates +1 mm and the stiff tumour at every one of `sites`
+    /// at once (one truth for all cases, as a frictional solve per site is too slow), at the
+    /// base level (order [`STIFF_TUMOUR_QUADRATURE`]) and at the finer level (order
+    /// [`COMBINED_QUADRATURE`]).
     pub fn standard(base: &ModelSpec, fine_level: usize, sites: &[Vector3<f64>]) -> Vec<Self> {
         let mut out = vec![
             Self::new("none (same model)", base, |_| {}),
@@ -159,13 +160,22 @@ impl Mismatch {
             )
             .with_tumour_at_site(Self::stiff_tumour()),
         );
-        out.push(Self::new(ALL_COMBINED, base, |m| {
-            m.level = fine_level;
-            m.solver.quadrature = Some(COMBINED_QUADRATURE);
-            m.friction = 0.2;
-            m.plate_offset = 1e-3;
-            m.stiff_tumours = Self::stiff_tumours(sites);
-        }));
+        for (level, order) in [
+            (base.level, STIFF_TUMOUR_QUADRATURE),
+            (fine_level, COMBINED_QUADRATURE),
+        ] {
+            out.push(Self::new(
+                &format!("{ALL_COMBINED} (level {level})"),
+                base,
+                |m| {
+                    m.level = level;
+                    m.solver.quadrature = Some(order);
+                    m.friction = 0.2;
+                    m.plate_offset = 1e-3;
+                    m.stiff_tumours = Self::stiff_tumours(sites);
+                },
+            ));
+        }
         out
     }
 }

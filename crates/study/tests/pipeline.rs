@@ -33,6 +33,15 @@ fn mlo_needs_the_full_phantom_and_plates_follow_the_spec() {
     assert!((full.plate_separation(ViewKind::Mlo) - 2.0 * (0.625 * h - 1e-3)).abs() < 1e-15);
     let n = Vector3::from(mlo[0].normal);
     assert!((Vector3::from(mlo[0].to.unwrap()).dot(&n) + (0.625 * h - 1e-3)).abs() < 1e-15);
+    // the full model's chest wall holds the motion along the plates: z for ML (plates normal
+    // x; the wall sliding along z left the ML solve under-constrained), x for CC and MLO
+    let wall = |kind| match &full.boundary(kind)[0] {
+        mamma_mechanics::BoundaryCondition::Displacement { value, .. } => *value,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(wall(ViewKind::Ml), [None, Some(0.0), Some(0.0)]);
+    assert_eq!(wall(ViewKind::Mlo), [Some(0.0), Some(0.0), None]);
+    assert_eq!(wall(ViewKind::Cc), [Some(0.0), Some(0.0), None]);
 }
 
 #[test]
@@ -99,7 +108,7 @@ fn tumour_volume(site: [f64; 3]) -> Result<f64, StudyError> {
         }],
         ..ModelSpec::default()
     };
-    let problem = spec.problem()?;
+    let problem = spec.problem(ViewKind::Cc)?;
     Ok(problem.tissues().expect("a region").reference_volumes()[1])
 }
 
