@@ -31,12 +31,8 @@ fn check_homogeneous(problem: &Problem, n_levels: &str) {
     let mut solver = Solver::new(problem, vec![]).unwrap();
     let mut log = Vec::new();
     let sol = match solver.solve(&mut |ev| {
-        if let SolverEvent::CutBack {
-            load_factor,
-            reason,
-        } = ev
-        {
-            log.push(format!("cut back at {load_factor}: {reason}"));
+        if let SolverEvent::CutBack { load_factor, cause } = ev {
+            log.push(format!("cut back at {load_factor}: {cause}"));
         }
     }) {
         Ok(s) => s,

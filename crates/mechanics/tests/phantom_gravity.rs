@@ -20,12 +20,8 @@ fn solve(p: &Problem) -> (Solution, Vec<f64>) {
     let mut s = Solver::new(p, vec![]).unwrap();
     let mut cut = Vec::new();
     let sol = match s.solve(&mut |ev| {
-        if let SolverEvent::CutBack {
-            load_factor,
-            reason,
-        } = ev
-        {
-            cut.push(format!("{load_factor:.4}: {reason}"));
+        if let SolverEvent::CutBack { load_factor, cause } = ev {
+            cut.push(format!("{load_factor:.4}: {cause}"));
         }
     }) {
         Ok(s) => s,

@@ -10,16 +10,18 @@
 //! separation at load 1 is `2 (h (1 - compression) - plate_offset)`. A symmetry plane of the part
 //! replaces the plate on its side (the quarter model: CC and ML one plate each; MLO needs the full
 //! model, as no symmetry plane holds for an oblique compression). The chest wall slides
-//! (`u_y = 0`); in the full model it slides along `z` only (`u_x = 0` too), which removes the
-//! rigid translation along the plates that no symmetry plane holds there.
+//! (`u_y = 0`); in the full model it slides along `z` only (`u_x = 0` too; along `x` for the
+//! ML view, `u_z = 0`), which removes the rigid translation along the plates that no symmetry
+//! plane holds there.
 
 use crate::StudyError;
 use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
-use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec};
-use mamma_material::NeoHookean;
+use mamma_hermite::region::Shape;
+use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, Selector};
+use mamma_material::{MaterialSpec, NeoHookean};
 use mamma_mechanics::{
-    BoundaryCondition, Incompressibility, Problem, SolveReport, Solver, SolverSettings, State,
-    solver::Observer,
+    BoundaryCondition, Incompressibility, MaterialRegions, Problem, SolveReport, Solver,
+    SolverSettings, State, solver::Observer,
 };
 use mamma_tracking::{Configuration, Mirror};
 use nalgebra::Vector3;
@@ -31,6 +33,26 @@ pub const PHANTOM_C1: f64 = 426.0;
 pub const DEFAULT_COMPRESSION: f64 = 0.375;
 /// Default MLO angle between the compression axis and `x` \[rad\] (45 deg).
 pub const DEFAULT_MLO_ANGLE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// Stiffness ratio of the study's stiff tumour to the tissue (`c1` ratio): malignant tumours are
+/// 3-6x the fat's small-strain modulus, high-grade ductal carcinoma up to 13x (Samani et al.
+/// 2007); 5x is the common demonstration (GIBBON's breast demo), inside the malignant range.
+pub const STIFF_TUMOUR_RATIO: f64 = 5.0;
+
+/// The material region of a stiff tumour: a sphere of neo-Hookean `c1_ratio * c1` (mixed u-p,
+/// as the tissue) in the truth model, the rest of the body the default material. Several
+/// tumours of a model share one material: the first one's `c1_ratio`. The sphere is
+/// given in the whole breast's coordinates; a part with symmetry planes holds its mirror image
+/// `(|x|, y, |z|)` (and so, through the mirrors, one sphere per quadrant the site is not on).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StiffTumour {
+    /// Centre in the whole breast \[m\].
+    pub centre: [f64; 3],
+    /// Radius \[m\].
+    pub radius: f64,
+    /// `c1` of the tumour over the tissue's.
+    pub c1_ratio: f64,
+}
 
 /// A mammographic view.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -95,7 +117,8 @@ pub enum ChestWall {
     Auto,
     /// `u_y = 0`, free in its plane.
     Sliding,
-    /// `u_x = u_y = 0`: the wall slides along `z` only.
+    /// The wall slides along one axis only: `z` (`u_x = u_y = 0`) for CC and MLO, `x`
+    /// (`u_y = u_z = 0`) for ML, whose plates (normal `x`) would leave `z` free.
     SlidingInZ,
 }
 
@@ -125,6 +148,9 @@ pub struct ModelSpec {
     pub solver: SolverSettings,
     /// Contact settings.
     pub contact: ContactSettings,
+    /// Stiff tumour regions (truth models only). Default none: homogeneous.
+    #[serde(default)]
+    pub stiff_tumours: Vec<StiffTumour>,
 }
 
 impl Default for ModelSpec {
@@ -141,6 +167,7 @@ impl Default for ModelSpec {
             chest_wall: ChestWall::Auto,
             solver: SolverSettings::default(),
             contact: ContactSettings::default(),
+            stiff_tumours: Vec::new(),
         }
     }
 }
@@ -240,19 +267,21 @@ impl ModelSpec {
         Ok(out)
     }
 
-    /// Dirichlet conditions: the chest wall and the part's symmetry planes.
-    pub fn boundary(&self) -> Vec<BoundaryCondition> {
-        let in_z = match self.chest_wall {
+    /// Dirichlet conditions of a view: the chest wall and the part's symmetry planes.
+    pub fn boundary(&self, kind: ViewKind) -> Vec<BoundaryCondition> {
+        let along_plates = match self.chest_wall {
             ChestWall::SlidingInZ => true,
             ChestWall::Sliding => false,
             ChestWall::Auto => self.part == PhantomPart::Full,
         };
         let faces = String::from("chest_wall");
-        let mut out = vec![if in_z {
-            BoundaryCondition::Displacement {
-                faces,
-                value: [Some(0.0), Some(0.0), None],
-            }
+        // the full ML view's plates (normal x) leave z free: the wall slides along x there
+        let value = match kind {
+            ViewKind::Ml => [None, Some(0.0), Some(0.0)],
+            ViewKind::Cc | ViewKind::Mlo => [Some(0.0), Some(0.0), None],
+        };
+        let mut out = vec![if along_plates {
+            BoundaryCondition::Displacement { faces, value }
         } else {
             BoundaryCondition::Symmetry {
                 faces,
@@ -296,15 +325,7 @@ impl ModelSpec {
         observer: &mut Observer<'_>,
     ) -> Result<SolvedView, StudyError> {
         let plates = self.plates(kind)?;
-        let problem = Problem::new(
-            self.mesh()?,
-            Box::new(NeoHookean::new(self.c1)?),
-            Incompressibility::Mixed,
-            self.boundary(),
-            None,
-            vec![],
-            self.solver.clone(),
-        )?;
+        let problem = self.problem(kind)?;
         let contact = ContactSet::new(&problem, &plates, &self.contact)?;
         let (state, report) = {
             let mut solver = Solver::new(&problem, vec![Box::new(contact)])?;
@@ -326,7 +347,54 @@ impl ModelSpec {
     }
 }
 
+impl ModelSpec {
+    /// The mechanics problem: mixed (exactly incompressible) neo-Hookean, the chest wall and
+    /// symmetry conditions, the stiff tumour as a material region if there is one.
+    pub fn problem(&self, kind: ViewKind) -> Result<Problem, StudyError> {
+        let problem = Problem::new(
+            self.mesh()?,
+            Box::new(NeoHookean::new(self.c1)?),
+            Incompressibility::Mixed,
+            self.boundary(kind),
+            None,
+            vec![],
+            self.solver.clone(),
+        )?;
+        if self.stiff_tumours.is_empty() {
+            return Ok(problem);
+        }
+        let c1 = self.stiff_tumours[0].c1_ratio * self.c1;
+        let mut regions = MaterialRegions::new().material(
+            "tumour",
+            MaterialSpec::NeoHookean { c1 },
+            Incompressibility::Mixed,
+        );
+        for (k, t) in self.stiff_tumours.iter().enumerate() {
+            let mut centre = t.centre;
+            for axis in [0, 2] {
+                if self.mirrored(axis) {
+                    centre[axis] = centre[axis].abs();
+                }
+            }
+            let sphere = Shape::Sphere {
+                centre,
+                radius: t.radius,
+            };
+            regions = regions.region(&format!("tumour {k}"), Selector::Within(sphere), "tumour");
+        }
+        Ok(problem.with_regions(regions)?)
+    }
+}
+
 impl SolvedView {
+    /// The reference volume of the stiff tumour material by quadrature (the Gauss points inside
+    /// the spheres times their weights) \[m^3\]; `None` for a homogeneous model.
+    pub fn tumour_volume(&self) -> Option<f64> {
+        self.problem
+            .tissues()
+            .and_then(|t| t.reference_volumes().get(1).copied())
+    }
+
     /// The deformed configuration with the mirrors.
     pub fn configuration(&self) -> Result<Configuration<'_>, StudyError> {
         Ok(Configuration::new(&self.problem.mesh, &self.x)?.with_mirrors(self.spec.mirrors())?)
