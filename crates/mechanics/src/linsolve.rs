@@ -134,6 +134,13 @@ pub enum LinearSolverError {
         /// Row of the matrix (free-unknown index) whose pivot vanished.
         row: usize,
     },
+    /// The sparse LU found no pivot at elimination step `step` (its column ordering is faer's
+    /// own, so the step is not mapped to a row).
+    #[error("the matrix is structurally singular (no LU pivot at elimination step {step})")]
+    StructurallySingular {
+        /// Elimination step.
+        step: usize,
+    },
     /// The matrix holds NaN or infinite entries.
     #[error("non-finite matrix entries")]
     NonFiniteMatrix,
@@ -783,12 +790,11 @@ fn scaled_refined_solve(
     Ok(())
 }
 
-/// A faer LU error as a [`LinearSolverError`] (a structurally singular step becomes a zero
-/// pivot at that elimination step).
+/// A faer LU error as a [`LinearSolverError`].
 fn lu_error(e: faer::sparse::linalg::LuError, stage: SolverStage) -> MechanicsError {
     match e {
         faer::sparse::linalg::LuError::SymbolicSingular { index } => {
-            LinearSolverError::ZeroPivot { row: index }.into()
+            LinearSolverError::StructurallySingular { step: index }.into()
         }
         faer::sparse::linalg::LuError::Generic(source) => {
             LinearSolverError::Faer { stage, source }.into()
