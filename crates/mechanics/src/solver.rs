@@ -682,9 +682,9 @@ impl<'p> Solver<'p> {
             }
             let lu = self.lu.as_mut().expect("analysed");
             let tf = Instant::now();
-            let (layout, mesh) = (&self.assembler.layout, &self.problem.mesh);
-            lu.factorize(&self.assembler.matrix, upper)
-                .map_err(|e| singular_at(e, layout, mesh))?;
+            // faer's LU names an elimination step, not a row (its column ordering is its own):
+            // no unknown to map it to
+            lu.factorize(&self.assembler.matrix, upper)?;
             timing.stages.factorisations += 1;
             timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
             let ts = Instant::now();
