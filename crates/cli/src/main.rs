@@ -99,7 +99,8 @@ enum Command {
         /// `phantom` (the ellipsoid phantom, see --semi-axes, --part, --level) or a mesh file.
         #[arg(long, default_value = "phantom")]
         template: String,
-        /// The mesh file written (mamma mesh JSON).
+        /// The mesh file written: NAME.mesh.json (mamma mesh JSON) or NAME.exnode / NAME.exelem
+        /// (the CMISS pair, for cmgui and OpenCMISS).
         #[arg(long, short)]
         out: PathBuf,
         /// Phantom template semi-axes [m]: half-width, depth, half-height.
@@ -226,6 +227,17 @@ enum Command {
         #[arg(long)]
         points: PathBuf,
     },
+    /// Convert a mesh file to mamma JSON or the CMISS exnode/exelem pair.
+    ///
+    /// Reads any mesh file a scene reads (.mesh.json, .exnode/.exelem, .msh) and writes it in the format OUTPUT's name says (NAME.mesh.json or the CMISS pair
+    /// NAME.exnode + NAME.exelem). Lengths are written in metres (SI; a mamma mesh file in mm
+    /// is read into metres). Prints JSON: the files written, elements, nodes. See docs/mesh.md.
+    Convert {
+        /// The mesh file read.
+        input: PathBuf,
+        /// The mesh file written (format by extension).
+        output: PathBuf,
+    },
     /// Draw a solved state as a shaded picture (PNG) on the CPU, without ParaView.
     ///
     /// The deformed skin (the whole breast for a quarter model), element edges, the scene's plates,
@@ -342,6 +354,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
         } => locate(&views, &marked, pixel, spacing)?,
         Command::Render(args) => render::run(&args)?,
         Command::Compare { state, points } => print::json(&fit::compare(&state, &points)?),
+        Command::Convert { input, output } => print::json(&fit::convert_mesh(&input, &output)?),
         Command::Fit {
             points,
             template,

@@ -231,9 +231,14 @@ pub fn fit_summary(s: &mamma_workflow::fit::FitSummary) {
         s.min_scaled_jacobian,
         s.time_s
     );
+    let files: Vec<String> = s
+        .mesh_files
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
     say!(
         "wrote {} (report {}, picture {})",
-        s.mesh.display(),
+        files.join(" and "),
         s.report.display(),
         s.picture.display()
     );

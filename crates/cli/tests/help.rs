@@ -4,18 +4,23 @@ mod common;
 
 use common::mamma;
 
+/// Every subcommand of the binary.
+const COMMANDS: [&str; 10] = [
+    "run",
+    "unload",
+    "demo",
+    "mammogram",
+    "track",
+    "locate",
+    "compare",
+    "render",
+    "fit",
+    "convert",
+];
+
 #[test]
 fn help_of_every_command_states_the_units() {
-    for cmd in [
-        "",
-        "run",
-        "demo",
-        "mammogram",
-        "track",
-        "locate",
-        "compare",
-        "render",
-    ] {
+    for cmd in std::iter::once("").chain(COMMANDS) {
         let mut args: Vec<&str> = if cmd.is_empty() { vec![] } else { vec![cmd] };
         args.push("--help");
         let r = mamma(&args);
@@ -42,7 +47,7 @@ fn help_of_every_command_states_the_units() {
     }
     // the top level lists every command
     let r = mamma(&["--help"]);
-    for cmd in ["run", "demo", "mammogram", "track", "locate", "compare"] {
+    for cmd in COMMANDS {
         assert!(r.stdout.contains(cmd));
     }
     let v = mamma(&["--version"]);

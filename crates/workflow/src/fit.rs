@@ -7,13 +7,18 @@
 //! ([`FitSummary`]: RMS and max distance per iteration, points used, min det J and scaled
 //! Jacobian) and `NAME.residual.png` (the cloud on the fitted skin, each point coloured by its
 //! distance from it).
+//!
+//! Mesh files are written in the format their name says ([`MeshOutFormat`]): `NAME.exnode` or
+//! `NAME.exelem` writes the CMISS pair (tricubic Hermite meshes, for cmgui and OpenCMISS),
+//! anything else the mamma JSON mesh file. [`convert_mesh`] (`mamma convert IN OUT`) reads any
+//! mesh file a scene reads and writes it so.
 
 use crate::error::WorkflowError;
 use crate::tools::{Compared, skin_distances};
 use mamma_hermite::faces::SKIN;
 use mamma_hermite::{
     FitIteration, FitSettings, FitStop, Mesh, PhantomPart, PhantomSpec, Smoothing, SurfaceFit,
-    write_mesh_file,
+    write_cmiss, write_mesh_file,
 };
 use mamma_io::write_json_atomic;
 use mamma_render::{Body, BodyOptions, Camera, ColourScale, Picture, PointCloud};
@@ -92,7 +97,7 @@ pub struct FitOptions {
     pub points: PathBuf,
     /// The template.
     pub template: Template,
-    /// The mesh file written.
+    /// The mesh file written (format by extension, [`MeshOutFormat::of`]).
     pub out: PathBuf,
     /// The fitted face sets (default `skin`).
     pub face_sets: Vec<String>,
@@ -136,20 +141,101 @@ pub struct FitSummary {
     pub elements: usize,
     /// Wall time of the fit \[s\].
     pub time_s: f64,
-    /// The mesh file written.
+    /// The mesh file written (`--out`).
     pub mesh: PathBuf,
+    /// Every mesh file written (two for a CMISS pair).
+    #[serde(default)]
+    pub mesh_files: Vec<PathBuf>,
     /// The report written (this, as JSON).
     pub report: PathBuf,
     /// The residual picture written.
     pub picture: PathBuf,
 }
 
-/// `NAME.fit.json` and `NAME.residual.png` beside the mesh file `out`.
+/// The file formats a mesh is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshOutFormat {
+    /// The mamma JSON mesh file (`docs/mesh.md`, format `mamma-mesh`): geometry, scale factors,
+    /// face sets.
+    Mamma,
+    /// The cmgui exnode/exelem pair (tricubic Hermite only; the geometry and scale factors, the
+    /// face sets are not carried: read back, every boundary face is in `boundary`).
+    Cmiss,
+}
+
+/// CMISS file extensions.
+const EXNODE: &str = "exnode";
+const EXELEM: &str = "exelem";
+
+impl MeshOutFormat {
+    /// The format `path` names: `.exnode`/`.exelem` CMISS, anything else mamma JSON.
+    pub fn of(path: &Path) -> Self {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(EXNODE | EXELEM) => MeshOutFormat::Cmiss,
+            _ => MeshOutFormat::Mamma,
+        }
+    }
+}
+
+/// Write `mesh` to `path` in the format its name says ([`MeshOutFormat::of`]), creating the
+/// directory; every file is written atomically. Returns the files written (two for CMISS:
+/// `NAME.exnode` and `NAME.exelem`).
+pub fn write_mesh(mesh: &Mesh, path: &Path) -> Result<Vec<PathBuf>, WorkflowError> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            mamma_hermite::MeshError::io(dir, mamma_hermite::FileAction::CreateDirectory, &e)
+        })?;
+    }
+    match MeshOutFormat::of(path) {
+        MeshOutFormat::Mamma => {
+            write_mesh_file(mesh, path)?;
+            Ok(vec![path.to_path_buf()])
+        }
+        MeshOutFormat::Cmiss => {
+            let (node, elem) = (path.with_extension(EXNODE), path.with_extension(EXELEM));
+            write_cmiss(mesh, &node, &elem)?;
+            Ok(vec![node, elem])
+        }
+    }
+}
+
+/// What [`convert_mesh`] read and wrote.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Converted {
+    /// The mesh file read.
+    pub input: PathBuf,
+    /// The format written.
+    pub format: MeshOutFormat,
+    /// The files written.
+    pub written: Vec<PathBuf>,
+    /// Elements of the mesh.
+    pub elements: usize,
+    /// Nodes of the mesh.
+    pub nodes: usize,
+}
+
+/// `mamma convert IN OUT`: read any mesh file a scene reads (mamma JSON, CMISS pair, Gmsh) and
+/// write it in the format `output` names ([`write_mesh`]).
+pub fn convert_mesh(input: &Path, output: &Path) -> Result<Converted, WorkflowError> {
+    let mesh = read_mesh(input)?;
+    let written = write_mesh(&mesh, output)?;
+    Ok(Converted {
+        input: input.to_path_buf(),
+        format: MeshOutFormat::of(output),
+        written,
+        elements: mesh.n_elements(),
+        nodes: mesh.n_nodes(),
+    })
+}
+
+/// `NAME.fit.json` and `NAME.residual.png` beside the mesh file `out` (`NAME.mesh.json`,
+/// `NAME.json`, `NAME.exnode` or `NAME.exelem`).
 fn companions(out: &Path) -> (PathBuf, PathBuf) {
     let name = out.file_name().and_then(|n| n.to_str()).unwrap_or("mesh");
-    let stem = name
-        .strip_suffix(".mesh.json")
-        .or_else(|| name.strip_suffix(".json"))
+    let stem = [".mesh.json", ".json", ".exnode", ".exelem"]
+        .iter()
+        .find_map(|suffix| name.strip_suffix(suffix))
         .unwrap_or(name);
     (
         out.with_file_name(format!("{stem}.fit.json")),
@@ -168,12 +254,7 @@ pub fn fit_points(opts: &FitOptions) -> Result<FitSummary, WorkflowError> {
         .fit(&cloud)?;
     let time_s = t0.elapsed().as_secs_f64();
     let (report_path, picture) = companions(&opts.out);
-    if let Some(dir) = opts.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| {
-            mamma_hermite::MeshError::io(dir, mamma_hermite::FileAction::CreateDirectory, &e)
-        })?;
-    }
-    write_mesh_file(&fitted.mesh, &opts.out)?;
+    let files = write_mesh(&fitted.mesh, &opts.out)?;
     let r = &fitted.report;
     residual_picture(&fitted.mesh, &cloud, &r.distances, &faces, &picture)?;
     let summary = FitSummary {
@@ -188,6 +269,7 @@ pub fn fit_points(opts: &FitOptions) -> Result<FitSummary, WorkflowError> {
         elements: fitted.mesh.n_elements(),
         time_s,
         mesh: opts.out.clone(),
+        mesh_files: files,
         report: report_path.clone(),
         picture,
     };

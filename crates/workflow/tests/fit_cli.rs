@@ -4,7 +4,10 @@
 
 use mamma_hermite::{Ellipsoid, PhantomPart, SampleSettings, read_mesh_file, sample_surface};
 use mamma_workflow::WorkflowError;
-use mamma_workflow::fit::{FitOptions, FitSummary, Template, compare, fit_points, is_mesh_file};
+use mamma_workflow::fit::{
+    FitOptions, FitSummary, MeshOutFormat, Template, compare, convert_mesh, fit_points,
+    is_mesh_file,
+};
 use nalgebra::Vector3;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -87,6 +90,36 @@ fn a_fit_writes_the_mesh_its_report_and_picture_and_compares_against_the_cloud()
     let c = compare(&s.mesh, &points).unwrap();
     assert_eq!(c.points, 1500);
     assert!(c.rms < FIT_RMS_BOUND_M, "rms {:e} m", c.rms);
+    the_fitted_mesh_converts_to_cmiss_and_back_unchanged(&dir, &s.mesh);
+}
+
+/// `mamma convert` to the CMISS pair and back: the same mesh but for the face sets (exelem
+/// carries none).
+fn the_fitted_mesh_converts_to_cmiss_and_back_unchanged(dir: &Path, mesh_file: &Path) {
+    let cmiss = convert_mesh(mesh_file, &dir.join("cmiss/fitted.exelem")).unwrap();
+    assert_eq!(cmiss.format, MeshOutFormat::Cmiss);
+    assert_eq!(
+        cmiss.written,
+        [
+            dir.join("cmiss/fitted.exnode"),
+            dir.join("cmiss/fitted.exelem")
+        ]
+    );
+    let original = read_mesh_file(mesh_file).unwrap();
+    assert_eq!(
+        (cmiss.elements, cmiss.nodes),
+        (original.n_elements(), original.n_nodes())
+    );
+    let back = convert_mesh(&cmiss.written[0], &dir.join("back.mesh.json")).unwrap();
+    assert_eq!(back.format, MeshOutFormat::Mamma);
+    let geometry = |m: &mamma_hermite::Mesh| {
+        let mut text = mamma_hermite::mesh_to_json(m);
+        text.truncate(text.find("\"face_sets\"").unwrap());
+        text
+    };
+    let read_back = read_mesh_file(&back.written[0]).unwrap();
+    assert_eq!(geometry(&read_back), geometry(&original));
+    assert!(read_back.face_set("boundary").is_ok());
 }
 
 #[test]
