@@ -73,7 +73,8 @@ enum Command {
     ///
     /// Writes DIR/reference.mesh.json (start any scene from it with `[mesh] file = ...`) and
     /// DIR/summary.json (status, method, iterations, residual, and the geometry error of the
-    /// forward check: the loads solved again from the reference, against the imaged shape).
+    /// forward check: the loads solved again from the reference, against the imaged shape), in
+    /// SI units (lengths in metres).
     /// Example: `mamma unload examples/scenes/phantom-prone-imaged.toml --out out/unloaded`.
     /// See docs/unload.md.
     Unload {
