@@ -39,6 +39,7 @@ pub mod shapes;
 mod sparse;
 pub mod tessellate;
 pub mod topology;
+pub mod versions;
 
 pub use basis::{
     Basis1d, CubicHermite, ElementBasis, LinearLagrange, MAX_FUNCTIONS, TensorBasis,
@@ -72,3 +73,4 @@ pub use shapes::{
 };
 pub use tessellate::{SurfacePoint, Triangulation};
 pub use topology::LocalFace;
+pub use versions::InterfaceVersions;

@@ -98,7 +98,9 @@ fn series_solution(ratio: f64, kappa_over_mu: f64, dx: f64) -> (f64, f64, f64) {
 /// the bar in uniaxial strain compressed by 30 %: the exact solution is homogeneous in each part.
 /// Trilinear elements represent it (displacement piecewise linear): stretches and force to 1e-9.
 /// Tricubic Hermite elements are C1, so the strain jump at the interface is out of their reach:
-/// the error is measured and shrinks with the element size at the interface.
+/// the error is measured and shrinks with the element size at the interface. With derivative
+/// versions at the interface (`Mesh::with_interface_versions`: the derivatives across it are
+/// per material, the field C0 there) Hermite elements represent it too: 1e-9.
 #[test]
 fn two_materials_in_series_match_the_analytic_solution() {
     let (ratio, kom, dx) = (5.0, 2.0, -0.024);
@@ -109,17 +111,29 @@ fn two_materials_in_series_match_the_analytic_solution() {
         form: VolumetricForm::SimoTaylor,
     };
     let mut hermite_errors = Vec::new();
-    for (kind, n) in [
-        (ElementKind::Lagrange, 2),
-        (ElementKind::Lagrange, 4),
-        (ElementKind::Hermite, 2),
-        (ElementKind::Hermite, 4),
-        (ElementKind::Hermite, 8),
+    for (kind, n, versioned) in [
+        (ElementKind::Lagrange, 2, false),
+        (ElementKind::Lagrange, 4, false),
+        (ElementKind::Hermite, 2, false),
+        (ElementKind::Hermite, 4, false),
+        (ElementKind::Hermite, 8, false),
+        (ElementKind::Hermite, 2, true),
+        (ElementKind::Hermite, 4, true),
     ] {
         let mesh = BoxSpec::seed_block([n, 1, 1]).build(kind).unwrap();
         let stiff: Vec<usize> = (0..mesh.n_elements())
             .filter(|e| !elements_below_x(&mesh, 0.5 * BAR[0]).contains(e))
             .collect();
+        let mesh = if versioned {
+            let class: Vec<usize> = (0..mesh.n_elements())
+                .map(|e| usize::from(stiff.contains(&e)))
+                .collect();
+            let (m, report) = mesh.with_interface_versions(&class).unwrap();
+            assert_eq!(report.versioned_nodes, 4, "{report:?}");
+            m
+        } else {
+            mesh
+        };
         let regions = MaterialRegions::new()
             .material("stiff", MaterialSpec::NeoHookean { c1: ratio * C1 }, inc)
             .region(
@@ -145,10 +159,15 @@ fn two_materials_in_series_match_the_analytic_solution() {
         }
         let force_err = (fx.abs() - force.abs()) / force.abs();
         println!(
-            "{kind:?} {n}x1x1: max |F_xx - stretch| = {stretch_err:.2e}, force {:.9} N (rel. error {force_err:.2e})",
+            "{kind:?} {n}x1x1{}: max |F_xx - stretch| = {stretch_err:.2e}, force {:.9} N (rel. error {force_err:.2e})",
+            if versioned { " versioned" } else { "" },
             fx.abs()
         );
         match kind {
+            _ if versioned => {
+                assert!(stretch_err < 1e-9, "stretch error {stretch_err}");
+                assert!(force_err.abs() < 1e-9, "force error {force_err}");
+            }
             ElementKind::Lagrange => {
                 assert!(stretch_err < 1e-9, "stretch error {stretch_err}");
                 assert!(force_err.abs() < 1e-9, "force error {force_err}");

@@ -8,7 +8,7 @@
 
 use crate::locate::key_line;
 use mamma_hermite::region::Shape;
-use mamma_hermite::{LabelVolume, RegionError, Selector};
+use mamma_hermite::{LabelVolume, Mesh, RegionError, Selector};
 use mamma_material::MaterialSpec;
 use mamma_mechanics::{
     DEFAULT_MATERIAL, Incompressibility, MaterialRegions, MechanicsError, NamedMaterial, Problem,
@@ -158,6 +158,26 @@ pub struct RegionEntry {
     /// The selector.
     #[serde(flatten)]
     pub select: RegionSelector,
+    /// How the displacement crosses the region's boundary: C1 (default) or C0 with derivative
+    /// versions (`select = "elements"` only; [`MaterialInterface`]).
+    #[serde(default)]
+    pub interface: MaterialInterface,
+}
+
+/// How a tricubic Hermite displacement crosses the boundary of a `select = "elements"` region
+/// (`interface = "..."`; trilinear meshes are C0 everywhere and ignore it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MaterialInterface {
+    /// The mesh's own C1 continuity: the strain cannot jump at the interface (first-order
+    /// convergence at a material interface, `docs/regions.md`).
+    #[default]
+    C1,
+    /// Derivative versions at the region's boundary nodes (`Mesh::with_interface_versions`): the
+    /// derivatives across the interface are per side, the displacement is C0 there and the
+    /// strain may jump, as a material interface needs (the two-material bar is then exact).
+    /// Nodes on an edge or corner of the region stay C1.
+    C0,
 }
 
 /// The fields of a `[[materials]]` entry besides the law's own.
@@ -169,7 +189,7 @@ pub const MATERIAL_ENTRY_FIELDS: [&str; 5] = [
     "copies",
 ];
 /// The fields of a `[[regions]]` entry besides the selector's own.
-pub const REGION_ENTRY_FIELDS: [&str; 3] = ["name", "material", "select"];
+pub const REGION_ENTRY_FIELDS: [&str; 4] = ["name", "material", "select", "interface"];
 
 /// What is wrong with the scene's materials or regions.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -218,6 +238,25 @@ pub enum RegionIssue {
     /// overlapping label maps, an unreadable file, an invalid selector.
     #[error(transparent)]
     Region(#[from] RegionError),
+    /// `interface = "c0"` on a region that does not select elements (its boundary does not
+    /// follow element faces, so there is no interface node to version).
+    #[error(
+        "region `{region}`: interface = \"c0\" needs select = \"elements\" (a boundary on element faces)"
+    )]
+    InterfaceNeedsElements {
+        /// The region.
+        region: String,
+    },
+    /// An element index of a `select = "elements"` region out of range.
+    #[error("region `{region}`: element {element} is not in the mesh ({elements} elements)")]
+    ElementOutOfRange {
+        /// The region.
+        region: String,
+        /// The index.
+        element: usize,
+        /// Elements of the mesh.
+        elements: usize,
+    },
 }
 
 /// A [`RegionIssue`] located in the scene file.
@@ -453,6 +492,52 @@ fn region_named(e: &RegionError) -> Option<&str> {
 }
 
 impl crate::Scene {
+    /// `mesh` with derivative versions at the boundaries of the `interface = "c0"` regions
+    /// ([`MaterialInterface::C0`]); unchanged without such regions. The element classes are the
+    /// last such region selecting each element (0: none).
+    pub fn version_interfaces(
+        &self,
+        mesh: Mesh,
+        text: &str,
+        path: &Path,
+    ) -> Result<Mesh, RegionSceneError> {
+        let loc = Locator { text, path };
+        let mut class = vec![0; mesh.n_elements()];
+        let mut any = false;
+        for (i, r) in self.regions.iter().enumerate() {
+            if r.interface == MaterialInterface::C1 {
+                continue;
+            }
+            let here = |key: &str, issue| loc.at("regions", i, &r.name, key, issue);
+            let RegionSelector::Elements { elements } = &r.select else {
+                let region = r.name.clone();
+                return Err(here(
+                    "interface",
+                    RegionIssue::InterfaceNeedsElements { region },
+                ));
+            };
+            for &e in elements {
+                let Some(c) = class.get_mut(e) else {
+                    let issue = RegionIssue::ElementOutOfRange {
+                        region: r.name.clone(),
+                        element: e,
+                        elements: mesh.n_elements(),
+                    };
+                    return Err(here("elements", issue));
+                };
+                *c = i + 1;
+            }
+            any = true;
+        }
+        if !any {
+            return Ok(mesh);
+        }
+        let (versioned, _) = mesh
+            .with_interface_versions(&class)
+            .expect("one class per element");
+        Ok(versioned)
+    }
+
     /// Build the scene's `[[materials]]` and `[[regions]]` into `problem`
     /// ([`Problem::with_regions`]); no regions: `problem` unchanged. NIfTI files are read
     /// relative to the directory of `path`; errors are typed ([`RegionIssue`]) and located in

@@ -184,6 +184,7 @@ impl Scene {
             message,
         };
         let mesh = self.build_mesh(text, path)?;
+        let mesh = self.version_interfaces(mesh, text, path)?;
         if self.unload.is_some() && self.mesh.state != MeshState::Loaded {
             return Err(at(
                 "unload",

@@ -390,3 +390,73 @@ max = [0.040, 0.120, 0.080]
     assert!(map.is_homogeneous());
     assert_eq!(map.mu(0), TissueClass::Fat.mu());
 }
+
+/// `interface = "c0"` on an element-set region versions the derivatives across its boundary (a
+/// Hermite 2 x 1 x 1 block split at x = 40 mm: 4 nodes x 4 derivatives across), and is refused,
+/// typed and located, on a region that does not select elements or names an element the mesh
+/// does not have.
+#[test]
+fn a_c0_interface_versions_the_element_set_boundary_and_is_typed_elsewhere() {
+    let hermite = |regions: &str| {
+        block(&format!("{STIFF}{regions}"))
+            .replace("element = \"lagrange\"", "element = \"hermite\"")
+    };
+    let elements = |interface: &str| {
+        hermite(&format!(
+            "
+[[regions]]
+name = \"right half\"
+material = \"stiff\"
+select = \"elements\"
+elements = [1]
+{interface}
+"
+        ))
+    };
+    let path = Path::new("c0.toml");
+    let dofs = |text: &str| {
+        prepare(text, path)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .problem
+            .mesh
+            .n_dofs()
+    };
+    assert_eq!(
+        dofs(&elements("interface = \"c0\"")),
+        dofs(&elements("")) + 16
+    );
+    assert_eq!(dofs(&elements("interface = \"c1\"")), dofs(&elements("")));
+    let typed = |text: &str| {
+        let scene = Scene::from_str_at(text, path).unwrap_or_else(|e| panic!("{e}"));
+        let mesh = scene.mesh.build(Path::new(".")).unwrap();
+        scene
+            .version_interfaces(mesh, text, path)
+            .err()
+            .expect("an error")
+    };
+    let sphere = hermite(
+        "
+[[regions]]
+name = \"ball\"
+material = \"stiff\"
+select = \"sphere\"
+centre = [0.04, 0.06, 0.08]
+radius = 0.01
+interface = \"c0\"
+",
+    );
+    let e = typed(&sphere);
+    assert!(matches!(&e.issue, RegionIssue::InterfaceNeedsElements { region } if region == "ball"));
+    assert_eq!(e.line, Some(line_of(&sphere, "interface")));
+    let outside = elements("interface = \"c0\"").replace("elements = [1]", "elements = [1, 7]");
+    let e = typed(&outside);
+    assert!(matches!(
+        &e.issue,
+        RegionIssue::ElementOutOfRange {
+            element: 7,
+            elements: 2,
+            ..
+        }
+    ));
+    assert_eq!(e.line, Some(line_of(&outside, "elements = [1, 7]")));
+}
