@@ -43,7 +43,7 @@
 //! # Outliers
 //!
 //! [`Outliers::Cut`] (the default) is a distance cut with a robust scale: a point is used when
-//! its distance is at most `factor * sigma`, `sigma = median(d) / 0.6745` (for Gaussian noise
+//! its distance is at most `max(factor * sigma, floor)`, `sigma = median(d) / 0.6745` (for Gaussian noise
 //! normal to the surface, the distances are half-normal with median `0.6745 sigma`), recomputed
 //! at every projection. A cut, not a redescending loss, because it keeps the normal equations
 //! linear and each iteration's point set explicit in the report; the robust scale comes from
@@ -85,6 +85,12 @@ pub const DEFAULT_SURFACE_CURVATURE: f64 = 0.005;
 /// Default outlier cut in robust standard deviations (Gaussian points beyond 5 sigma:
 /// 6e-7 of them).
 pub const DEFAULT_CUT_FACTOR: f64 = 5.0;
+/// Default floor of the outlier cut \[m\]: a point within 0.1 mm of the fitted surface is never
+/// an outlier. Without it a noise-free cloud lost the tail of the fit's own approximation error
+/// (14 of 3000 points of a quarter ellipsoid at level 1, cut at 0.03 mm, `docs/mesh.md`); 0.1 mm
+/// is below the noise of surface scanners and MRI segmentations (0.5-1 mm voxels), so noisy
+/// clouds are cut by the robust scale as before.
+pub const DEFAULT_CUT_FLOOR: f64 = 1e-4;
 /// Default weight of the tangential residual (see [`FitSettings::tangential_weight`]).
 pub const DEFAULT_TANGENTIAL_WEIGHT: f64 = 0.01;
 /// Median of the half-normal distribution over its scale (`Phi^-1(3/4)`).
@@ -149,10 +155,14 @@ impl Smoothing {
 pub enum Outliers {
     /// Use every point.
     Keep,
-    /// Use the points within `factor` robust standard deviations (median-based).
+    /// Use the points within `factor` robust standard deviations (median-based), and always
+    /// those within `floor`.
     Cut {
         /// Multiple of the robust scale. Default 5.
         factor: f64,
+        /// Distance \[m\] below which no point is cut ([`DEFAULT_CUT_FLOOR`]).
+        #[serde(default = "default_cut_floor")]
+        floor: f64,
     },
     /// Use the points within a fixed distance \[m\].
     MaxDistance {
@@ -165,8 +175,13 @@ impl Default for Outliers {
     fn default() -> Self {
         Outliers::Cut {
             factor: DEFAULT_CUT_FACTOR,
+            floor: DEFAULT_CUT_FLOOR,
         }
     }
+}
+
+fn default_cut_floor() -> f64 {
+    DEFAULT_CUT_FLOOR
 }
 
 /// A planar face set that must stay on the plane `x[axis] = const`.
@@ -266,10 +281,13 @@ impl FitSettings {
             }
         }
         match self.outliers {
-            Outliers::Cut { factor: v } | Outliers::MaxDistance { distance: v }
+            Outliers::Cut { factor: v, .. } | Outliers::MaxDistance { distance: v }
                 if !(v.is_finite() && v > 0.0) =>
             {
                 return Err(invalid("outliers", v, "must be finite and > 0"));
+            }
+            Outliers::Cut { floor, .. } if !(floor.is_finite() && floor >= 0.0) => {
+                return Err(invalid("outlier floor", floor, "must be finite and >= 0"));
             }
             _ => {}
         }
@@ -691,11 +709,11 @@ fn distance_cut(d: &[f64], rule: Outliers) -> f64 {
     match rule {
         Outliers::Keep => f64::INFINITY,
         Outliers::MaxDistance { distance } => distance,
-        Outliers::Cut { factor } => {
+        Outliers::Cut { factor, floor } => {
             let mut s = d.to_vec();
             s.sort_unstable_by(f64::total_cmp);
             let median = s[s.len() / 2];
-            factor * median / HALF_NORMAL_MEDIAN
+            (factor * median / HALF_NORMAL_MEDIAN).max(floor)
         }
     }
 }
@@ -871,6 +889,26 @@ mod tests {
     use crate::generate::{PhantomGeometry, PhantomPart, PhantomSpec};
     use crate::mesh::ElementKind;
     use nalgebra::Matrix3;
+
+    /// The default cut is `5 sigma` (sigma from the median) above its floor, the floor below:
+    /// distances of 1 um with one point at 50 um keep the far one (within 0.1 mm), distances of
+    /// 1 mm with one at 20 mm cut it.
+    #[test]
+    fn the_outlier_cut_has_a_floor() {
+        let mut tiny = vec![1e-6; 99];
+        tiny.push(5e-5);
+        let cut = distance_cut(&tiny, Outliers::default());
+        assert_eq!(cut, DEFAULT_CUT_FLOOR);
+        let mut noisy = vec![1e-3; 99];
+        noisy.push(2e-2);
+        let cut = distance_cut(&noisy, Outliers::default());
+        assert!((cut - 5.0 * 1e-3 / HALF_NORMAL_MEDIAN).abs() < 1e-15 && cut < 2e-2);
+        let no_floor = Outliers::Cut {
+            factor: 5.0,
+            floor: 0.0,
+        };
+        assert!(distance_cut(&tiny, no_floor) < 5e-5);
+    }
 
     /// With the true parameters of the data as projections, one solve of the normal equations
     /// recovers a surface the template represents (an affine image), for any tangential
