@@ -804,11 +804,12 @@ fn block_error(rec: &Record) -> Result<BlockError, TradeError> {
         for a in [0.1, 0.5, 0.9] {
             for b in [0.1, 0.5, 0.9] {
                 for c in [0.1, 0.5, 0.9] {
-                    let pv = l
-                        .state
-                        .evaluate(problem, e, [a, b, c])
-                        .map_err(WorkflowError::from)?;
-                    f_max = f_max.max((pv.f - fex).abs().max());
+                    // an under-integrated element can invert between its Gauss points in a
+                    // state the solver accepted (it checks det F at the Gauss points only)
+                    f_max = match l.state.evaluate(problem, e, [a, b, c]) {
+                        Ok(pv) => f_max.max((pv.f - fex).abs().max()),
+                        Err(_) => f64::INFINITY,
+                    };
                 }
             }
         }
@@ -1427,7 +1428,11 @@ fn block_section(md: &mut String, records: &[Record]) -> Result<Vec<PlotPoint>, 
                     (
                         format!("{:.6}", e.force),
                         e3(e.force_rel),
-                        e3(e.f_max),
+                        if e.f_max.is_infinite() {
+                            "inverted between its Gauss points".into()
+                        } else {
+                            e3(e.f_max)
+                        },
                         e3(e.corner),
                     )
                 });
