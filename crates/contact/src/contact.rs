@@ -487,6 +487,7 @@ impl ContactSet {
         }
         set.plates = plates;
         set.check_initial(problem)?;
+        crate::supports::check_supports(problem, &set.faces, &set.plates, set.tolerance)?;
         Ok(set)
     }
 

@@ -41,6 +41,20 @@ pub enum ContactError {
         /// Signed gap at load factor 1 \[m\].
         gap_at_end: f64,
     },
+    /// A node of the contact surfaces that the supports hold in place along the plate's normal
+    /// lies behind the plate's final position: no solution meets the contact there.
+    #[error("plate `{plate}` ends {:.3} mm beyond node {node}, which the supports hold in place along its normal: the contact cannot be met there (bound the plate with `size` short of the support, or free the support along the plate's normal)", overlap * 1e3)]
+    HeldBehindPlate {
+        /// Plate name.
+        plate: String,
+        /// The node.
+        node: usize,
+        /// How far the node lies behind the plate's final position \[m\].
+        overlap: f64,
+    },
+    /// The supports could not be resolved for the check above.
+    #[error("contact: the supports could not be resolved: {0}")]
+    Supports(#[source] Box<mamma_mechanics::MechanicsError>),
     /// No plates were given (a scene without plates must not create contact at all).
     #[error("contact requested without plates")]
     NoPlates,

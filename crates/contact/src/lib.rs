@@ -16,6 +16,7 @@ pub mod error;
 mod law;
 pub mod plate;
 pub mod points;
+mod supports;
 
 pub use contact::{
     AugmentationStats, ContactPoint, ContactSet, ContactSettings, PlateReport, PointSample,

@@ -409,6 +409,11 @@ impl Prepared {
         let settings = self.scene.contact.clone().unwrap_or_default();
         let c = ContactSet::new(&self.problem, &self.scene.plates, &settings).map_err(|e| {
             let plate = |name: &str| self.scene.plates.iter().position(|p| p.name == name);
+            // the key of a plate's motion: `to` when given, else `travel`
+            let motion = |i: Option<usize>| match i.map(|i| &self.scene.plates[i]) {
+                Some(p) if p.to.is_some() => "to",
+                _ => "travel",
+            };
             let (section, index, key, message) = match &e {
                 ContactError::InvalidPlate {
                     plate: p, field, ..
@@ -416,13 +421,13 @@ impl Prepared {
                 ContactError::StartsInside { plate: p, .. } => {
                     ("plates", plate(p), "point", format!("[[plates]] {e}"))
                 }
+                ContactError::HeldBehindPlate { plate: p, .. } => {
+                    let i = plate(p);
+                    ("plates", i, motion(i), format!("[[plates]] {e}"))
+                }
                 ContactError::PlatesCross { b, .. } => {
                     let i = plate(b);
-                    let key = match i.map(|i| &self.scene.plates[i]) {
-                        Some(p) if p.to.is_some() => "to",
-                        _ => "travel",
-                    };
-                    ("plates", i, key, format!("[[plates]] {e}"))
+                    ("plates", i, motion(i), format!("[[plates]] {e}"))
                 }
                 ContactError::InvalidSetting { field, .. } => {
                     ("contact", None, *field, format!("[contact] {e}"))
