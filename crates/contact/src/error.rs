@@ -43,7 +43,7 @@ pub enum ContactError {
     },
     /// A node of the contact surfaces that the supports hold in place along the plate's normal
     /// lies behind the plate's final position: no solution meets the contact there.
-    #[error("plate `{plate}` ends {:.3} mm beyond node {node}, which the supports hold in place along its normal: the contact cannot be met there (bound the plate with `size` short of the support, or free the support along the plate's normal)", overlap * 1e3)]
+    #[error("plate `{plate}` ends {:.3} mm beyond node {node}, which the supports hold in place along its normal: the contact cannot be met there (let the support slide along the plate's normal, as a sliding chest wall does, or end the plate before it)", overlap * 1e3)]
     HeldBehindPlate {
         /// Plate name.
         plate: String,
