@@ -110,6 +110,11 @@ impl LabelVolume {
         self.affine * Vector3::new(ijk[0] as f64, ijk[1] as f64, ijk[2] as f64) + self.offset
     }
 
+    /// World position of the continuous voxel coordinates `c` (voxel centres at integers) \[m\].
+    pub fn world_point(&self, c: &Vector3<f64>) -> Vector3<f64> {
+        self.affine * c + self.offset
+    }
+
     /// Volume of one voxel \[m^3\].
     pub fn voxel_volume(&self) -> f64 {
         self.affine.determinant().abs()

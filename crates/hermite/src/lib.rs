@@ -65,7 +65,8 @@ pub use meshfile::{
 pub use project::{FaceJet, FaceProjection, FaceProjector, ProjectionSettings, face_jet};
 pub use quadrature::{FaceQuadrature, GaussLegendre, VolumeQuadrature};
 pub use region::{
-    MAX_TISSUES, PointTissues, RegionError, RegionRule, Regions, Rule, Selector, SkinLayer,
+    MAX_TISSUES, PointTissues, RegionError, RegionRule, Regions, Rule, RuleBound, RuleExtent,
+    Selector, SkinLayer,
 };
 pub use shapes::{
     AnalyticSurface, Ellipsoid, PtoticBreast, SampleSettings, SampledCloud, sample_surface,

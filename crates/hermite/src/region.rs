@@ -550,7 +550,122 @@ impl Regions {
     }
 }
 
+/// Where one rule can select points of the reference configuration (a superset: every point
+/// it selects lies in it).
+#[derive(Clone, Debug, PartialEq)]
+pub enum RuleExtent {
+    /// Inside the closed axis-aligned box `[lo, hi]` \[m\] (a sphere, an ellipsoid, a box, the
+    /// labelled voxels of a label map).
+    Box {
+        /// Lower corner \[m\].
+        lo: Vector3<f64>,
+        /// Upper corner \[m\].
+        hi: Vector3<f64>,
+    },
+    /// Inside the listed elements (an element set).
+    Elements(Vec<usize>),
+    /// Anywhere (a half-space, a skin layer, a label map whose labels reach the grid's edge:
+    /// points beyond the grid read the edge voxel).
+    Unbounded,
+}
+
+/// A rule's extent and the tissues it can assign.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RuleBound {
+    /// Where it can select points.
+    pub extent: RuleExtent,
+    /// The tissues it assigns (`>= 1`).
+    pub tissues: Vec<usize>,
+}
+
+impl Regions {
+    /// Per rule, in order: where it can select points and the tissues it assigns. Every point no
+    /// rule's extent holds is tissue 0; a renderer need sample only the union of the extents.
+    pub fn rule_bounds(&self) -> Vec<RuleBound> {
+        self.rules.iter().map(Prepared::bound).collect()
+    }
+}
+
+/// The reference box of an analytic shape, `None` for a half-space.
+fn shape_box(shape: &Shape) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    match shape {
+        Shape::Sphere { centre, radius } => {
+            let c = Vector3::from(*centre);
+            let r = Vector3::repeat(*radius);
+            Some((c - r, c + r))
+        }
+        Shape::Ellipsoid { centre, semi_axes } => {
+            let c = Vector3::from(*centre);
+            let a = Vector3::from(*semi_axes);
+            Some((c - a, c + a))
+        }
+        Shape::Box { min, max } => Some((Vector3::from(*min), Vector3::from(*max))),
+        Shape::HalfSpace { .. } => None,
+    }
+}
+
+/// The world box of the voxels of `volume` carrying a mapped label (their cells, half a voxel
+/// around the centres), `None` when they reach the grid's edge (the clamped lookup extends the
+/// edge voxels beyond the grid) or no voxel is mapped.
+fn labelled_box(
+    volume: &LabelVolume,
+    tissues: &BTreeMap<i64, usize>,
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let d = volume.dims();
+    let mut lo = [usize::MAX; 3];
+    let mut hi = [0usize; 3];
+    for (n, label) in volume.labels().iter().enumerate() {
+        if !tissues.contains_key(label) {
+            continue;
+        }
+        let ijk = [n % d[0], (n / d[0]) % d[1], n / (d[0] * d[1])];
+        for a in 0..3 {
+            lo[a] = lo[a].min(ijk[a]);
+            hi[a] = hi[a].max(ijk[a]);
+        }
+    }
+    if lo[0] == usize::MAX || (0..3).any(|a| lo[a] == 0 || hi[a] + 1 == d[a]) {
+        return None;
+    }
+    let corner = |c: [usize; 3]| {
+        let x = |a: usize| {
+            if c[a] == 0 {
+                lo[a] as f64 - 0.5
+            } else {
+                hi[a] as f64 + 0.5
+            }
+        };
+        volume.world_point(&Vector3::new(x(0), x(1), x(2)))
+    };
+    let mut b = (corner([0, 0, 0]), corner([0, 0, 0]));
+    for k in 0..8 {
+        let p = corner([k & 1, k >> 1 & 1, k >> 2 & 1]);
+        b = (b.0.inf(&p), b.1.sup(&p));
+    }
+    Some(b)
+}
+
 impl Prepared {
+    fn bound(&self) -> RuleBound {
+        let boxed = |b: Option<(Vector3<f64>, Vector3<f64>)>| match b {
+            Some((lo, hi)) => RuleExtent::Box { lo, hi },
+            None => RuleExtent::Unbounded,
+        };
+        let (extent, tissues) = match self {
+            Prepared::Elements(mask, t) => {
+                let list = (0..mask.len()).filter(|&e| mask[e]).collect();
+                (RuleExtent::Elements(list), vec![*t])
+            }
+            Prepared::Within(shape, t) => (boxed(shape_box(shape)), vec![*t]),
+            Prepared::Skin(_, t) => (RuleExtent::Unbounded, vec![*t]),
+            Prepared::Labels { volume, tissues } => (
+                boxed(labelled_box(volume, tissues)),
+                tissues.values().copied().collect(),
+            ),
+        };
+        RuleBound { extent, tissues }
+    }
+
     fn select(&self, mesh: &Mesh, e: usize, x: &Vector3<f64>) -> Option<usize> {
         let hit = |yes: bool, t: usize| if yes { Some(t) } else { None };
         match self {

@@ -4,7 +4,7 @@
 use mamma_hermite::region::Shape;
 use mamma_hermite::{
     BoxSpec, ElementKind, LabelVolume, Mesh, MeshError, PhantomPart, PhantomSpec, RegionError,
-    RegionRule, Regions, Rule, Selector, SkinLayer, VolumeQuadrature,
+    RegionRule, Regions, Rule, RuleExtent, Selector, SkinLayer, VolumeQuadrature,
 };
 use nalgebra::{Matrix3, Vector3};
 use std::collections::{BTreeMap, BTreeSet};
@@ -408,4 +408,117 @@ fn selectors_read_from_toml() {
         "[[regions]]\nselect = \"within\"\nshape = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\ncolour = 3\n",
     );
     assert!(bad.is_err());
+}
+
+/// `Regions::rule_bounds`: spheres, ellipsoids, boxes and labelled voxels away from the grid's
+/// edge are boxed, element sets listed, half-spaces, skin layers and labels reaching the edge
+/// unbounded; every Gauss point a bounded rule selects lies inside its extent.
+#[test]
+fn rule_bounds_hold_every_selected_point() {
+    let mesh = block([2, 2, 2]);
+    let q = VolumeQuadrature::gauss(4).unwrap();
+    let centre = Vector3::new(0.04, 0.06, 0.08);
+    let inner = LabelVolume::from_fn(Vector3::zeros(), [0.01; 3], [9, 13, 17], |x| {
+        i64::from((x - centre).amax() < 0.025)
+    })
+    .unwrap();
+    let edge = LabelVolume::from_fn(Vector3::zeros(), [0.01; 3], [9, 13, 17], |x| {
+        i64::from(x.x < 0.025)
+    })
+    .unwrap();
+    let cases: Vec<(RegionRule, Option<[f64; 6]>)> = vec![
+        (
+            select(
+                "sphere",
+                Selector::Within(Shape::Sphere {
+                    centre: centre.into(),
+                    radius: 0.03,
+                }),
+                1,
+            ),
+            Some([0.01, 0.03, 0.05, 0.07, 0.09, 0.11]),
+        ),
+        (
+            select(
+                "ellipsoid",
+                Selector::Within(Shape::Ellipsoid {
+                    centre: centre.into(),
+                    semi_axes: [0.01, 0.02, 0.03],
+                }),
+                1,
+            ),
+            Some([0.03, 0.04, 0.05, 0.05, 0.08, 0.11]),
+        ),
+        (
+            labels("inner", inner, &[(1, 1)], &[0]),
+            Some([0.015, 0.035, 0.055, 0.065, 0.085, 0.105]),
+        ),
+        (labels("edge", edge, &[(1, 1)], &[0]), None),
+        (
+            select(
+                "half",
+                Selector::Within(Shape::HalfSpace {
+                    point: centre.into(),
+                    normal: [0.0, 0.0, 1.0],
+                }),
+                1,
+            ),
+            None,
+        ),
+        (
+            select(
+                "skin",
+                Selector::SkinLayer {
+                    faces: vec![mesh.face_sets().keys().next().unwrap().clone()],
+                    depth: 0.01,
+                },
+                1,
+            ),
+            None,
+        ),
+    ];
+    for (rule, expect) in cases {
+        let name = rule.name.clone();
+        let regions = Regions::new(&mesh, vec![rule]).unwrap();
+        let bound = regions.rule_bounds().remove(0);
+        assert_eq!(bound.tissues, vec![1], "{name}");
+        let Some(e) = expect else {
+            assert_eq!(bound.extent, RuleExtent::Unbounded, "{name}");
+            continue;
+        };
+        let RuleExtent::Box { lo, hi } = bound.extent else {
+            panic!("{name}: {:?}", bound.extent);
+        };
+        let want = (
+            Vector3::new(e[0], e[1], e[2]),
+            Vector3::new(e[3], e[4], e[5]),
+        );
+        assert!(
+            (lo - want.0).amax() < 1e-12 && (hi - want.1).amax() < 1e-12,
+            "{name}: {lo} {hi}"
+        );
+        let t = regions.classify_gauss_points(&mesh, &q).unwrap();
+        for el in 0..mesh.n_elements() {
+            for (g, xi) in q.points.iter().enumerate() {
+                let x = mesh.point(el, *xi);
+                if t.at(el, g) != 0 {
+                    assert!(
+                        (0..3).all(|a| lo[a] <= x[a] && x[a] <= hi[a]),
+                        "{name}: {x}"
+                    );
+                }
+            }
+        }
+    }
+    let set = select(
+        "set",
+        Selector::Elements {
+            elements: vec![5, 2],
+        },
+        3,
+    );
+    let regions = Regions::new(&mesh, vec![set]).unwrap();
+    let b = regions.rule_bounds().remove(0);
+    assert_eq!(b.extent, RuleExtent::Elements(vec![2, 5]));
+    assert_eq!(b.tissues, vec![3]);
 }

@@ -58,7 +58,7 @@ pub mod xray;
 
 pub use attenuation::{
     AttenuationMap, CopyPolicy, MU_CARCINOMA_20KEV, MU_FAT_20KEV, MU_GLANDULAR_20KEV,
-    TissueAttenuation,
+    RegionClipping, SamplingBounds, TissueAttenuation,
 };
 pub use baseline::{BaselineView, clinical_estimate};
 pub use candidates::{CandidateSet, Localisation, OccupancyGrid, localise};

@@ -587,6 +587,7 @@ impl<'a> View<'a> {
             .enumerate()
             .map(|(k, inc)| self.deformed_inclusion(reference, k, inc, options.inclusion_spacing))
             .collect::<Result<_>>()?;
+        let bounds = tissue.sampling_bounds(&self.map, reference);
         let [nx, ny] = detector.extent;
         let rows: Vec<Result<Vec<PixelResult>>> = (0..ny)
             .into_par_iter()
@@ -597,7 +598,9 @@ impl<'a> View<'a> {
                         let cr = self.surface.crossings(&line);
                         let mut lt = vec![0.0; tissue.n_tissues()];
                         for seg in &cr.segments {
-                            tissue.add_segment_paths(&self.map, reference, &line, seg, &mut lt);
+                            tissue.add_segment_paths(
+                                &self.map, reference, &line, seg, &bounds, &mut lt,
+                            );
                         }
                         let li: Vec<f64> = inclusions
                             .iter()

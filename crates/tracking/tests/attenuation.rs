@@ -1,16 +1,19 @@
 //! X-ray attenuation per tissue region: the line integral through a spherical tumour region of
 //! the level-2 quarter phantom under the identity and an affine compression along the beam, the
-//! mirror-copy policy, the inclusion channel as a diagnostic only, and the ROI by contrast.
+//! mirror-copy policy, the inclusion channel as a diagnostic only, the ROI by contrast, and the
+//! bounded sampling against sampling every segment whole.
 
 mod common;
 
 use common::*;
 use mamma_hermite::region::Shape as RegionShape;
 use mamma_hermite::{RegionRule, Regions, Rule, Selector};
-use mamma_tracking::synthetic::affine_compression;
+use mamma_tracking::attenuation::DEFAULT_REGION_SPACING;
+use mamma_tracking::synthetic::{SmoothCompression, affine_compression};
 use mamma_tracking::{
     AttenuationMap, Configuration, CopyPolicy, DetectorSpec, Inclusion, InverseMap,
-    MU_CARCINOMA_20KEV, MU_FAT_20KEV, Mirror, RenderOptions, Shape, TissueAttenuation, View,
+    InverseMapOptions, MU_CARCINOMA_20KEV, MU_FAT_20KEV, MU_GLANDULAR_20KEV, Mammogram, Mirror,
+    RegionClipping, RenderOptions, SamplingBounds, Shape, TissueAttenuation, View,
     detect_roi_contrast,
 };
 use nalgebra::Vector3;
@@ -196,4 +199,194 @@ fn roi_by_contrast_finds_the_tumour_region() {
     assert_eq!(pixels.len(), expected);
     assert!(expected > 20, "{expected} pixels");
     assert!(detect_roi_contrast(&img, &img, 1e-12).is_err());
+}
+
+/// The inverse map's tolerance of the bounded-against-whole comparisons: the two renders find
+/// each tissue boundary to it, their samples being elsewhere.
+const TIGHT: InverseMapOptions = InverseMapOptions {
+    tolerance: 1e-14,
+    inside_tolerance: 1e-10,
+    max_iterations: 40,
+    samples_per_axis: 3,
+};
+
+/// The smooth non-affine compression by 0.7 along `axis` (0: ML, 2: CC).
+fn squeeze(axis: usize) -> SmoothCompression {
+    SmoothCompression {
+        axis,
+        lambda: 0.7,
+        semi_axes: SEMI_AXES,
+    }
+}
+
+/// The reference inverse map and the view of the geometry `x` (quarter-phantom mirrors), both
+/// with the [`TIGHT`] tolerance.
+fn tight_maps<'a>(
+    mesh: &'a mamma_hermite::Mesh,
+    x: &'a [Vector3<f64>],
+    subdivisions: usize,
+) -> (InverseMap<'a>, View<'a>) {
+    let m = Mirror::quarter_phantom();
+    let reference = Configuration::reference(mesh)
+        .with_mirrors(m.clone())
+        .unwrap();
+    let deformed = Configuration::new(mesh, x)
+        .unwrap()
+        .with_mirrors(m)
+        .unwrap();
+    (
+        InverseMap::with_options(reference, TIGHT).unwrap(),
+        View::from_map(
+            InverseMap::with_options(deformed, TIGHT).unwrap(),
+            subdivisions,
+        )
+        .unwrap(),
+    )
+}
+
+/// Render `att` on `view` with bounded sampling and with every segment sampled whole; return
+/// both images and the bounds the bounded render used.
+fn bounded_and_whole(
+    view: &View<'_>,
+    ref_map: &InverseMap<'_>,
+    det: &DetectorSpec,
+    att: AttenuationMap,
+) -> (Mammogram, Mammogram, SamplingBounds) {
+    let opts = RenderOptions::default();
+    let bounds = att.sampling_bounds(view.inverse_map(), ref_map);
+    let bounded = view.render_regions(det, ref_map, &att, &[], &opts).unwrap();
+    let whole = att.with_clipping(RegionClipping::Off);
+    let whole = view
+        .render_regions(det, ref_map, &whole, &[], &opts)
+        .unwrap();
+    (bounded, whole, bounds)
+}
+
+/// The largest difference of the line integrals relative to the largest line integral, and of
+/// the tissue paths \[m\].
+fn render_difference(a: &Mammogram, b: &Mammogram) -> (f64, f64) {
+    let scale = a.attenuation.iter().cloned().fold(0.0, f64::max);
+    let da = a
+        .attenuation
+        .iter()
+        .zip(&b.attenuation)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let dl = a
+        .tissue_paths
+        .iter()
+        .flatten()
+        .zip(b.tissue_paths.iter().flatten())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    (da / scale, dl)
+}
+
+/// Bounded region sampling (only inside the deformed box of the tumour sphere) gives the image
+/// of sampling every body segment whole, under a smooth non-affine compression, for both copy
+/// policies; the bounds are what they should be (one box around the compressed sphere for the
+/// modelled part, none or one for the mirror copies).
+#[test]
+fn bounded_region_sampling_equals_whole_segments() {
+    let mesh = quarter(2);
+    let squeeze = squeeze(0);
+    let x = squeeze.field(&mesh);
+    let (ref_map, view) = tight_maps(&mesh, &x, 8);
+    let x0 = Vector3::new(0.01, 0.05, 0.02);
+    let regions = tumour_regions(&mesh, x0);
+    // the beam along x crosses the tumour and its mirror image in the x = 0 copy
+    let det = DetectorSpec::centred_on(
+        squeeze.apply(&x0) + Vector3::x() * 0.1,
+        Vector3::x(),
+        Vector3::y(),
+        0.0005,
+        [17, 17],
+    )
+    .unwrap();
+    for copies in [CopyPolicy::ModelledPartOnly, CopyPolicy::AllCopies] {
+        let att = map(&regions, MU_CARCINOMA_20KEV, copies)
+            .with_sampling(DEFAULT_REGION_SPACING, 1e-15)
+            .unwrap();
+        let (bounded, whole, bounds) = bounded_and_whole(&view, &ref_map, &det, att);
+        let (da, dl) = render_difference(&bounded, &whole);
+        let central = bounded.tissue_paths[1][det.index(8, 8)];
+        println!(
+            "{copies:?}: max |A_bounded - A_whole| / max A = {da:.1e}, max path difference {dl:.1e} m; central tumour path {central:.6e} m; bounds {bounds:?}"
+        );
+        assert!(da <= 1e-12, "{da}");
+        assert!(dl <= 1e-12, "{dl}");
+        assert!(central > 2.0 * R * 0.7 * 0.9, "{central}");
+        let boxes = bounds.modelled.expect("a sphere is bounded");
+        assert_eq!(boxes.len(), 1);
+        let (lo, hi) = boxes[0];
+        let c = squeeze.apply(&x0);
+        assert!((0..3).all(|a| lo[a] < c[a] && c[a] < hi[a]));
+        assert!((hi - lo).amax() < 4.0 * 2.0 * R, "{lo} {hi}");
+        let mirrored = bounds.mirrored.expect("bounded in the mirror copies too");
+        let expect = usize::from(copies == CopyPolicy::AllCopies);
+        assert_eq!(mirrored.len(), expect);
+    }
+}
+
+/// An element set is bounded by its elements' deformed boxes; a half-space (with or without a
+/// bounded rule after it) is not, and is sampled whole, as before: the same images either way.
+#[test]
+fn element_sets_bounded_half_spaces_sampled_whole() {
+    let mesh = quarter(1);
+    let x = squeeze(2).field(&mesh);
+    let (ref_map, view) = tight_maps(&mesh, &x, 4);
+    let det = view
+        .fit_detector(Vector3::z(), Vector3::x(), 0.004, 0.002)
+        .unwrap();
+    let rule = |name: &str, selector: Selector, tissue: usize| RegionRule {
+        name: name.into(),
+        rule: Rule::Select { selector, tissue },
+    };
+    let elements = rule(
+        "set",
+        Selector::Elements {
+            elements: vec![3, 11],
+        },
+        1,
+    );
+    let half = rule(
+        "half",
+        Selector::Within(RegionShape::HalfSpace {
+            point: [0.0, 0.07, 0.0],
+            normal: [0.0, 1.0, 0.0],
+        }),
+        2,
+    );
+    let tissues = vec![
+        TissueAttenuation::new(MU_FAT_20KEV),
+        TissueAttenuation::new(MU_GLANDULAR_20KEV),
+        TissueAttenuation::new(MU_CARCINOMA_20KEV),
+    ];
+    for (name, rules, bounded) in [
+        ("element set", vec![elements.clone()], true),
+        ("half-space", vec![half.clone()], false),
+        (
+            "element set after a half-space",
+            vec![half, elements],
+            false,
+        ),
+    ] {
+        let regions = Arc::new(Regions::new(&mesh, rules).unwrap());
+        let att = AttenuationMap::new(regions, tissues.clone())
+            .unwrap()
+            .with_sampling(DEFAULT_REGION_SPACING, 1e-15)
+            .unwrap();
+        let (a, b, bounds) = bounded_and_whole(&view, &ref_map, &det, att);
+        let (da, dl) = render_difference(&a, &b);
+        let seen: f64 = a.tissue_paths[1..].iter().flatten().sum();
+        println!("{name}: relative A difference {da:.1e}, path difference {dl:.1e} m");
+        assert!(da <= 1e-12 && dl <= 1e-12, "{da} {dl}");
+        assert!(seen > 0.0);
+        assert_eq!(bounds.modelled.is_some(), bounded);
+        if bounded {
+            assert_eq!(bounds.modelled.unwrap().len(), 2);
+        } else {
+            assert_eq!(a, b);
+        }
+    }
 }
