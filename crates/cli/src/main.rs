@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 use mamma_hermite::{FitSettings, PhantomPart, Smoothing};
 use mamma_scene::accuracy::parse_length;
 use mamma_workflow::chain::demo_from_prone;
-use mamma_workflow::demo::{DemoOptions, demo};
+use mamma_workflow::demo::{DemoOptions, TumourModel, demo};
 use mamma_workflow::fit::{self, FitOptions, Template};
 use mamma_workflow::imaging::ViewKind;
 use mamma_workflow::tools::{self, LocateRoi, LocateView, MammogramSpec, parse_vec3};
@@ -159,6 +159,11 @@ enum Command {
         /// in them is tracked back into the prone image; prints the error there.
         #[arg(long, value_name = "SCENE")]
         from_prone: Option<PathBuf>,
+        /// How the tumour enters the model: region (a material region 5x stiffer, carcinoma
+        /// attenuation, solved with the breast, ROI by contrast) or channel (the renderer's
+        /// inclusion channel on the homogeneous breast). --from-prone uses the channel.
+        #[arg(long, default_value = "region")]
+        tumour_model: TumourModel,
     },
     /// Render a simulated mammogram of a solved state (16-bit PNG + JSON sidecar).
     Mammogram {
@@ -301,6 +306,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
             level,
             pixel,
             from_prone,
+            tumour_model,
         } => {
             let opts = DemoOptions {
                 out,
@@ -310,6 +316,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
                 phantom,
                 level,
                 pixel,
+                tumour_model,
             };
             match from_prone {
                 Some(scene) => run_prone_demo(&opts, &scene, &bars)?,

@@ -56,6 +56,11 @@ pub enum MirrorCopies {
     All,
     /// Only the modelled part (a single tumour off the symmetry planes).
     ModelledPart,
+    /// Only the mirror copy of this mask (`copies = { copy = 3 }`: bit `i` set = reflected in
+    /// the mesh's `i`-th symmetry plane, for the quarter phantom bit 0 = `x < 0`, bit 1 =
+    /// `z < 0`; 0 is the modelled part): a single tumour in a mirror quadrant, its region given
+    /// by its reflection into the modelled part.
+    Copy(u32),
 }
 
 /// One `[[materials]]` entry: a name, a law with its parameters (the fields of `[material]`),
@@ -528,6 +533,7 @@ impl crate::Scene {
             let copies = match m.map(|m| m.copies).unwrap_or_default() {
                 MirrorCopies::All => CopyPolicy::AllCopies,
                 MirrorCopies::ModelledPart => CopyPolicy::ModelledPartOnly,
+                MirrorCopies::Copy(c) => CopyPolicy::Only(c),
             };
             table.push(TissueAttenuation { mu, copies });
         }

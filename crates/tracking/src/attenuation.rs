@@ -22,8 +22,8 @@
 //!
 //! Mirror copies: a symmetric part model implies symmetric tissue (the mechanics solves one part).
 //! [`CopyPolicy::AllCopies`] renders a tissue in every copy (a skin layer, a segmentation of the
-//! part); [`CopyPolicy::ModelledPartOnly`] only in copy 0, the modelled part itself, the other
-//! copies seeing the default tissue there (a single tumour off the symmetry planes: its stiffness
+//! part); [`CopyPolicy::ModelledPartOnly`] only in copy 0, the modelled part itself, and
+//! [`CopyPolicy::Only`] only in one given copy, the other copies seeing the default tissue there (a single tumour off the symmetry planes: its stiffness
 //! is mirrored by the mechanics, its image is not).
 
 use crate::error::{Result, TrackingError, positive};
@@ -77,14 +77,20 @@ pub enum RegionClipping {
 /// An axis-aligned box in the part coordinates of a view \[m\].
 type PartBox = (Vector3<f64>, Vector3<f64>);
 
-/// The boxes (part coordinates of a view) outside which every point is tissue 0: for the
-/// modelled part (copy 0) and for the mirror copies. `None`: sample every segment whole.
+/// The boxes (part coordinates of a view) outside which every point is tissue 0, per mirror
+/// copy (`copies[c]` for the copy of mask `c`; a copy sees only the rules whose tissues apply
+/// there, [`CopyPolicy::applies_in`]). `None`: sample that copy's segments whole.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SamplingBounds {
-    /// Copy 0.
-    pub modelled: Option<Vec<PartBox>>,
-    /// Every other copy (only the tissues of [`CopyPolicy::AllCopies`] show there).
-    pub mirrored: Option<Vec<PartBox>>,
+    /// Per copy mask.
+    pub copies: Vec<Option<Vec<PartBox>>>,
+}
+
+impl SamplingBounds {
+    /// The bounds of copy `copy` (`None`: unbounded, also for a copy beyond the table).
+    pub fn of_copy(&self, copy: u32) -> Option<&[PartBox]> {
+        self.copies.get(copy as usize)?.as_deref()
+    }
 }
 
 /// Append `boxes` to `acc`; either unbounded makes it unbounded.
@@ -194,6 +200,21 @@ pub enum CopyPolicy {
     AllCopies,
     /// Only the modelled part (copy 0); the default tissue elsewhere.
     ModelledPartOnly,
+    /// Only mirror copy `copy` (its mask, as [`crate::Configuration::to_part`] returns it;
+    /// 0 is the modelled part); the default tissue elsewhere. A single tumour in a mirror
+    /// copy: the rules name its reflection into the part.
+    Only(u32),
+}
+
+impl CopyPolicy {
+    /// Whether a tissue of this policy attenuates as itself in mirror copy `copy`.
+    pub fn applies_in(self, copy: u32) -> bool {
+        match self {
+            CopyPolicy::AllCopies => true,
+            CopyPolicy::ModelledPartOnly => copy == 0,
+            CopyPolicy::Only(c) => copy == c,
+        }
+    }
 }
 
 /// The attenuation of one tissue.
@@ -299,20 +320,19 @@ impl AttenuationMap {
         view_map: &InverseMap<'_>,
         reference: &InverseMap<'_>,
     ) -> SamplingBounds {
+        let view = view_map.configuration();
+        let n_copies = view.n_copies() as usize;
         let Some(regions) = self
             .regions
             .as_ref()
             .filter(|_| self.clipping == RegionClipping::Bounded)
         else {
             return SamplingBounds {
-                modelled: None,
-                mirrored: None,
+                copies: vec![None; n_copies],
             };
         };
-        let view = view_map.configuration();
         let mut out = SamplingBounds {
-            modelled: Some(Vec::new()),
-            mirrored: Some(Vec::new()),
+            copies: vec![Some(Vec::new()); n_copies],
         };
         for bound in regions.rule_bounds() {
             let boxes = match &bound.extent {
@@ -332,13 +352,11 @@ impl AttenuationMap {
                         .collect(),
                 ),
             };
-            extend_bounds(&mut out.modelled, &boxes);
-            if bound
-                .tissues
-                .iter()
-                .any(|&t| self.tissues[t].copies == CopyPolicy::AllCopies)
-            {
-                extend_bounds(&mut out.mirrored, &boxes);
+            for (c, acc) in out.copies.iter_mut().enumerate() {
+                let applies = |&t: &usize| self.tissues[t].copies.applies_in(c as u32);
+                if bound.tissues.iter().any(applies) {
+                    extend_bounds(acc, &boxes);
+                }
             }
         }
         out
@@ -373,9 +391,10 @@ impl AttenuationMap {
         };
         let mesh = reference.configuration().mesh;
         let t = regions.classify(mesh, e, &reference.eval_part(e, xi));
-        match self.tissues[t].copies {
-            CopyPolicy::ModelledPartOnly if copy != 0 => 0,
-            _ => t,
+        if self.tissues[t].copies.applies_in(copy) {
+            t
+        } else {
+            0
         }
     }
 
@@ -395,10 +414,7 @@ impl AttenuationMap {
             paths[0] += seg.length();
             return;
         }
-        let boxes = match seg.copy {
-            0 => &bounds.modelled,
-            _ => &bounds.mirrored,
-        };
+        let boxes = bounds.of_copy(seg.copy);
         let conf = view_map.configuration();
         let part_line = PartLine::new(
             conf.from_part(&line.origin, seg.copy),

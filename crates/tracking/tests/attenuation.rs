@@ -303,7 +303,11 @@ fn bounded_region_sampling_equals_whole_segments() {
         [17, 17],
     )
     .unwrap();
-    for copies in [CopyPolicy::ModelledPartOnly, CopyPolicy::AllCopies] {
+    for copies in [
+        CopyPolicy::ModelledPartOnly,
+        CopyPolicy::AllCopies,
+        CopyPolicy::Only(1),
+    ] {
         let att = map(&regions, MU_CARCINOMA_20KEV, copies)
             .with_sampling(DEFAULT_REGION_SPACING, 1e-15)
             .unwrap();
@@ -316,15 +320,25 @@ fn bounded_region_sampling_equals_whole_segments() {
         assert!(da <= 1e-12, "{da}");
         assert!(dl <= 1e-12, "{dl}");
         assert!(central > 2.0 * R * 0.7 * 0.9, "{central}");
-        let boxes = bounds.modelled.expect("a sphere is bounded");
+        if let CopyPolicy::Only(c) = copies {
+            // the mirror image in copy c alone: bounds for that copy only, the same path
+            for k in 0..4 {
+                let n = bounds.of_copy(k).map(<[_]>::len);
+                assert_eq!(n, Some(usize::from(k == c)), "copy {k}");
+            }
+            continue;
+        }
+        let boxes = bounds.of_copy(0).expect("a sphere is bounded");
         assert_eq!(boxes.len(), 1);
         let (lo, hi) = boxes[0];
         let c = squeeze.apply(&x0);
         assert!((0..3).all(|a| lo[a] < c[a] && c[a] < hi[a]));
         assert!((hi - lo).amax() < 4.0 * 2.0 * R, "{lo} {hi}");
-        let mirrored = bounds.mirrored.expect("bounded in the mirror copies too");
         let expect = usize::from(copies == CopyPolicy::AllCopies);
-        assert_eq!(mirrored.len(), expect);
+        for c in 1..4 {
+            let mirrored = bounds.of_copy(c).expect("bounded in the mirror copies too");
+            assert_eq!(mirrored.len(), expect);
+        }
     }
 }
 
@@ -382,9 +396,9 @@ fn element_sets_bounded_half_spaces_sampled_whole() {
         println!("{name}: relative A difference {da:.1e}, path difference {dl:.1e} m");
         assert!(da <= 1e-12 && dl <= 1e-12, "{da} {dl}");
         assert!(seen > 0.0);
-        assert_eq!(bounds.modelled.is_some(), bounded);
+        assert_eq!(bounds.of_copy(0).is_some(), bounded);
         if bounded {
-            assert_eq!(bounds.modelled.unwrap().len(), 2);
+            assert_eq!(bounds.of_copy(0).unwrap().len(), 2);
         } else {
             assert_eq!(a, b);
         }

@@ -10,6 +10,14 @@
 //! 3. [`localise_views`]: the tumour's region of interest detected in each mammogram,
 //!    back-projected through the compressed body to the reference configuration, the candidate
 //!    sets intersected: the localised tumour and its error against the true material point;
+//!
+//! With [`TumourModel::Region`] (the default) the tumour is a material region of every state's
+//! scene ([`crate::imaging::with_tumour_region`]: 5x stiffer, carcinoma attenuation), solved
+//! with the breast; stage 2 is [`render_region_view`] (attenuation per tissue, and the baseline
+//! without the tumour's contrast) and stage 3 [`localise_rois`] on the ROIs by contrast
+//! ([`contrast_rois`]); the inclusion channel is drawn as a diagnostic only.
+//! [`TumourModel::Channel`] keeps the homogeneous breast and the renderer's tumour channel.
+//!
 //! 4. [`track_forward`]: the true and the localised tumour tracked into every state;
 //! 5. [`draw_pictures`]: the reference breast and every state as a shaded 3D picture with the
 //!    tumour marked, and the candidate sets in the reference breast (`crate::render`).
@@ -21,7 +29,11 @@
 pub use crate::demo_pictures::{DemoPicture, draw_pictures};
 use crate::error::WorkflowError;
 use crate::images::{display_png, draw_candidates};
-use crate::imaging::{StateView, ViewKind, tumour as tumour_inclusion};
+pub use crate::imaging::TumourModel;
+use crate::imaging::{
+    StateView, ViewKind, tumour as tumour_inclusion, tumour_baseline, tumour_points,
+    with_tumour_region,
+};
 use crate::output::state_grid;
 use crate::progress::Progress;
 use crate::report::report;
@@ -32,8 +44,8 @@ use mamma_io::vtu::{SampledMesh, write_vtu};
 use mamma_io::{SavedState, Staging, write_atomic, write_json_atomic};
 use mamma_scene::{Prepared, Preset, Scene};
 use mamma_tracking::{
-    CandidateSet, Configuration, Inclusion, InverseMap, Mammogram, RenderOptions, detect_roi,
-    localise,
+    CandidateSet, Configuration, Inclusion, InverseMap, Mammogram, RenderOptions, Roi, detect_roi,
+    detect_roi_contrast, localise,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -77,6 +89,8 @@ pub struct DemoOptions {
     pub level: usize,
     /// Mammogram pixel size \[m\].
     pub pixel: f64,
+    /// How the tumour enters the model (default a material region).
+    pub tumour_model: TumourModel,
 }
 
 impl Default for DemoOptions {
@@ -89,6 +103,7 @@ impl Default for DemoOptions {
             phantom: PHANTOM_SEMI_AXES,
             level: 1,
             pixel: DEFAULT_PIXEL,
+            tumour_model: TumourModel::default(),
         }
     }
 }
@@ -129,6 +144,19 @@ pub struct StateSummary {
     pub points: Vec<PointSummary>,
 }
 
+/// The tumour region of the demo's scenes.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TumourRegionSummary {
+    /// Gauss points per element axis of every state.
+    pub quadrature: usize,
+    /// Gauss points inside the tumour.
+    pub points: usize,
+    /// The Gauss-point volume of the tumour material \[m^3\].
+    pub volume: f64,
+    /// The sphere's volume \[m^3\].
+    pub sphere_volume: f64,
+}
+
 /// `summary.json` of the demo.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DemoSummary {
@@ -136,6 +164,13 @@ pub struct DemoSummary {
     pub phantom: [f64; 3],
     /// Tumour diameter \[m\].
     pub tumour_size: f64,
+    /// How the tumour entered the model (`region` or `channel`).
+    #[serde(default)]
+    pub tumour_model: String,
+    /// The tumour region's Gauss-point volume \[m^3\] and the Gauss order per axis that
+    /// resolves it (region model only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tumour_region: Option<TumourRegionSummary>,
     /// The four states.
     pub states: Vec<StateSummary>,
     /// The localisation.
@@ -173,6 +208,34 @@ pub fn solve_state(
     let kind = preset.short_name();
     let path = PathBuf::from(format!("<built-in phantom-{kind}>"));
     solve_scene_state(preset, preset.phantom(phantom, level), &path, progress)
+}
+
+/// Stage 1 with the tumour as a material region ([`with_tumour_region`]): the preset at the
+/// given semi-axes and level with a tumour of `diameter` \[m\] at the material point `tumour`.
+/// Returns the state and the tumour's Gauss-point summary.
+pub fn solve_tumour_state(
+    preset: Preset,
+    phantom: [f64; 3],
+    level: usize,
+    tumour: Vector3<f64>,
+    diameter: f64,
+    progress: &dyn Progress,
+) -> Result<(DemoState, TumourRegionSummary), WorkflowError> {
+    let kind = preset.short_name();
+    let path = PathBuf::from(format!("<built-in phantom-{kind} with a tumour region>"));
+    let (scene, volume) =
+        with_tumour_region(preset.phantom(phantom, level), tumour, diameter, &path)?;
+    let quadrature = scene.solver.quadrature.unwrap_or_default();
+    let s = solve_scene_state(preset, scene, &path, progress)?;
+    let (points, v) = tumour_points(&s.prepared.problem);
+    debug_assert_eq!(v, volume);
+    let summary = TumourRegionSummary {
+        quadrature,
+        points,
+        volume,
+        sphere_volume: std::f64::consts::PI / 6.0 * diameter.powi(3),
+    };
+    Ok((s, summary))
 }
 
 /// Stage 1 on any scene of a preset's kind (the preset names the state and its view): solve
@@ -263,6 +326,50 @@ pub fn render_view<'a>(
     Ok(RenderedView { kind, view, image })
 }
 
+/// Stage 2 with the tumour as a material region: the mammogram of a compressed state rendered
+/// by attenuation per tissue (its scene's map; `diagnostic` inclusions are computed, they do not
+/// attenuate), and the baseline: the same view with the tumour attenuating as the default tissue.
+pub fn render_region_view<'a>(
+    state: &'a DemoState,
+    reference_map: &InverseMap<'_>,
+    diagnostic: &[Inclusion],
+    pixel: f64,
+) -> Result<(RenderedView<'a>, Mammogram), WorkflowError> {
+    let kind = view_of(state.preset);
+    let problem = &state.prepared.problem;
+    let view = StateView::new(&problem.mesh, &state.x, kind, pixel)?;
+    let opts = RenderOptions::default();
+    let map = state.scene.attenuation_map(problem)?;
+    let base = tumour_baseline(&state.scene, problem)?;
+    let (det, v) = (&view.detector, &view.view);
+    let image = v.render_regions(det, reference_map, &map, diagnostic, &opts)?;
+    let baseline = v.render_regions(det, reference_map, &base, &[], &opts)?;
+    Ok((RenderedView { kind, view, image }, baseline))
+}
+
+/// The tumour's ROI in each view by its contrast alone: the pixels whose line integral exceeds
+/// the baseline's by `(mu_tumour - mu_tissue)` times a quarter of `min(size, 2 mm)` of path
+/// (the threshold of the channel model's path-length ROI, in attenuation). `baselines[k]` is
+/// the baseline of `views[k]`.
+pub fn contrast_rois(
+    views: &[RenderedView<'_>],
+    baselines: &[Mammogram],
+    contrast: f64,
+    size: f64,
+) -> Result<Vec<Roi>, WorkflowError> {
+    let threshold = contrast * 0.25 * size.min(ROI_PATH_LENGTH);
+    views
+        .iter()
+        .zip(baselines)
+        .map(|(v, b)| {
+            detect_roi_contrast(&v.image, b, threshold).map_err(|source| WorkflowError::Roi {
+                view: v.kind.name().into(),
+                source,
+            })
+        })
+        .collect()
+}
+
 /// The result of [`localise_views`].
 pub struct Localised {
     /// Truth, estimate, error, intersection.
@@ -284,19 +391,40 @@ pub fn localise_views(
     truth: Vector3<f64>,
     size: f64,
 ) -> Result<Localised, WorkflowError> {
+    localise_rois(views, &channel_rois(views, size)?, reference, truth)
+}
+
+/// The tumour's ROI in each view from the inclusion channel: where its path length exceeds a
+/// quarter of `min(size, 2 mm)`.
+fn channel_rois(views: &[RenderedView<'_>], size: f64) -> Result<Vec<Roi>, WorkflowError> {
+    views
+        .iter()
+        .map(|v| {
+            detect_roi(&v.image, 0.25 * size.min(ROI_PATH_LENGTH)).map_err(|source| {
+                WorkflowError::Roi {
+                    view: v.kind.name().into(),
+                    source,
+                }
+            })
+        })
+        .collect()
+}
+
+/// Stage 3 from given ROIs (`rois[k]` of `views[k]`): back-project each to `reference` and
+/// intersect the candidate sets; the error is measured against `truth`.
+pub fn localise_rois(
+    views: &[RenderedView<'_>],
+    rois: &[Roi],
+    reference: &Configuration<'_>,
+    truth: Vector3<f64>,
+) -> Result<Localised, WorkflowError> {
     let mut sets = Vec::new();
     let mut notes = Vec::new();
-    for v in views {
+    for (v, roi) in views.iter().zip(rois) {
         let name = v.kind.name();
         let det = &v.view.detector;
-        let roi = detect_roi(&v.image, 0.25 * size.min(ROI_PATH_LENGTH)).map_err(|source| {
-            WorkflowError::Roi {
-                view: name.into(),
-                source,
-            }
-        })?;
         let npix = roi.pixels(det)?.len();
-        let set = CandidateSet::from_roi(&v.view.view, reference, det, &roi, CANDIDATE_SPACING)?;
+        let set = CandidateSet::from_roi(&v.view.view, reference, det, roi, CANDIDATE_SPACING)?;
         notes.push(format!(
             "{}: {} x {} pixels of {:.2} mm; ROI {} pixels; candidate set {} samples",
             name.to_uppercase(),
@@ -340,18 +468,51 @@ pub fn locate_tumour(
     pixel: f64,
     out: Option<&Path>,
 ) -> Result<Localised, WorkflowError> {
+    locate_tumour_as(TumourModel::Channel, states, tumour, size, pixel, out)
+}
+
+/// Stages 2 and 3 for either tumour model. With [`TumourModel::Region`] (the states solved by
+/// [`solve_tumour_state`]) the views are rendered by attenuation ([`render_region_view`], the
+/// tumour sphere as a diagnostic channel), the ROIs detected by contrast ([`contrast_rois`]) and
+/// the tumour localised from them; the truth is used only to measure the error.
+pub fn locate_tumour_as(
+    model: TumourModel,
+    states: &[&DemoState],
+    tumour: Vector3<f64>,
+    size: f64,
+    pixel: f64,
+    out: Option<&Path>,
+) -> Result<Localised, WorkflowError> {
     let mesh = &states[0].prepared.problem.mesh;
     let reference = mirrored(Configuration::reference(mesh))?;
     let ref_map = InverseMap::new(reference.clone())?;
-    let inclusion = tumour_inclusion(tumour, size);
-    let views: Vec<RenderedView<'_>> = states
-        .iter()
-        .map(|s| render_view(s, &ref_map, std::slice::from_ref(&inclusion), pixel))
-        .collect::<Result<_, _>>()?;
+    let inclusion = [tumour_inclusion(tumour, size)];
+    let (views, rois) = match model {
+        TumourModel::Channel => {
+            let views: Vec<RenderedView<'_>> = states
+                .iter()
+                .map(|s| render_view(s, &ref_map, &inclusion, pixel))
+                .collect::<Result<_, _>>()?;
+            let rois = channel_rois(&views, size)?;
+            (views, rois)
+        }
+        TumourModel::Region => {
+            let (views, baselines): (Vec<RenderedView<'_>>, Vec<Mammogram>) = states
+                .iter()
+                .map(|s| render_region_view(s, &ref_map, &inclusion, pixel))
+                .collect::<Result<Vec<_>, _>>()?
+                .into_iter()
+                .unzip();
+            let scene = &states[0].scene;
+            let contrast = mamma_scene::TissueClass::Carcinoma.mu() - scene.default_tissue.mu();
+            let rois = contrast_rois(&views, &baselines, contrast, size)?;
+            (views, rois)
+        }
+    };
     if let Some(dir) = out {
         write_mammograms(dir, &views)?;
     }
-    let located = localise_views(&views, &reference, tumour, size)?;
+    let located = localise_rois(&views, &rois, &reference, tumour)?;
     if let Some(dir) = out {
         write_candidates(dir, mesh, &located, tumour)?;
     }
@@ -479,21 +640,56 @@ pub(crate) fn write_state(dir: &Path, s: &DemoState) -> Result<(), WorkflowError
     Ok(())
 }
 
+/// The report's notes: how the tumour entered the model, then the views'.
+fn tumour_notes(summary: &DemoSummary, views: &[String]) -> Vec<String> {
+    let model = match &summary.tumour_region {
+        Some(r) => format!(
+            "Tumour: a material region {}x stiffer than the tissue, carcinoma attenuation, {}^3 Gauss points per element, {} in the tumour ({:.1} mm^3 of Gauss-point volume for the sphere's {:.1} mm^3); ROI by contrast alone",
+            crate::imaging::TUMOUR_STIFFNESS_RATIO,
+            r.quadrature,
+            r.points,
+            r.volume * 1e9,
+            r.sphere_volume * 1e9
+        ),
+        None => "Tumour: the renderer's inclusion channel (no stiffness); ROI from its path length"
+            .into(),
+    };
+    std::iter::once(model)
+        .chain(views.iter().cloned())
+        .collect()
+}
+
 /// Run the demonstration: every stage, with the outputs written into `opts.out` atomically.
 pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, WorkflowError> {
     let t0 = Instant::now();
     validate(opts)?;
     let staging = Staging::new(&opts.out, opts.force)?;
     let dir = staging.dir.clone();
+    let tumour = Vector3::from(opts.tumour);
     let mut solved = Vec::new();
+    let mut region = None;
     for preset in Preset::PHANTOM_STATES {
-        let s = solve_state(preset, opts.phantom, opts.level, progress)?;
+        let s = match opts.tumour_model {
+            TumourModel::Channel => solve_state(preset, opts.phantom, opts.level, progress)?,
+            TumourModel::Region => {
+                let (s, r) = solve_tumour_state(
+                    preset,
+                    opts.phantom,
+                    opts.level,
+                    tumour,
+                    opts.tumour_size,
+                    progress,
+                )?;
+                region = Some(r);
+                s
+            }
+        };
         write_state(&dir, &s)?;
         solved.push(s);
     }
     let compressed: Vec<&DemoState> = solved.iter().take(2).collect();
-    let tumour = Vector3::from(opts.tumour);
-    let located = locate_tumour(
+    let located = locate_tumour_as(
+        opts.tumour_model,
         &compressed,
         tumour,
         opts.tumour_size,
@@ -506,6 +702,8 @@ pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, 
     let summary = DemoSummary {
         phantom: opts.phantom,
         tumour_size: opts.tumour_size,
+        tumour_model: opts.tumour_model.name().into(),
+        tumour_region: region,
         states: solved.into_iter().map(|s| s.summary).collect(),
         localisation: loc,
         wall_time_s: t0.elapsed().as_secs_f64(),
@@ -513,7 +711,8 @@ pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, 
     write_json_atomic(&dir.join("summary.json"), &summary)?;
     write_atomic(
         &dir.join("report.md"),
-        (report(&summary, &located.notes) + &crate::demo_pictures::report_section(&pictures))
+        (report(&summary, &tumour_notes(&summary, &located.notes))
+            + &crate::demo_pictures::report_section(&pictures))
             .as_bytes(),
     )?;
     staging.commit()?;

@@ -83,7 +83,10 @@ pub struct MammogramSpec {
     pub pixel: f64,
 }
 
-/// `mamma mammogram`: render a state to a 16-bit PNG (+ JSON sidecar).
+/// `mamma mammogram`: render a state to a 16-bit PNG (+ JSON sidecar). A state whose scene has
+/// material regions is rendered by attenuation per tissue (`Scene::attenuation_map`), the
+/// `--tumour` sphere then a diagnostic channel only (in the sidecar, not attenuating); without
+/// regions the tissue attenuates homogeneously and the sphere as an inclusion.
 pub fn mammogram(state: &Path, spec: &MammogramSpec, out: &Path) -> Result<(), WorkflowError> {
     let l = load_state(state)?;
     let mesh = &l.prepared.problem.mesh;
@@ -95,12 +98,16 @@ pub fn mammogram(state: &Path, spec: &MammogramSpec, out: &Path) -> Result<(), W
         .map(|c| tumour(Vector3::from(c), spec.tumour_size))
         .into_iter()
         .collect();
-    let img = v.view.render(
-        &v.detector,
-        &ref_map,
-        &inclusions,
-        &RenderOptions::default(),
-    )?;
+    let opts = RenderOptions::default();
+    let problem = &l.prepared.problem;
+    let img = match problem.tissues() {
+        Some(_) => {
+            let map = l.prepared.scene.attenuation_map(problem)?;
+            v.view
+                .render_regions(&v.detector, &ref_map, &map, &inclusions, &opts)?
+        }
+        None => v.view.render(&v.detector, &ref_map, &inclusions, &opts)?,
+    };
     img.write_png(out)?;
     Ok(())
 }
