@@ -10,6 +10,8 @@
 //!
 //! The laws differ only in `c1`, so the difference is the lookup (and the cache behaviour of
 //! four law objects instead of one). The setup prints how many points each material holds.
+//! `regions/lookup-only/*` times the lookup alone: `Problem::law_at` at every Gauss point of the
+//! mesh (224 x 64), as the kernel calls it.
 //!
 //! ```sh
 //! cargo bench -p mamma-benches --bench regions
@@ -18,48 +20,11 @@
 use criterion::{BenchmarkId, Criterion, SamplingMode, criterion_group, criterion_main};
 use mamma_benches::{
     MEASUREMENT_TIME, SLOW_SAMPLE_SIZE, WARM_UP_TIME, gravity_problem, pool, prone_like_unknowns,
+    three_regions,
 };
-use mamma_hermite::region::Shape;
-use mamma_hermite::{ElementKind, Selector};
-use mamma_material::MaterialSpec;
+use mamma_hermite::ElementKind;
 use mamma_mechanics::assembly::Assembler;
-use mamma_mechanics::{Incompressibility, MaterialRegions, Problem};
 use std::hint::black_box;
-
-const C1: f64 = 426.0;
-
-fn three_regions(p: Problem) -> Problem {
-    let nh = |ratio: f64| MaterialSpec::NeoHookean { c1: ratio * C1 };
-    let regions = MaterialRegions::new()
-        .material("gland", nh(3.4), Incompressibility::Mixed)
-        .material("skin", nh(18.0), Incompressibility::Mixed)
-        .material("tumour", nh(5.0), Incompressibility::Mixed)
-        .region(
-            "gland",
-            Selector::Within(Shape::Ellipsoid {
-                centre: [0.0, 0.05, 0.0],
-                semi_axes: [0.025, 0.04, 0.05],
-            }),
-            "gland",
-        )
-        .region(
-            "skin",
-            Selector::SkinLayer {
-                faces: vec!["skin".into()],
-                depth: 1.5e-3,
-            },
-            "skin",
-        )
-        .region(
-            "tumour",
-            Selector::Within(Shape::Sphere {
-                centre: [0.012, 0.060, 0.025],
-                radius: 2.5e-3,
-            }),
-            "tumour",
-        );
-    p.with_regions(regions).expect("regions")
-}
 
 fn lookup(c: &mut Criterion) {
     let mut g = c.benchmark_group("regions");
@@ -85,6 +50,20 @@ fn lookup(c: &mut Criterion) {
                 t.names()
             );
         }
+        // the lookup alone: the law of every Gauss point, as the kernel asks for it
+        let ngp = p.quadrature().len();
+        g.bench_function(BenchmarkId::new("lookup-only", name), |b| {
+            b.iter(|| {
+                let mut mixed = 0usize;
+                for e in 0..p.mesh.n_elements() {
+                    for gp in 0..ngp {
+                        let law = black_box(p.law_at(black_box(e), gp));
+                        mixed += usize::from(law.mixed);
+                    }
+                }
+                mixed
+            })
+        });
         let mut asm = Assembler::new(&p).expect("assembler");
         let z = prone_like_unknowns(&p, &asm.layout);
         g.bench_function(BenchmarkId::new("tangent-1t", name), |b| {

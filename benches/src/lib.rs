@@ -361,3 +361,44 @@ mod tests {
         assert!((max_uy - 0.0186).abs() < 1e-3, "{max_uy}");
     }
 }
+
+/// The problem `p` with the regions benchmark's three materials (`benches/benches/regions.rs`):
+/// a gland ellipsoid (3.4x), a 1.5 mm skin layer (18x) and the demo's 5 mm tumour (5x),
+/// neo-Hookean mixed, over the default material (`c1` = 426 Pa).
+pub fn three_regions(p: Problem) -> Problem {
+    const C1: f64 = 426.0;
+    use mamma_hermite::Selector;
+    use mamma_hermite::region::Shape;
+    use mamma_material::MaterialSpec;
+    use mamma_mechanics::MaterialRegions;
+    let nh = |ratio: f64| MaterialSpec::NeoHookean { c1: ratio * C1 };
+    let regions = MaterialRegions::new()
+        .material("gland", nh(3.4), Incompressibility::Mixed)
+        .material("skin", nh(18.0), Incompressibility::Mixed)
+        .material("tumour", nh(5.0), Incompressibility::Mixed)
+        .region(
+            "gland",
+            Selector::Within(Shape::Ellipsoid {
+                centre: [0.0, 0.05, 0.0],
+                semi_axes: [0.025, 0.04, 0.05],
+            }),
+            "gland",
+        )
+        .region(
+            "skin",
+            Selector::SkinLayer {
+                faces: vec!["skin".into()],
+                depth: 1.5e-3,
+            },
+            "skin",
+        )
+        .region(
+            "tumour",
+            Selector::Within(Shape::Sphere {
+                centre: [0.012, 0.060, 0.025],
+                radius: 2.5e-3,
+            }),
+            "tumour",
+        );
+    p.with_regions(regions).expect("regions")
+}
