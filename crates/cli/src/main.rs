@@ -204,14 +204,19 @@ enum Command {
     /// `mamma mammogram` fits for that state and view (see the PNG's JSON sidecar). Each
     /// --marked is STATE:VIEW:PNG:C0,R0,C1,R1, a pixel rectangle marked on a PNG that `mamma
     /// mammogram` or `mamma demo` wrote (columns C0..C1, rows R0..R1, half-open; the detector
-    /// from the PNG's JSON sidecar). The views of both kinds are intersected.
+    /// from the PNG's JSON sidecar). Each --contrast is STATE:VIEW:MATERIAL, the ROI a material
+    /// region of the state's scene makes by its contrast alone (e.g. `tumour` in the states
+    /// `mamma demo` writes). The views of all kinds are intersected.
     Locate {
         /// STATE:VIEW:U0,V0,U1,V1 (repeat for each view).
-        #[arg(long = "view", required_unless_present = "marked")]
+        #[arg(long = "view", required_unless_present_any = ["marked", "contrast"])]
         views: Vec<String>,
         /// STATE:VIEW:PNG:C0,R0,C1,R1 (repeat for each marked image).
         #[arg(long = "marked")]
         marked: Vec<String>,
+        /// STATE:VIEW:MATERIAL (repeat for each view): the ROI by the material's contrast.
+        #[arg(long = "contrast")]
+        contrast: Vec<String>,
         /// Pixel size of the fitted detector [m].
         #[arg(long, default_value_t = 0.5e-3)]
         pixel: f64,
@@ -344,9 +349,10 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
         Command::Locate {
             views,
             marked,
+            contrast,
             pixel,
             spacing,
-        } => locate(&views, &marked, pixel, spacing)?,
+        } => locate(&views, &marked, &contrast, pixel, spacing)?,
         Command::Render(args) => render::run(&args)?,
         Command::Compare { state, points } => print::json(&fit::compare(&state, &points)?),
         Command::Fit {
@@ -446,13 +452,20 @@ fn run_prone_demo(opts: &DemoOptions, scene: &Path, bars: &Bars) -> Result<(), C
     Ok(())
 }
 
-/// `mamma locate`: the parsed `--view`s and `--marked` images, their candidate sets
-/// intersected, as JSON.
-fn locate(views: &[String], marked: &[String], pixel: f64, spacing: f64) -> Result<(), CliError> {
+/// `mamma locate`: the parsed `--view`s, `--marked` images and `--contrast` regions, their
+/// candidate sets intersected, as JSON.
+fn locate(
+    views: &[String],
+    marked: &[String],
+    contrast: &[String],
+    pixel: f64,
+    spacing: f64,
+) -> Result<(), CliError> {
     let parsed: Vec<(PathBuf, ViewKind, Rect)> = views
         .iter()
         .map(|v| parse_view(v, 3))
         .chain(marked.iter().map(|v| parse_view(v, 4)))
+        .chain(contrast.iter().map(|v| parse_contrast(v)))
         .collect::<Result<_, _>>()?;
     let lv: Vec<LocateView<'_>> = parsed
         .iter()
@@ -466,6 +479,7 @@ fn locate(views: &[String], marked: &[String], pixel: f64, spacing: f64) -> Resu
                     min: [r[0], r[1]],
                     max: [r[2], r[3]],
                 },
+                Rect::Contrast(material) => LocateRoi::Contrast { material },
             },
         })
         .collect();
@@ -473,10 +487,22 @@ fn locate(views: &[String], marked: &[String], pixel: f64, spacing: f64) -> Resu
     Ok(())
 }
 
-/// The rectangle of a `--view` (mm on the fitted detector) or a `--marked` image (pixels).
+/// The rectangle of a `--view` (mm on the fitted detector) or a `--marked` image (pixels), or
+/// the material of a `--contrast` ROI.
 enum Rect {
     Mm([f64; 4]),
     Pixels(PathBuf, [usize; 4]),
+    Contrast(String),
+}
+
+/// Parse STATE:VIEW:MATERIAL.
+fn parse_contrast(s: &str) -> Result<(PathBuf, ViewKind, Rect), CliError> {
+    let bad = || CliError::View(s.to_string());
+    let mut parts = s.rsplitn(3, ':');
+    let material = parts.next().filter(|m| !m.is_empty()).ok_or_else(bad)?;
+    let view: ViewKind = parts.next().ok_or_else(bad)?.parse()?;
+    let state = parts.next().ok_or_else(bad)?;
+    Ok((PathBuf::from(state), view, Rect::Contrast(material.into())))
 }
 
 /// Parse STATE:VIEW:U0,V0,U1,V1 (`fields` 3) or STATE:VIEW:PNG:C0,R0,C1,R1 (`fields` 4).
@@ -520,7 +546,7 @@ enum CliError {
     /// A `--view` of `locate` is not STATE:VIEW:U0,V0,U1,V1 (or a `--marked` not
     /// STATE:VIEW:PNG:C0,R0,C1,R1 with pixel indices).
     #[error(
-        "`{0}`: expected STATE:VIEW:U0,V0,U1,V1 (--view) or STATE:VIEW:PNG:C0,R0,C1,R1 (--marked)"
+        "`{0}`: expected STATE:VIEW:U0,V0,U1,V1 (--view), STATE:VIEW:PNG:C0,R0,C1,R1 (--marked) or STATE:VIEW:MATERIAL (--contrast)"
     )]
     View(String),
     /// An unknown view name.

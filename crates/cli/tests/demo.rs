@@ -230,6 +230,42 @@ fn check_locate(out: &Path, states: &[serde_json::Value], truth: Vector3<f64>) {
     assert_eq!(png_volume, volume);
 }
 
+/// locate --contrast: the ROI of the `tumour` region by its contrast in each saved state gives
+/// the demo's own localisation (the same renders, threshold, pixel and spacing).
+fn check_locate_contrast(out: &Path, estimate: Vector3<f64>) {
+    let arg = |view: &str| {
+        format!(
+            "{}:{view}:tumour",
+            out.join(format!("{view}-state.json")).display()
+        )
+    };
+    let r = mamma(&["locate", "--contrast", &arg("cc"), "--contrast", &arg("ml")]);
+    r.success();
+    let l: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+    let centroid = Vector3::from(vec3(&l["centroid"]));
+    println!(
+        "locate --contrast: {:.3e} m from the demo's estimate",
+        (centroid - estimate).norm()
+    );
+    assert!(
+        (centroid - estimate).norm() < 1e-9,
+        "{centroid} vs {estimate}"
+    );
+    let r = mamma(&[
+        "locate",
+        "--contrast",
+        &arg("cc"),
+        "--contrast",
+        &arg("ml").replace("tumour", "gland"),
+    ]);
+    assert_eq!(
+        r.code,
+        Some(2),
+        "an unknown material is bad input: {}",
+        r.stderr
+    );
+}
+
 /// compare: points on the deformed skin of the CC state (and their mirror images) are on the
 /// skin; the same points 1 mm out along the normal are 1 mm away.
 fn check_compare(tmp: &Scratch, out: &Path) {
@@ -299,5 +335,6 @@ fn demo_localises_a_tumour_and_the_tools_agree() {
     check_track(&out, states, &site);
     check_mammogram(&tmp, &out, &site);
     check_locate(&out, states, truth);
+    check_locate_contrast(&out, Vector3::from(vec3(&sum["localisation"]["estimate"])));
     check_compare(&tmp, &out);
 }

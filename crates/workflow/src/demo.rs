@@ -31,8 +31,8 @@ use crate::error::WorkflowError;
 use crate::images::{display_png, draw_candidates};
 pub use crate::imaging::TumourModel;
 use crate::imaging::{
-    StateView, ViewKind, tumour as tumour_inclusion, tumour_baseline, tumour_points,
-    with_tumour_region,
+    StateView, TUMOUR_MATERIAL, ViewKind, region_baseline, tumour as tumour_inclusion,
+    tumour_points, with_tumour_region,
 };
 use crate::output::state_grid;
 use crate::progress::Progress;
@@ -340,7 +340,7 @@ pub fn render_region_view<'a>(
     let view = StateView::new(&problem.mesh, &state.x, kind, pixel)?;
     let opts = RenderOptions::default();
     let map = state.scene.attenuation_map(problem)?;
-    let base = tumour_baseline(&state.scene, problem)?;
+    let base = region_baseline(&state.scene, problem, TUMOUR_MATERIAL)?;
     let (det, v) = (&view.detector, &view.view);
     let image = v.render_regions(det, reference_map, &map, diagnostic, &opts)?;
     let baseline = v.render_regions(det, reference_map, &base, &[], &opts)?;

@@ -257,16 +257,16 @@ pub fn tumour_points(problem: &Problem) -> (usize, f64) {
     (n, t.reference_volumes()[i])
 }
 
-/// The baseline of the contrast ROI: the attenuation of `scene` over `problem` with the tumour
-/// material attenuating as the default tissue (the same view without the tumour's contrast).
-pub fn tumour_baseline(scene: &Scene, problem: &Problem) -> Result<AttenuationMap, WorkflowError> {
+/// The baseline of a contrast ROI: the attenuation of `scene` over `problem` with `material`
+/// attenuating as the default tissue (the same view without that material's contrast).
+pub fn region_baseline(
+    scene: &Scene,
+    problem: &Problem,
+    material: &str,
+) -> Result<AttenuationMap, WorkflowError> {
     let mut base = scene.clone();
     let mu = base.default_tissue.mu();
-    for m in base
-        .materials
-        .iter_mut()
-        .filter(|m| m.name == TUMOUR_MATERIAL)
-    {
+    for m in base.materials.iter_mut().filter(|m| m.name == material) {
         m.attenuation = Some(mu);
     }
     Ok(base.attenuation_map(problem)?)

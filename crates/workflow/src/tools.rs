@@ -2,14 +2,14 @@
 //! `mamma demo`): `mammogram`, `track`, `locate`, `compare`, as functions.
 
 use crate::error::WorkflowError;
-use crate::imaging::{StateView, ViewKind, tumour};
+use crate::imaging::{StateView, ViewKind, region_baseline, tumour};
 use crate::track::{mirrored, track};
 use mamma_hermite::faces::SKIN;
 use mamma_io::SavedState;
 use mamma_scene::{Prepared, Scene};
 use mamma_tracking::{
     CandidateSet, Configuration, InverseMap, RenderOptions, Roi, SkinSurface,
-    candidates_from_marked_png, localise, read_point_cloud,
+    candidates_from_marked_png, detect_roi_contrast, localise, read_point_cloud,
 };
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -162,6 +162,51 @@ pub enum LocateRoi<'a> {
         /// One past the last column and row.
         max: [usize; 2],
     },
+    /// The ROI a material region of the state's scene makes by its contrast alone (`tumour` in
+    /// the states `mamma demo` writes): the pixels of the state's mammogram (rendered by
+    /// attenuation per tissue on the fitted detector) whose line integral exceeds that of the
+    /// same view with the material attenuating as the default tissue by its contrast times
+    /// [`CONTRAST_PATH`].
+    Contrast {
+        /// The material's name.
+        material: &'a str,
+    },
+}
+
+/// Path through a material region above which a pixel is in its contrast ROI \[m\]: a quarter
+/// of 2 mm, the demo's threshold for its 5 mm tumour (`demo::contrast_rois`).
+pub const CONTRAST_PATH: f64 = 0.5e-3;
+
+/// The contrast ROI of `material` in the view `sv` of the loaded state `l` ([`LocateRoi::Contrast`]).
+fn contrast_roi(
+    sv: &StateView<'_>,
+    l: &Loaded,
+    reference: &InverseMap<'_>,
+    material: &str,
+) -> Result<Roi, WorkflowError> {
+    let (problem, scene) = (&l.prepared.problem, &l.prepared.scene);
+    let names = problem.tissues().map_or(&[][..], |t| t.names());
+    let t = names.iter().position(|n| n == material).filter(|&t| t > 0);
+    let map = scene.attenuation_map(problem)?;
+    let contrast = t.map_or(0.0, |t| map.mu(t) - map.mu(0));
+    if !(contrast > 0.0) {
+        return Err(WorkflowError::InvalidOption {
+            option: "--contrast",
+            message: format!(
+                "--contrast: the state's scene has no material `{material}` attenuating more than its default tissue (materials: {names:?})"
+            ),
+        });
+    }
+    let base = region_baseline(scene, problem, material)?;
+    let opts = RenderOptions::default();
+    let (det, view) = (&sv.detector, &sv.view);
+    let image = view.render_regions(det, reference, &map, &[], &opts)?;
+    let baseline = view.render_regions(det, reference, &base, &[], &opts)?;
+    Ok(detect_roi_contrast(
+        &image,
+        &baseline,
+        contrast * CONTRAST_PATH,
+    )?)
 }
 
 /// Result of `mamma locate`.
@@ -192,6 +237,12 @@ fn candidate_set(
             return Ok(candidates_from_marked_png(
                 &sv.view, &reference, png, min, max, spacing,
             )?);
+        }
+        LocateRoi::Contrast { material } => {
+            let ref_map = InverseMap::new(reference.clone())?;
+            let roi = contrast_roi(&sv, l, &ref_map, material)?;
+            let set = CandidateSet::from_roi(&sv.view, &reference, &sv.detector, &roi, spacing)?;
+            return Ok(set);
         }
     };
     let roi = Roi::DetectorRect {
