@@ -48,7 +48,7 @@ pub use locate::find_line;
 pub use mesh::{MeshFileFormat, MeshFileSpec, MeshSection, MeshSource, MeshState};
 pub use presets::Preset;
 pub use regions::{
-    LabelMaterial, MaterialEntry, MirrorCopies, RegionEntry, RegionIssue, RegionSceneError,
-    RegionSelector, TissueClass,
+    LabelMaterial, MaterialEntry, MaterialInterface, MirrorCopies, RegionEntry, RegionIssue,
+    RegionSceneError, RegionSelector, TissueClass,
 };
 pub use scene::{OutputSpec, Prepared, Scene, SceneError, TrackedPoint};

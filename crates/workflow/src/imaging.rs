@@ -7,7 +7,9 @@ use crate::track::mirrored;
 use mamma_hermite::Mesh;
 use mamma_material::MaterialSpec;
 use mamma_mechanics::Problem;
-use mamma_scene::{MaterialEntry, MirrorCopies, RegionEntry, RegionSelector, Scene, TissueClass};
+use mamma_scene::{
+    MaterialEntry, MaterialInterface, MirrorCopies, RegionEntry, RegionSelector, Scene, TissueClass,
+};
 use mamma_tracking::{AttenuationMap, Configuration, DetectorSpec, Inclusion, Shape, View};
 use nalgebra::Vector3;
 use std::path::Path;
@@ -217,6 +219,7 @@ pub fn with_tumour_region(
             centre: centre.into(),
             radius: 0.5 * diameter,
         },
+        interface: MaterialInterface::C1,
     });
     let sphere = std::f64::consts::PI / 6.0 * diameter.powi(3);
     let last = TUMOUR_QUADRATURES.len() - 1;
