@@ -17,8 +17,8 @@ use std::collections::BTreeSet;
 /// Relative size of a normal component below which the plate does not move a node along it.
 const NORMAL_COMPONENT_EPS: f64 = 1e-12;
 
-/// The first contact-surface node that the supports hold behind a plate's final position by more
-/// than `tolerance` \[m\], as an error.
+/// The contact-surface node that the supports hold deepest behind a plate's final position, as an
+/// error when it is deeper than `tolerance` \[m\].
 pub(crate) fn check_supports(
     problem: &Problem,
     faces: &[BoundaryFace],
@@ -33,18 +33,19 @@ pub(crate) fn check_supports(
         .filter(|&g| mesh.dofs()[g].order == 0)
         .collect();
     for plate in plates {
-        for &g in &nodes {
-            let Some(x) = held_position(&layout, mesh.geometry()[g], g, &plate.n) else {
-                continue;
-            };
-            let gap = plate.gap(&x, 1.0);
-            if gap < -tolerance && plate.covers(&x, 1.0) {
-                return Err(ContactError::HeldBehindPlate {
-                    plate: plate.name.clone(),
-                    node: mesh.dofs()[g].node,
-                    overlap: -gap,
-                });
-            }
+        let deepest = nodes
+            .iter()
+            .filter_map(|&g| {
+                let x = held_position(&layout, mesh.geometry()[g], g, &plate.n)?;
+                plate.covers(&x, 1.0).then(|| (g, -plate.gap(&x, 1.0)))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((g, overlap)) = deepest.filter(|&(_, o)| o > tolerance) {
+            return Err(ContactError::HeldBehindPlate {
+                plate: plate.name.clone(),
+                node: mesh.dofs()[g].node,
+                overlap,
+            });
         }
     }
     Ok(())
