@@ -1031,9 +1031,11 @@ impl ContactSet {
             self.visit_points(ctx, pi, |fi, k, _x, r| {
                 let s = &mut new[fi * self.npts + k];
                 let old = self.state[pi][fi * self.npts + k];
+                // a point in contact is at the fixed point when its gap is 0: a penetration,
+                // or a positive gap of a point still pushed (lambda_N > eps_N g > 0), is error
                 if r.status != PointStatus::Open {
                     error = error
-                        .max(-r.gap)
+                        .max(r.gap.abs())
                         .max((r.t_t - old.lambda_t).norm() / self.eps.tangential);
                 }
                 s.lambda_n = r.t_n;
