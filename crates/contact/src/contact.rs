@@ -31,7 +31,8 @@ use crate::ContactError;
 use crate::law::{Penalties, PointInput, PointResponse, respond};
 use crate::plate::{Plate, PlateSpec};
 use crate::points::{
-    ContactRule, FaceRule, PointStatus, apply, control_net_rule, gauss_rule, trace_degree,
+    ContactRule, FaceRule, PointStatus, apply, control_net_rule, gauss_rule, mortar_rule,
+    trace_degree,
 };
 use mamma_hermite::{BoundaryFace, LocalFace, MAX_FUNCTIONS};
 use mamma_mechanics::{
@@ -107,7 +108,7 @@ pub struct ContactSettings {
     /// Where contact is enforced on a face. Default [`ContactRule::ControlNet`].
     #[serde(default)]
     pub rule: ContactRule,
-    /// Control net: sub-squares per direction of each face (1 = the face's own net: 4 x 4
+    /// Control net and mortar: sub-squares per direction of each face (1 = the face's own net: 4 x 4
     /// control points on a Hermite face, the 4 nodes on a trilinear one; `m`: `(3m+1)^2`
     /// distinct points, the net's distance from the surface falls as `m^-2`). Default 1.
     #[serde(default = "default_subdivisions")]
@@ -340,6 +341,9 @@ pub struct ContactSet {
     rules: Vec<FaceRule>,
     /// Reference-area weight per contact face and point \[m^2\].
     weights: Vec<Vec<f64>>,
+    /// Mortar rule: the weighted enforcement rows of each contact face
+    /// ([`FaceRule::face_rows`]); `None`: every face uses its local face's rows.
+    face_rows: Option<Vec<Vec<f64>>>,
     eps: Penalties,
     /// The initial penalties (`eps` is raised by `penalty_growth` at most).
     eps0: Penalties,
@@ -384,17 +388,13 @@ fn face_rules(
 ) -> Result<Vec<FaceRule>, ContactError> {
     let basis = mesh.basis();
     let nf = mesh.n_element_functions();
+    let (p, m) = (trace_degree(mesh.kind()), settings.subdivisions);
     LocalFace::ALL
         .iter()
         .map(|&face| match settings.rule {
-            ContactRule::ControlNet => control_net_rule(
-                basis,
-                nf,
-                face,
-                trace_degree(mesh.kind()),
-                settings.subdivisions,
-            ),
+            ContactRule::ControlNet => control_net_rule(basis, nf, face, p, m),
             ContactRule::Gauss => gauss_rule(basis, nf, face, settings.points),
+            ContactRule::Mortar => control_net_rule(basis, nf, face, p, m).and_then(mortar_rule),
         })
         .collect::<Result<_, _>>()
         .map_err(ContactError::Mesh)
@@ -430,6 +430,17 @@ impl ContactSet {
                     .weights(|st| mesh.face_normal(mesh.geometry(), bf.element, bf.face, st).1)
             })
             .collect();
+        let face_rows = (settings.rule == ContactRule::Mortar).then(|| {
+            let nf = mesh.n_element_functions();
+            faces
+                .iter()
+                .map(|bf| {
+                    rules[bf.face.index()].face_rows(nf, |st| {
+                        mesh.face_normal(mesh.geometry(), bf.element, bf.face, st).1
+                    })
+                })
+                .collect()
+        });
         let h = weights
             .iter()
             .map(|w| w.iter().sum::<f64>().sqrt())
@@ -459,6 +470,7 @@ impl ContactSet {
             faces,
             rules,
             weights,
+            face_rows,
             eps,
             eps0: eps,
             penalty_growth: settings.penalty_growth,
@@ -683,6 +695,15 @@ impl ContactSet {
         c
     }
 
+    /// The enforcement row of point `k` of contact face `fi` (`nf` element functions).
+    fn point_row(&self, fi: usize, k: usize, nf: usize) -> &[f64] {
+        let rows = match &self.face_rows {
+            Some(rows) => &rows[fi],
+            None => &self.rules[self.faces[fi].face.index()].rows,
+        };
+        &rows[k * nf..(k + 1) * nf]
+    }
+
     /// Normal penalty \[Pa/m\].
     pub fn normal_penalty(&self) -> f64 {
         self.eps.normal
@@ -715,7 +736,7 @@ impl ContactSet {
             let rule = &self.rules[bf.face.index()];
             mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
             for k in 0..rule.len() {
-                let x = apply(&rule.rows[k * nf..(k + 1) * nf], &coef[..nf]);
+                let x = apply(self.point_row(fi, k, nf), &coef[..nf]);
                 let idx = fi * self.npts + k;
                 let input = self.input_of(pi, idx, &x);
                 let r = respond(plate, ctx.load_factor, &x, &input, &self.eps, None);
@@ -792,7 +813,7 @@ impl ContactSet {
         let mut k = want_tangent.then(|| DMatrix::zeros(3 * nf, 3 * nf));
         let mut touched = false;
         for p in 0..rule.len() {
-            let row = &rule.rows[p * nf..(p + 1) * nf];
+            let row = self.point_row(fi, p, nf);
             let x = apply(row, &coef[..nf]);
             let idx = fi * self.npts + p;
             let input = self.input_of(pi, idx, &x);
@@ -925,7 +946,7 @@ impl ContactSet {
         for (pi, plate) in self.plates.iter().enumerate() {
             let mut normal = 0.0;
             for (k, w) in rule.interpolation(st) {
-                let x = apply(&rule.rows[k * nf..(k + 1) * nf], &coef[..nf]);
+                let x = apply(self.point_row(fi, k, nf), &coef[..nf]);
                 let idx = fi * self.npts + k;
                 let input = self.input_of(pi, idx, &x);
                 let r = respond(plate, ctx.load_factor, &x, &input, &self.eps, None);
@@ -1074,11 +1095,15 @@ impl ContactSet {
         let mesh = &ctx.problem.mesh;
         let nf = mesh.n_element_functions();
         let mut coef = [Vector3::zeros(); MAX_FUNCTIONS];
+        let mut positions = Vec::with_capacity(self.faces.len() * self.npts);
         for (fi, bf) in self.faces.iter().enumerate() {
-            let rule = &self.rules[bf.face.index()];
             mesh.gather_into(bf.element, ctx.geometry, &mut coef[..nf]);
-            for k in 0..rule.len() {
-                let x = apply(&rule.rows[k * nf..(k + 1) * nf], &coef[..nf]);
+            for k in 0..self.rules[bf.face.index()].len() {
+                positions.push((fi, k, apply(self.point_row(fi, k, nf), &coef[..nf])));
+            }
+        }
+        for (fi, k, x) in positions {
+            {
                 for st in self.state.iter_mut() {
                     let s = &mut st[fi * self.npts + k];
                     if overwrite || !s.initialised {

@@ -51,6 +51,11 @@ pub enum ContactRule {
     ControlNet,
     /// `points x points` Gauss points of the face (the former law).
     Gauss,
+    /// Mortar (weighted) gaps with the Bernstein functions of the control net as the
+    /// multiplier basis: per control point `ij` of a sub-square, `g~_ij = int B_ij g dA0 /
+    /// int B_ij dA0`, the law applied to `g~_ij` (a weak constraint: a face can lie on the
+    /// plate on part of itself).
+    Mortar,
 }
 
 /// Status of an enforcement point.
@@ -84,6 +89,24 @@ pub(crate) struct FaceRule {
     degree: usize,
     /// Values of the element functions at the dense check grid, `CHECK_GRID^2 x nf`.
     pub check: Vec<f64>,
+    /// Mortar rule: the quadrature of one sub-square's Bernstein mass matrix, per quadrature
+    /// point the offset of its sub-square's first point, its face coordinates, the values of
+    /// the sub-square's `(p + 1)^2` Bernstein functions and its weight (`None`: the points are
+    /// enforced as they are).
+    mass_quad: Option<Vec<MassPoint>>,
+}
+
+/// One quadrature point of a sub-square's Bernstein mass matrix (mortar rule).
+#[derive(Clone, Debug)]
+struct MassPoint {
+    /// Index of the sub-square's first control point.
+    first: usize,
+    /// Face coordinates.
+    st: [f64; 2],
+    /// The sub-square's Bernstein functions there, `B_i(u) B_j(v)` at `j (p + 1) + i`.
+    b: Vec<f64>,
+    /// Quadrature weight on the face's parameter square.
+    weight: f64,
 }
 
 impl FaceRule {
@@ -99,6 +122,45 @@ impl FaceRule {
             .iter()
             .map(|q| q.iter().map(|(st, w)| w * da0(*st)).sum())
             .collect()
+    }
+
+    /// The enforcement rows of one mesh face, `da0(st)` its reference area density: the rule's
+    /// own rows, or for the mortar rule the weighted rows `R~_ij = sum_kl M_ij,kl R_kl / w_ij`
+    /// with the Bernstein mass matrix `M_ij,kl = int B_ij B_kl dA0` of each sub-square and
+    /// `w_ij = int B_ij dA0 = sum_kl M_ij,kl` (the law at the point `R~_ij c` is the law on the
+    /// weighted gap `g~_ij = sum_kl M_ij,kl g(P_kl) / w_ij`, the plate being flat; with the
+    /// weight `w_ij` the residual is `-sum_ij M_ij,kl t_ij R_kl` and the tangent
+    /// `sum_ij K_ij (M_ij,. R) (M_ij,. R)^T / w_ij`).
+    pub fn face_rows(&self, nf: usize, mut da0: impl FnMut([f64; 2]) -> f64) -> Vec<f64> {
+        let Some(quad) = &self.mass_quad else {
+            return self.rows.clone();
+        };
+        let n = (self.degree + 1) * (self.degree + 1);
+        let mut mass = vec![0.0; self.len() * n];
+        for q in quad {
+            let w = q.weight * da0(q.st);
+            for (a, ba) in q.b.iter().enumerate() {
+                let row = &mut mass[(q.first + a) * n..(q.first + a + 1) * n];
+                row.iter_mut()
+                    .zip(&q.b)
+                    .for_each(|(m, bb)| *m += w * ba * bb);
+            }
+        }
+        let mut out = vec![0.0; self.rows.len()];
+        for ij in 0..self.len() {
+            let first = ij - ij % n;
+            let m = &mass[ij * n..(ij + 1) * n];
+            let w: f64 = m.iter().sum();
+            let target = &mut out[ij * nf..(ij + 1) * nf];
+            for (kl, mk) in m.iter().enumerate() {
+                let src = &self.rows[(first + kl) * nf..(first + kl + 1) * nf];
+                target
+                    .iter_mut()
+                    .zip(src)
+                    .for_each(|(t, r)| *t += mk / w * r);
+            }
+        }
+        out
     }
 
     /// Interpolation weights `(point, value)` of point values at face coordinates `st`: the
@@ -209,6 +271,7 @@ pub(crate) fn gauss_rule(
         patch: vec![None; q.points.len()],
         degree: n,
         check: check_grid(basis, nf, face),
+        mass_quad: None,
     })
 }
 
@@ -283,7 +346,42 @@ pub(crate) fn control_net_rule(
         patch,
         degree: p,
         check: check_grid(basis, nf, face),
+        mass_quad: None,
     })
+}
+
+/// Gauss points per direction of the mortar mass matrix beyond `p + 1`: `B_ij B_kl` has degree
+/// `2p` per direction (exact with `p + 1` points), one more for the variation of `dA0`.
+const MORTAR_EXTRA_POINTS: usize = 1;
+
+/// The mortar rule on a face's control net (a [`control_net_rule`]): the net with the
+/// quadrature of each sub-square's Bernstein mass matrix (the weighted rows are per mesh face,
+/// [`FaceRule::face_rows`]).
+pub(crate) fn mortar_rule(mut rule: FaceRule) -> Result<FaceRule, MeshError> {
+    let p = rule.degree;
+    let n = (p + 1) * (p + 1);
+    let m = ((rule.len() / n) as f64).sqrt().round() as usize;
+    let gl = GaussLegendre::new(p + 1 + MORTAR_EXTRA_POINTS)?;
+    let h = 1.0 / m as f64;
+    let mut quad = Vec::with_capacity(m * m * gl.len() * gl.len());
+    for sq in 0..m * m {
+        let (s0, t0) = ((sq % m) as f64 * h, (sq / m) as f64 * h);
+        for (&y, &wy) in gl.points.iter().zip(&gl.weights) {
+            for (&x, &wx) in gl.points.iter().zip(&gl.weights) {
+                let b = (0..n)
+                    .map(|ij| bernstein(p, ij % (p + 1), x) * bernstein(p, ij / (p + 1), y))
+                    .collect();
+                quad.push(MassPoint {
+                    first: sq * n,
+                    st: [s0 + h * x, t0 + h * y],
+                    b,
+                    weight: wx * wy * h * h,
+                });
+            }
+        }
+    }
+    rule.mass_quad = Some(quad);
+    Ok(rule)
 }
 
 /// The point `sum_f row[f] c_f`.
@@ -344,6 +442,48 @@ mod tests {
                 );
                 assert!(w.iter().all(|w| *w > 0.0));
             }
+        }
+    }
+
+    /// The mortar rows on a face of constant area density are the control net's rows mixed by
+    /// the closed-form Bernstein mass matrix, `int_0^1 B_i B_k = C(p,i) C(p,k) / (C(2p,i+k)
+    /// (2p+1))` per direction, over `int_0^1 B_i = 1 / (p+1)`; the rows of a face still sum
+    /// to what the net's do (a rigid translation moves every weighted point with it).
+    #[test]
+    fn mortar_rows_use_the_bernstein_mass_matrix() {
+        let mesh = BoxSpec::seed_block([1, 1, 1])
+            .build(ElementKind::Hermite)
+            .unwrap();
+        let nf = mesh.n_element_functions();
+        let face = LocalFace { axis: 2, side: 1 };
+        let p = 3;
+        let binom =
+            |n: usize, k: usize| (0..k).fold(1.0, |b, j| b * (n - j) as f64 / (j + 1) as f64);
+        let m1 = |i: usize, k: usize| {
+            binom(p, i) * binom(p, k) / (binom(2 * p, i + k) * (2 * p + 1) as f64) * (p + 1) as f64
+        };
+        for m in [1, 2] {
+            let net = control_net_rule(mesh.basis(), nf, face, p, m).unwrap();
+            let mortar = mortar_rule(net.clone()).unwrap();
+            let da0 = |st| mesh.face_normal(mesh.geometry(), 0, face, st).1;
+            let rows = mortar.face_rows(nf, da0);
+            let n = (p + 1) * (p + 1);
+            let mut worst = 0.0f64;
+            for ij in 0..net.len() {
+                let (first, a) = (ij - ij % n, ij % n);
+                for f in 0..nf {
+                    let expected: f64 = (0..n)
+                        .map(|kl| {
+                            m1(a % (p + 1), kl % (p + 1))
+                                * m1(a / (p + 1), kl / (p + 1))
+                                * net.rows[(first + kl) * nf + f]
+                        })
+                        .sum();
+                    worst = worst.max((rows[ij * nf + f] - expected).abs());
+                }
+            }
+            assert!(worst < 1e-13, "m {m}: {worst}");
+            assert_eq!(mortar.weights(da0), net.weights(da0));
         }
     }
 }

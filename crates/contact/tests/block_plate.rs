@@ -40,16 +40,19 @@ fn plate() -> PlateSpec {
 
 #[test]
 fn frictionless_plate_gives_the_homogeneous_block_solution() {
-    for (n, kind) in [
-        ([1, 1, 1], ElementKind::Hermite),
-        ([2, 2, 2], ElementKind::Hermite),
-        ([2, 2, 2], ElementKind::Lagrange),
+    for (n, kind, rule) in [
+        ([1, 1, 1], ElementKind::Hermite, ContactRule::ControlNet),
+        ([2, 2, 2], ElementKind::Hermite, ContactRule::ControlNet),
+        ([2, 2, 2], ElementKind::Lagrange, ContactRule::ControlNet),
+        // the weighted gaps of a face in full contact vanish only where the gap does
+        ([2, 2, 2], ElementKind::Hermite, ContactRule::Mortar),
     ] {
         let p = problem(n, kind);
         // a penetration tolerance of 1e-8 m: the stretches are then exact to ~1e-7
         let settings = ContactSettings {
             surfaces: vec!["x_max".into()],
             tolerance: 1e-8,
+            rule,
             ..Default::default()
         };
         let contact = ContactSet::new(&p, &[plate()], &settings).unwrap();
@@ -77,7 +80,7 @@ fn frictionless_plate_gives_the_homogeneous_block_solution() {
         let rel = (force - exact) / exact;
         let augs: usize = sol.report.steps.iter().map(|s| s.augmentations).sum();
         println!(
-            "{kind:?} {n:?}: penalty {eps:.3e} Pa/m, {} steps, {} iterations, {augs} augmentations; max |F - F_exact| {worst:.2e}; plate force {force:.5} N (exact {exact:.5}, rel {rel:.2e}); max penetration {:.2e} m",
+            "{kind:?} {n:?} {rule:?}: penalty {eps:.3e} Pa/m, {} steps, {} iterations, {augs} augmentations; max |F - F_exact| {worst:.2e}; plate force {force:.5} N (exact {exact:.5}, rel {rel:.2e}); max penetration {:.2e} m",
             sol.report.steps.len(),
             sol.report.newton_iterations,
             pen

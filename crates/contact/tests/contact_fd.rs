@@ -130,9 +130,13 @@ fn contact_residual_and_tangent_match_finite_differences() {
     // (friction, slip): frictionless; sticking friction; slipping friction (consistent,
     // non-symmetric tangent)
     let cases = [(0.0, false), (0.5, false), (0.5, true)];
-    for (rule, (friction, slip)) in [ContactRule::ControlNet, ContactRule::Gauss]
-        .into_iter()
-        .flat_map(|r| cases.map(|c| (r, c)))
+    for (rule, (friction, slip)) in [
+        ContactRule::ControlNet,
+        ContactRule::Gauss,
+        ContactRule::Mortar,
+    ]
+    .into_iter()
+    .flat_map(|r| cases.map(|c| (r, c)))
     {
         let (p, mut c) = setup(friction, rule);
         // frictionless: a smooth displacement field (a bit of compression along x);
