@@ -31,8 +31,8 @@ use crate::ContactError;
 use crate::law::{Penalties, PointInput, PointResponse, respond};
 use crate::plate::{Plate, PlateSpec};
 use crate::points::{
-    ContactRule, FaceRule, PointStatus, apply, control_net_rule, gauss_rule, mortar_rule,
-    trace_degree,
+    ContactRule, FaceRule, PointStatus, apply, control_net_rule, gauss_rule, mortar_constant_rule,
+    mortar_rule, trace_degree,
 };
 use mamma_hermite::{BoundaryFace, LocalFace, MAX_FUNCTIONS};
 use mamma_mechanics::{
@@ -395,6 +395,9 @@ fn face_rules(
             ContactRule::ControlNet => control_net_rule(basis, nf, face, p, m),
             ContactRule::Gauss => gauss_rule(basis, nf, face, settings.points),
             ContactRule::Mortar => control_net_rule(basis, nf, face, p, m).and_then(mortar_rule),
+            ContactRule::MortarConstant => {
+                control_net_rule(basis, nf, face, p, m).and_then(mortar_constant_rule)
+            }
         })
         .collect::<Result<_, _>>()
         .map_err(ContactError::Mesh)
@@ -430,7 +433,11 @@ impl ContactSet {
                     .weights(|st| mesh.face_normal(mesh.geometry(), bf.element, bf.face, st).1)
             })
             .collect();
-        let face_rows = (settings.rule == ContactRule::Mortar).then(|| {
+        let mortar = matches!(
+            settings.rule,
+            ContactRule::Mortar | ContactRule::MortarConstant
+        );
+        let face_rows = mortar.then(|| {
             let nf = mesh.n_element_functions();
             faces
                 .iter()

@@ -56,6 +56,10 @@ pub enum ContactRule {
     /// int B_ij dA0`, the law applied to `g~_ij` (a weak constraint: a face can lie on the
     /// plate on part of itself).
     Mortar,
+    /// Mortar gaps with a lower-order (piecewise constant) multiplier: one per sub-square,
+    /// `g~ = int g dA0 / A`, `A = int dA0` over the sub-square, weight `A` (the mortar rule
+    /// with a 1 x 1 mass matrix per sub-square).
+    MortarConstant,
 }
 
 /// Status of an enforcement point.
@@ -89,18 +93,28 @@ pub(crate) struct FaceRule {
     degree: usize,
     /// Values of the element functions at the dense check grid, `CHECK_GRID^2 x nf`.
     pub check: Vec<f64>,
-    /// Mortar rule: the quadrature of one sub-square's Bernstein mass matrix, per quadrature
-    /// point the offset of its sub-square's first point, its face coordinates, the values of
-    /// the sub-square's `(p + 1)^2` Bernstein functions and its weight (`None`: the points are
-    /// enforced as they are).
-    mass_quad: Option<Vec<MassPoint>>,
+    /// Mortar rules: the quadrature of each sub-square's mass matrix between the multipliers
+    /// and the trace's Bernstein functions (`None`: the points are enforced as they are).
+    mortar: Option<MortarQuad>,
 }
 
-/// One quadrature point of a sub-square's Bernstein mass matrix (mortar rule).
+/// The mass matrices `M_a,kl = int N_a B_kl dA0` of a mortar rule, `N_a` the multipliers of a
+/// sub-square (its Bernstein functions, or the constant 1) and `B_kl` the trace's.
+#[derive(Clone, Debug)]
+struct MortarQuad {
+    /// The quadrature points of every sub-square.
+    points: Vec<MassPoint>,
+    /// The control net's rows, `(p + 1)^2` per sub-square (`rows[k * nf + f]`).
+    net_rows: Vec<f64>,
+    /// Multipliers (enforcement points) per sub-square: `(p + 1)^2` or 1.
+    multipliers: usize,
+}
+
+/// One quadrature point of a sub-square's mortar mass matrix.
 #[derive(Clone, Debug)]
 struct MassPoint {
-    /// Index of the sub-square's first control point.
-    first: usize,
+    /// Index of the sub-square.
+    square: usize,
     /// Face coordinates.
     st: [f64; 2],
     /// The sub-square's Bernstein functions there, `B_i(u) B_j(v)` at `j (p + 1) + i`.
@@ -125,35 +139,38 @@ impl FaceRule {
     }
 
     /// The enforcement rows of one mesh face, `da0(st)` its reference area density: the rule's
-    /// own rows, or for the mortar rule the weighted rows `R~_ij = sum_kl M_ij,kl R_kl / w_ij`
-    /// with the Bernstein mass matrix `M_ij,kl = int B_ij B_kl dA0` of each sub-square and
-    /// `w_ij = int B_ij dA0 = sum_kl M_ij,kl` (the law at the point `R~_ij c` is the law on the
-    /// weighted gap `g~_ij = sum_kl M_ij,kl g(P_kl) / w_ij`, the plate being flat; with the
-    /// weight `w_ij` the residual is `-sum_ij M_ij,kl t_ij R_kl` and the tangent
-    /// `sum_ij K_ij (M_ij,. R) (M_ij,. R)^T / w_ij`).
+    /// own rows, or for a mortar rule the weighted rows `R~_a = sum_kl M_a,kl R_kl / w_a`
+    /// with the mass matrix `M_a,kl = int N_a B_kl dA0` of each sub-square (`N_a = B_ij` for
+    /// [`ContactRule::Mortar`], `N = 1` for [`ContactRule::MortarConstant`]) and
+    /// `w_a = int N_a dA0 = sum_kl M_a,kl` (the law at the point `R~_a c` is the law on the
+    /// weighted gap `g~_a = sum_kl M_a,kl g(P_kl) / w_a`, the plate being flat; with the
+    /// weight `w_a` the residual is `-sum_a M_a,kl t_a R_kl` and the tangent
+    /// `sum_a K_a (M_a,. R) (M_a,. R)^T / w_a`).
     pub fn face_rows(&self, nf: usize, mut da0: impl FnMut([f64; 2]) -> f64) -> Vec<f64> {
-        let Some(quad) = &self.mass_quad else {
+        let Some(mortar) = &self.mortar else {
             return self.rows.clone();
         };
         let n = (self.degree + 1) * (self.degree + 1);
+        let nm = mortar.multipliers;
         let mut mass = vec![0.0; self.len() * n];
-        for q in quad {
+        for q in &mortar.points {
             let w = q.weight * da0(q.st);
-            for (a, ba) in q.b.iter().enumerate() {
-                let row = &mut mass[(q.first + a) * n..(q.first + a + 1) * n];
+            for a in 0..nm {
+                let na = if nm == 1 { 1.0 } else { q.b[a] };
+                let row = &mut mass[(q.square * nm + a) * n..(q.square * nm + a + 1) * n];
                 row.iter_mut()
                     .zip(&q.b)
-                    .for_each(|(m, bb)| *m += w * ba * bb);
+                    .for_each(|(m, bb)| *m += w * na * bb);
             }
         }
-        let mut out = vec![0.0; self.rows.len()];
-        for ij in 0..self.len() {
-            let first = ij - ij % n;
-            let m = &mass[ij * n..(ij + 1) * n];
+        let mut out = vec![0.0; self.len() * nf];
+        for a in 0..self.len() {
+            let first = (a / nm) * n;
+            let m = &mass[a * n..(a + 1) * n];
             let w: f64 = m.iter().sum();
-            let target = &mut out[ij * nf..(ij + 1) * nf];
+            let target = &mut out[a * nf..(a + 1) * nf];
             for (kl, mk) in m.iter().enumerate() {
-                let src = &self.rows[(first + kl) * nf..(first + kl + 1) * nf];
+                let src = &mortar.net_rows[(first + kl) * nf..(first + kl + 1) * nf];
                 target
                     .iter_mut()
                     .zip(src)
@@ -181,6 +198,11 @@ impl FaceRule {
                 return out;
             };
             let q = self.patch[first].expect("control-net patch");
+            if self.mortar.as_ref().is_some_and(|m| m.multipliers == 1) {
+                // one constant multiplier per sub-square
+                out.push((first, 1.0));
+                return out;
+            }
             let u = (st[0] - q[0]) / (q[1] - q[0]);
             let v = (st[1] - q[2]) / (q[3] - q[2]);
             for j in 0..=p {
@@ -271,7 +293,7 @@ pub(crate) fn gauss_rule(
         patch: vec![None; q.points.len()],
         degree: n,
         check: check_grid(basis, nf, face),
-        mass_quad: None,
+        mortar: None,
     })
 }
 
@@ -346,7 +368,7 @@ pub(crate) fn control_net_rule(
         patch,
         degree: p,
         check: check_grid(basis, nf, face),
-        mass_quad: None,
+        mortar: None,
     })
 }
 
@@ -358,6 +380,66 @@ const MORTAR_EXTRA_POINTS: usize = 1;
 /// quadrature of each sub-square's Bernstein mass matrix (the weighted rows are per mesh face,
 /// [`FaceRule::face_rows`]).
 pub(crate) fn mortar_rule(mut rule: FaceRule) -> Result<FaceRule, MeshError> {
+    let n = (rule.degree + 1) * (rule.degree + 1);
+    rule.mortar = Some(MortarQuad {
+        points: mass_points(&rule)?,
+        net_rows: rule.rows.clone(),
+        multipliers: n,
+    });
+    Ok(rule)
+}
+
+/// The lower-order mortar rule on a face's control net (a [`control_net_rule`]): one constant
+/// multiplier per sub-square, at the sub-square's centre, weight `A = int dA0` over it; the
+/// rule's own rows (used only without a mesh face) are the unweighted mean of the net's.
+pub(crate) fn mortar_constant_rule(net: FaceRule) -> Result<FaceRule, MeshError> {
+    let n = (net.degree + 1) * (net.degree + 1);
+    let squares = net.len() / n;
+    let nf = net.rows.len() / net.len();
+    let points = mass_points(&net)?;
+    let mut rows = vec![0.0; squares * nf];
+    for (k, r) in net.rows.chunks(nf).enumerate() {
+        let target = &mut rows[(k / n) * nf..(k / n + 1) * nf];
+        target
+            .iter_mut()
+            .zip(r)
+            .for_each(|(t, x)| *t += x / n as f64);
+    }
+    let patch: Vec<Option<[f64; 4]>> = net.patch.iter().step_by(n).copied().collect();
+    let st = patch
+        .iter()
+        .map(|q| {
+            let q = q.expect("control-net patch");
+            [0.5 * (q[0] + q[1]), 0.5 * (q[2] + q[3])]
+        })
+        .collect();
+    let weight_quad = (0..squares)
+        .map(|sq| {
+            points
+                .iter()
+                .filter(|q| q.square == sq)
+                .map(|q| (q.st, q.weight))
+                .collect()
+        })
+        .collect();
+    Ok(FaceRule {
+        rows,
+        st,
+        weight_quad,
+        patch,
+        degree: net.degree,
+        check: net.check,
+        mortar: Some(MortarQuad {
+            points,
+            net_rows: net.rows,
+            multipliers: 1,
+        }),
+    })
+}
+
+/// The quadrature of every sub-square's mortar mass matrix on the control net `rule`: Gauss
+/// points with the values of the trace's `(p + 1)^2` Bernstein functions.
+fn mass_points(rule: &FaceRule) -> Result<Vec<MassPoint>, MeshError> {
     let p = rule.degree;
     let n = (p + 1) * (p + 1);
     let m = ((rule.len() / n) as f64).sqrt().round() as usize;
@@ -372,7 +454,7 @@ pub(crate) fn mortar_rule(mut rule: FaceRule) -> Result<FaceRule, MeshError> {
                     .map(|ij| bernstein(p, ij % (p + 1), x) * bernstein(p, ij / (p + 1), y))
                     .collect();
                 quad.push(MassPoint {
-                    first: sq * n,
+                    square: sq,
                     st: [s0 + h * x, t0 + h * y],
                     b,
                     weight: wx * wy * h * h,
@@ -380,8 +462,7 @@ pub(crate) fn mortar_rule(mut rule: FaceRule) -> Result<FaceRule, MeshError> {
             }
         }
     }
-    rule.mass_quad = Some(quad);
-    Ok(rule)
+    Ok(quad)
 }
 
 /// The point `sum_f row[f] c_f`.
@@ -484,6 +565,40 @@ mod tests {
             }
             assert!(worst < 1e-13, "m {m}: {worst}");
             assert_eq!(mortar.weights(da0), net.weights(da0));
+        }
+    }
+
+    /// The lower-order mortar rows on a face of constant area density are the mean of each
+    /// sub-square's control-net rows (`int B_kl dA / A = 1 / (p + 1)^2` per function), one per
+    /// sub-square, and the weights are the sub-squares' areas (summing to the face's).
+    #[test]
+    fn mortar_constant_rows_are_the_mean_of_each_sub_square_net() {
+        for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
+            let mesh = BoxSpec::seed_block([1, 1, 1]).build(kind).unwrap();
+            let nf = mesh.n_element_functions();
+            let face = LocalFace { axis: 0, side: 1 };
+            let p = trace_degree(kind);
+            let n = (p + 1) * (p + 1);
+            for m in [1, 2] {
+                let net = control_net_rule(mesh.basis(), nf, face, p, m).unwrap();
+                let rule = mortar_constant_rule(net.clone()).unwrap();
+                assert_eq!(rule.len(), m * m);
+                let da0 = |st| mesh.face_normal(mesh.geometry(), 0, face, st).1;
+                let rows = rule.face_rows(nf, da0);
+                let mut worst = 0.0f64;
+                for sq in 0..m * m {
+                    for f in 0..nf {
+                        let mean: f64 = (0..n).map(|kl| net.rows[(sq * n + kl) * nf + f]).sum();
+                        worst = worst.max((rows[sq * nf + f] - mean / n as f64).abs());
+                    }
+                }
+                assert!(worst < 1e-13, "{kind:?} m {m}: {worst}");
+                let w = rule.weights(da0);
+                let area = 0.120 * 0.160;
+                assert!(w.iter().all(|w| (w - area / (m * m) as f64).abs() < 1e-15));
+                // a point inside sub-square 0 interpolates from its one multiplier
+                assert_eq!(rule.interpolation([0.1, 0.1]), vec![(0, 1.0)]);
+            }
         }
     }
 }

@@ -46,6 +46,7 @@ fn frictionless_plate_gives_the_homogeneous_block_solution() {
         ([2, 2, 2], ElementKind::Lagrange, ContactRule::ControlNet),
         // the weighted gaps of a face in full contact vanish only where the gap does
         ([2, 2, 2], ElementKind::Hermite, ContactRule::Mortar),
+        ([2, 2, 2], ElementKind::Hermite, ContactRule::MortarConstant),
     ] {
         let p = problem(n, kind);
         // a penetration tolerance of 1e-8 m: the stretches are then exact to ~1e-7

@@ -39,9 +39,16 @@ fn setup(friction: f64, rule: ContactRule) -> (Problem, ContactSet) {
         to: None,
         start_touching: false,
     };
-    // a stick penalty as stiff as the normal one, so that the sliding case slips on both rules
+    // a stick penalty as stiff as the normal one, so that the sliding case slips on every rule;
+    // the constant mortar multipliers on 2 x 2 sub-squares (the face's mean gap does not slip,
+    // and the sub-square indexing is checked too)
     let settings = ContactSettings {
         rule,
+        subdivisions: if rule == ContactRule::MortarConstant {
+            2
+        } else {
+            1
+        },
         tangential_ratio: 1.0,
         ..Default::default()
     };
@@ -134,6 +141,7 @@ fn contact_residual_and_tangent_match_finite_differences() {
         ContactRule::ControlNet,
         ContactRule::Gauss,
         ContactRule::Mortar,
+        ContactRule::MortarConstant,
     ]
     .into_iter()
     .flat_map(|r| cases.map(|c| (r, c)))
