@@ -85,10 +85,25 @@ fn main() {
         force_curves(&view, level, &rules, bc, axis);
         return;
     }
+    let states = solve_each(&p, &view, level, &rules, bc, axis);
+    restart_each(&p, &view, &rules, &states);
+    inspect_each(&p, &view, &rules, &states);
+}
+
+/// Solve with each rule; print its force, the reaction on the opposite symmetry plane, the
+/// energy and the penetrations; return the solutions.
+fn solve_each(
+    p: &Problem,
+    view: &str,
+    level: usize,
+    rules: &[(&str, ContactSettings)],
+    bc: usize,
+    axis: usize,
+) -> Vec<(String, State)> {
     let mut states = Vec::new();
-    for (name, s) in &rules {
-        let c = ContactSet::new(&p, &[plate(&view)], s).unwrap();
-        let mut solver = Solver::new(&p, vec![Box::new(c)]).unwrap();
+    for (name, s) in rules {
+        let c = ContactSet::new(p, &[plate(view)], s).unwrap();
+        let mut solver = Solver::new(p, vec![Box::new(c)]).unwrap();
         let t = std::time::Instant::now();
         let sol = match solver.solve(&mut |_| {}) {
             Ok(s) => s,
@@ -116,11 +131,21 @@ fn main() {
         );
         states.push((name.to_string(), sol.state));
     }
+    states
+}
+
+/// Each rule restarted from every other rule's solution (just before the full load).
+fn restart_each(
+    p: &Problem,
+    view: &str,
+    rules: &[(&str, ContactSettings)],
+    states: &[(String, State)],
+) {
     // each rule restarted from every other rule's solution (just before the full load)
-    for (name, s) in &rules {
-        for (sname, state) in &states {
-            let c = ContactSet::new(&p, &[plate(&view)], s).unwrap();
-            let mut solver = Solver::new(&p, vec![Box::new(c)]).unwrap();
+    for (name, s) in rules {
+        for (sname, state) in states {
+            let c = ContactSet::new(p, &[plate(view)], s).unwrap();
+            let mut solver = Solver::new(p, vec![Box::new(c)]).unwrap();
             let mut start = state.clone();
             start.load_factor = 1.0 - 1e-6;
             match solver.solve_from(start, &mut |_| {}) {
@@ -157,15 +182,24 @@ fn main() {
             }
         }
     }
+}
+
+/// Every solution's strain energy and its smallest gap at the points of every rule.
+fn inspect_each(
+    p: &Problem,
+    view: &str,
+    rules: &[(&str, ContactSettings)],
+    states: &[(String, State)],
+) {
     // every solution: its strain energy (no contact terms) and its smallest gap at the points
     // of every rule
-    let mut elastic = Solver::new(&p, vec![]).unwrap();
-    let layout = DofLayout::new(&p).unwrap();
-    for (sname, state) in &states {
+    let mut elastic = Solver::new(p, vec![]).unwrap();
+    let layout = DofLayout::new(p).unwrap();
+    for (sname, state) in states {
         let e = elastic.residual_at(state).unwrap().energy;
-        let x = state.geometry(&p);
+        let x = state.geometry(p);
         let ctx = ContributionContext {
-            problem: &p,
+            problem: p,
             layout: &layout,
             displacement: &state.displacement,
             geometry: &x,
@@ -176,7 +210,7 @@ fn main() {
             "  {sname}: strain energy {e:.6e} J; faces at the s=1 net (all / some points within 2 um of the plate):"
         );
         {
-            let c = ContactSet::new(&p, &[plate(&view)], &rules[0].1).unwrap();
+            let c = ContactSet::new(p, &[plate(view)], &rules[0].1).unwrap();
             let samples = c.point_samples(&ctx);
             let mut faces: std::collections::BTreeMap<(usize, usize), (usize, usize)> =
                 Default::default();
@@ -207,8 +241,8 @@ fn main() {
             print!(" {full} / {part};");
         }
         print!(" smallest gap at the points of");
-        for (name, s) in &rules {
-            let c = ContactSet::new(&p, &[plate(&view)], s).unwrap();
+        for (name, s) in rules {
+            let c = ContactSet::new(p, &[plate(view)], s).unwrap();
             let min_gap = c
                 .point_samples(&ctx)
                 .iter()
