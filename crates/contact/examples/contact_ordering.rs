@@ -8,57 +8,12 @@
 //!
 //! `cargo run --release -p mamma-contact --example contact_ordering -- cc 1`
 use mamma_contact::*;
-use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
-use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 
-fn problem(level: usize) -> Problem {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, level)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let sym = |faces: &str, component| BoundaryCondition::Symmetry {
-        faces: faces.into(),
-        component,
-    };
-    let bcs = vec![
-        sym("chest_wall", Some(1)),
-        sym("symmetry_x", None),
-        sym("symmetry_z", None),
-    ];
-    let settings = SolverSettings {
-        load_steps: 2,
-        predictor: Predictor::Extrapolate,
-        ..Default::default()
-    };
-    Problem::new(
-        mesh,
-        Box::new(NeoHookean::new(426.0).unwrap()),
-        Incompressibility::Mixed,
-        bcs,
-        None,
-        vec![],
-        settings,
-    )
-    .unwrap()
-}
-
-fn plate(view: &str) -> PlateSpec {
-    let (normal, point, to) = match view {
-        "ml" => ([-1.0, 0.0, 0.0], [0.040, 0.06, 0.04], [0.025, 0.06, 0.04]),
-        _ => ([0.0, 0.0, -1.0], [0.02, 0.06, 0.080], [0.02, 0.06, 0.050]),
-    };
-    PlateSpec {
-        name: view.into(),
-        normal,
-        point,
-        travel: 0.0,
-        to: Some(to),
-        start_touching: true,
-        size: None,
-        t1: None,
-        friction: 0.0,
-    }
-}
+// the fitted quarter phantom and its plates, shared with tests/rule_ordering.rs
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::phantom::{plate, quarter_problem as problem};
 
 fn settings(rule: ContactRule, subdivisions: usize) -> ContactSettings {
     ContactSettings {

@@ -13,44 +13,7 @@
 mod common;
 
 use mamma_contact::*;
-use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
 use mamma_mechanics::*;
-
-fn cc_problem() -> Problem {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
-    let sym = |faces: &str, component| BoundaryCondition::Symmetry {
-        faces: faces.into(),
-        component,
-    };
-    let bcs = vec![
-        sym("chest_wall", Some(1)),
-        sym("symmetry_x", None),
-        sym("symmetry_z", None),
-    ];
-    // the example scene's solver settings (examples/scenes/phantom-cc.toml)
-    let settings = SolverSettings {
-        load_steps: 2,
-        predictor: Predictor::Extrapolate,
-        ..Default::default()
-    };
-    common::benchmark_problem(mesh, bcs, settings)
-}
-
-fn cc_plate() -> PlateSpec {
-    PlateSpec {
-        name: "cc".into(),
-        normal: [0.0, 0.0, -1.0],
-        point: [0.02, 0.06, 0.080],
-        travel: 0.0,
-        to: Some([0.02, 0.06, 0.050]),
-        start_touching: true,
-        size: None,
-        t1: None,
-        friction: 0.0,
-    }
-}
 
 /// A converged solve with one rule: its state, plate force and the reaction on `z = 0`.
 struct Solved {
@@ -61,7 +24,7 @@ struct Solved {
 }
 
 fn solve(p: &Problem, settings: &ContactSettings) -> Solved {
-    let c = ContactSet::new(p, &[cc_plate()], settings).unwrap();
+    let c = ContactSet::new(p, &[common::phantom::plate("cc")], settings).unwrap();
     let mut solver = Solver::new(p, vec![Box::new(c)]).unwrap();
     let sol = match solver.solve(&mut |_| {}) {
         Ok(s) => s,
@@ -91,7 +54,12 @@ fn strain_energy(p: &Problem, state: &State) -> f64 {
 /// Per contact face touched by the plate: (points, points within 2 um of the plate) of the
 /// face's own control net at `state`.
 fn faces_touching(p: &Problem, state: &State) -> Vec<(usize, usize)> {
-    let c = ContactSet::new(p, &[cc_plate()], &ContactSettings::default()).unwrap();
+    let c = ContactSet::new(
+        p,
+        &[common::phantom::plate("cc")],
+        &ContactSettings::default(),
+    )
+    .unwrap();
     let layout = DofLayout::new(p).unwrap();
     let x = state.geometry(p);
     let ctx = ContributionContext {
@@ -113,7 +81,7 @@ fn faces_touching(p: &Problem, state: &State) -> Vec<(usize, usize)> {
 
 #[test]
 fn control_net_and_gauss_energies_follow_their_constraint_sets_on_the_cc_phantom() {
-    let p = cc_problem();
+    let p = common::phantom::quarter_problem(1);
     let rule = |rule, subdivisions| ContactSettings {
         rule,
         subdivisions,

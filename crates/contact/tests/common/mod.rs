@@ -1,4 +1,6 @@
 //! Shared set-up of the contact tests.
+pub mod phantom;
+
 use mamma_hermite::Mesh;
 use mamma_material::NeoHookean;
 use mamma_mechanics::{BoundaryCondition, Incompressibility, Problem, SolverSettings};
