@@ -808,6 +808,22 @@ impl ContactSet {
         fi: usize,
         want_tangent: bool,
         energy: &mut f64,
+        tally: Option<&mut PlateTally>,
+    ) -> Option<(Vec<f64>, Option<DMatrix<f64>>)> {
+        self.face_terms_with(ctx, pi, fi, want_tangent, &self.eps, energy, tally)
+    }
+
+    /// [`Self::face_terms`] with the penalties `eps` (the symmetric correction evaluates the
+    /// tangent without the consistent slip term).
+    #[allow(clippy::too_many_arguments)]
+    fn face_terms_with(
+        &self,
+        ctx: &ContributionContext<'_>,
+        pi: usize,
+        fi: usize,
+        want_tangent: bool,
+        eps: &Penalties,
+        energy: &mut f64,
         mut tally: Option<&mut PlateTally>,
     ) -> Option<(Vec<f64>, Option<DMatrix<f64>>)> {
         let mesh = &ctx.problem.mesh;
@@ -826,7 +842,7 @@ impl ContactSet {
             let idx = fi * self.npts + p;
             let input = self.input_of(pi, idx, &x);
             let mut kp = Matrix3::zeros();
-            let resp = respond(plate, ctx.load_factor, &x, &input, &self.eps, Some(&mut kp));
+            let resp = respond(plate, ctx.load_factor, &x, &input, eps, Some(&mut kp));
             if resp.status == PointStatus::Open {
                 continue;
             }
@@ -1269,6 +1285,33 @@ impl Contribution for ContactSet {
 
     fn symmetric(&self) -> bool {
         !(self.eps.consistent_slip && self.frictional())
+    }
+
+    /// Per touched face: the tangent without the consistent slip term (`mu eps_N tau n^T` per
+    /// slipping point, the only non-symmetric part) minus the full one.
+    fn symmetric_correction(
+        &self,
+        ctx: &ContributionContext<'_>,
+        sink: &mut ElementSink,
+    ) -> Result<bool, MechanicsError> {
+        if self.symmetric() {
+            return Ok(false);
+        }
+        let symmetric = Penalties {
+            consistent_slip: false,
+            ..self.eps
+        };
+        let mut energy = 0.0;
+        for pi in 0..self.plates.len() {
+            for fi in self.candidates(ctx.problem, ctx.geometry, pi, ctx.load_factor) {
+                let full = self.face_terms(ctx, pi, fi, true, &mut energy, None);
+                let sym = self.face_terms_with(ctx, pi, fi, true, &symmetric, &mut energy, None);
+                if let (Some((_, Some(k))), Some((r, Some(ks)))) = (full, sym) {
+                    sink.add(self.faces[fi].element, r, Some(ks - k));
+                }
+            }
+        }
+        Ok(true)
     }
 
     fn resisted_translations(&self) -> Vec<Vector3<f64>> {

@@ -18,6 +18,10 @@ type Evaluated = (
 );
 
 fn setup(friction: f64, rule: ContactRule) -> (Problem, ContactSet) {
+    setup_with(friction, rule, false)
+}
+
+fn setup_with(friction: f64, rule: ContactRule, symmetric_friction: bool) -> (Problem, ContactSet) {
     let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
         .build(ElementKind::Hermite)
         .unwrap();
@@ -50,6 +54,7 @@ fn setup(friction: f64, rule: ContactRule) -> (Problem, ContactSet) {
             1
         },
         tangential_ratio: 1.0,
+        symmetric_friction,
         ..Default::default()
     };
     let c = ContactSet::new(&p, &[plate], &settings).unwrap();
@@ -82,9 +87,19 @@ fn at_state<R>(
 }
 
 fn eval(p: &Problem, c: &ContactSet, u: &[Vector3<f64>], tangent: bool) -> Evaluated {
-    // global residual over displacement unknowns by scattering the element entries
     let mut sink = ElementSink::default();
     let e = at_state(p, u, tangent, |ctx| c.assemble(ctx, &mut sink).unwrap());
+    let (r, k, touched) = scattered(p, &sink, tangent);
+    (e, r, k, touched)
+}
+
+/// The global residual and tangent over displacement unknowns of a sink's entries, and the
+/// touched unknowns with their weights.
+fn scattered(
+    p: &Problem,
+    sink: &ElementSink,
+    tangent: bool,
+) -> (Vec<f64>, Option<nalgebra::DMatrix<f64>>, Vec<(usize, f64)>) {
     let n = 3 * p.mesh.n_dofs();
     let mut r = vec![0.0; n];
     let mut k = if tangent {
@@ -125,7 +140,21 @@ fn eval(p: &Problem, c: &ContactSet, u: &[Vector3<f64>], tangent: bool) -> Evalu
     }
     touched.sort_by_key(|a| a.0);
     touched.dedup_by_key(|a| a.0);
-    (e, r, k, touched)
+    (r, k, touched)
+}
+
+/// A smooth displacement field (a bit of compression along x) that slides the skin along the
+/// tilted plate.
+fn sliding_field(p: &Problem) -> Vec<Vector3<f64>> {
+    p.mesh
+        .geometry()
+        .iter()
+        .zip(p.mesh.dofs())
+        .map(|(x, d)| {
+            let s = if d.order == 0 { 1.0 } else { 0.0 };
+            Vector3::new(-0.02 * x[0] + 1e-4 * s, 0.01 * x[1], 0.005 * x[2])
+        })
+        .collect()
 }
 
 fn reports(p: &Problem, c: &ContactSet, u: &[Vector3<f64>]) -> Vec<PlateReport> {
@@ -150,20 +179,15 @@ fn contact_residual_and_tangent_match_finite_differences() {
         // frictionless: a smooth displacement field (a bit of compression along x);
         // with friction: a rigid motion along the plate normal, so every point sticks
         let n = c.plates()[0].n;
-        let u: Vec<Vector3<f64>> = p
-            .mesh
-            .geometry()
-            .iter()
-            .zip(p.mesh.dofs())
-            .map(|(x, d)| {
-                let s = if d.order == 0 { 1.0 } else { 0.0 };
-                if friction == 0.0 || slip {
-                    Vector3::new(-0.02 * x[0] + 1e-4 * s, 0.01 * x[1], 0.005 * x[2])
-                } else {
-                    -n * (0.001 * s)
-                }
-            })
-            .collect();
+        let u: Vec<Vector3<f64>> = if friction == 0.0 || slip {
+            sliding_field(&p)
+        } else {
+            p.mesh
+                .dofs()
+                .iter()
+                .map(|d| -n * if d.order == 0 { 0.001 } else { 0.0 })
+                .collect()
+        };
         // the friction history starts from the undeformed state
         let u0 = vec![Vector3::zeros(); p.mesh.n_dofs()];
         at_state(&p, &u0, false, |ctx| c.begin_step(ctx).unwrap());
@@ -212,5 +236,58 @@ fn contact_residual_and_tangent_match_finite_differences() {
             touched.len()
         );
         assert!(er < 1e-6 && ek < 1e-5);
+    }
+}
+
+/// The symmetric correction that preconditions GMRES (`Contribution::symmetric_correction`):
+/// at a slipping state, the consistent tangent plus the correction is exactly the tangent of
+/// `symmetric_friction = true` (the slip tangent without `mu eps_N tau n^T`), which is
+/// symmetric; the correction is not zero (the tangent is non-symmetric there), and a set whose
+/// tangent is already symmetric gives none.
+#[test]
+fn the_symmetric_correction_gives_the_symmetric_slip_tangent() {
+    for rule in [
+        ContactRule::ControlNet,
+        ContactRule::Gauss,
+        ContactRule::Mortar,
+        ContactRule::MortarConstant,
+    ] {
+        let (p, mut c) = setup_with(0.5, rule, false);
+        let (_, mut cs) = setup_with(0.5, rule, true);
+        let u = sliding_field(&p);
+        let u0 = vec![Vector3::zeros(); p.mesh.n_dofs()];
+        at_state(&p, &u0, false, |ctx| c.begin_step(ctx).unwrap());
+        at_state(&p, &u0, false, |ctx| cs.begin_step(ctx).unwrap());
+        assert!(reports(&p, &c, &u)[0].slip_area > 0.0, "{rule:?}: no slip");
+        let k = eval(&p, &c, &u, true).2.unwrap();
+        let ks = eval(&p, &cs, &u, true).2.unwrap();
+        let mut sink = ElementSink::default();
+        let given = at_state(&p, &u, true, |ctx| {
+            c.symmetric_correction(ctx, &mut sink).unwrap()
+        });
+        assert!(given, "{rule:?}: a frictional set gives a correction");
+        let corr = scattered(&p, &sink, true).1.unwrap();
+        let scale = ks.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let off = (&k + &corr - &ks)
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+            / scale;
+        let asym = (&ks - ks.transpose())
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+            / scale;
+        let size = corr.iter().fold(0.0f64, |m, v| m.max(v.abs())) / scale;
+        println!(
+            "{rule:?}: |K + C - K_sym| {off:.1e}, |K_sym - K_sym^T| {asym:.1e}, |C| {size:.1e} (relative to max |K_sym|)"
+        );
+        assert!(off < 1e-12 && asym < 1e-12 && size > 1e-3, "{rule:?}");
+        let mut unused = ElementSink::default();
+        let none = at_state(&p, &u, true, |ctx| {
+            cs.symmetric_correction(ctx, &mut unused).unwrap()
+        });
+        assert!(
+            !none && unused.entries.is_empty(),
+            "{rule:?}: a symmetric set gives none"
+        );
     }
 }

@@ -15,12 +15,17 @@ struct Pv {
 
 struct Outcome {
     force: f64,
+    report: SolveReport,
     face_slip: f64,
     mid_bulge: f64,
     face_bulge: f64,
 }
 
 fn compress(mu: f64) -> Outcome {
+    compress_with(mu, NonSymmetricSolver::default())
+}
+
+fn compress_with(mu: f64, nonsymmetric: NonSymmetricSolver) -> Outcome {
     let mesh = BoxSpec::seed_block([2, 2, 2])
         .build(ElementKind::Hermite)
         .unwrap();
@@ -40,6 +45,7 @@ fn compress(mu: f64) -> Outcome {
         SolverSettings {
             load_steps: 8,
             max_iterations: 60,
+            nonsymmetric,
             ..Default::default()
         },
     );
@@ -115,6 +121,7 @@ fn compress(mu: f64) -> Outcome {
     );
     Outcome {
         force,
+        report: sol.report,
         face_slip,
         mid_bulge,
         face_bulge,
@@ -155,4 +162,30 @@ fn rough_plates_make_the_block_bulge_and_raise_the_force() {
     assert!(sticky.mid_bulge > 10.0 * sticky.face_bulge);
     // force rises with mu
     assert!(free.force < rough.force && rough.force < sticky.force);
+}
+
+/// The non-symmetric frictional tangent solved by GMRES preconditioned with the symmetric slip
+/// tangent's LDL^T (the default) takes the same Newton path as the sparse LU: the same
+/// iterations and the same force, since both give the exact Newton step; no GMRES solve falls
+/// back to LU here.
+#[test]
+fn gmres_and_lu_take_the_same_frictional_newton_path() {
+    let gmres = compress_with(0.3, NonSymmetricSolver::SymmetricPartGmres);
+    let lu = compress_with(0.3, NonSymmetricSolver::Lu);
+    let (g, l) = (&gmres.report.stages, &lu.report.stages);
+    println!(
+        "GMRES: {} Newton iterations, {} GMRES solves ({} iterations, {:.1} per solve), {} LU; LU: {} Newton iterations; forces {:.9} / {:.9} N",
+        gmres.report.newton_iterations,
+        g.gmres_solves,
+        g.gmres_iterations,
+        g.gmres_iterations as f64 / g.gmres_solves.max(1) as f64,
+        g.lu_solves,
+        lu.report.newton_iterations,
+        gmres.force,
+        lu.force
+    );
+    assert_eq!(gmres.report.newton_iterations, lu.report.newton_iterations);
+    assert!((gmres.force - lu.force).abs() <= 1e-8 * lu.force);
+    assert!(g.gmres_solves > 0 && g.lu_solves == 0, "{g:?}");
+    assert!(l.lu_solves > 0 && l.gmres_solves == 0, "{l:?}");
 }

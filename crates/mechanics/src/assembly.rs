@@ -49,6 +49,12 @@ pub struct Assembler {
     /// For a non-symmetric tangent (a contribution says so), the transposed entries: at the
     /// position of `(i, j)`, `i >= j`, this holds `K[j][i]` while `matrix` holds `K[i][j]`.
     pub upper: Option<Vec<f64>>,
+    /// For a non-symmetric tangent whose contributions give a symmetric correction
+    /// ([`Contribution::symmetric_correction`]): the lower triangle of the symmetric
+    /// approximation (the GMRES preconditioner's matrix), valid after a tangent assembly.
+    pub symmetric_approximation: Option<SymmetricMatrix>,
+    /// Scratch for the transposed entries of the corrections (discarded).
+    correction_upper: Vec<f64>,
     positions: Vec<u32>,
     tri_len: usize,
     /// Dead external force at load factor 1 over all unknowns (gravity, tractions) \[N\].
@@ -184,6 +190,8 @@ impl Assembler {
             threads,
             outputs: Vec::new(),
             loc: Vec::with_capacity(nl),
+            symmetric_approximation: None,
+            correction_upper: Vec::new(),
         })
     }
 
@@ -228,6 +236,9 @@ impl Assembler {
                     &mut residual,
                 )?;
             }
+        }
+        if tangent && self.upper.is_some() {
+            self.symmetric_approximation_into(problem, z, lambda, contributions)?;
         }
         let contributions_time_s = t_contrib.elapsed().as_secs_f64();
         energy -= self.subtract_dead_loads(z, lambda, &mut residual);
@@ -291,6 +302,66 @@ impl Assembler {
             start = end;
         }
         Ok(energy)
+    }
+
+    /// `self.symmetric_approximation` = the assembled tangent plus every contribution's
+    /// [`Contribution::symmetric_correction`] (lower triangle), or `None` when none gives one.
+    fn symmetric_approximation_into(
+        &mut self,
+        problem: &Problem,
+        z: &[f64],
+        lambda: f64,
+        contributions: &[Box<dyn Contribution>],
+    ) -> Result<(), MechanicsError> {
+        let (u, x) = split_displacement(problem, &self.layout, z);
+        let ctx = ContributionContext {
+            problem,
+            layout: &self.layout,
+            displacement: &u,
+            geometry: &x,
+            load_factor: lambda,
+            tangent: true,
+        };
+        let mut sink = ElementSink::default();
+        let mut any = false;
+        for c in contributions {
+            any |= c.symmetric_correction(&ctx, &mut sink)?;
+        }
+        if !any {
+            self.symmetric_approximation = None;
+            return Ok(());
+        }
+        let mut approx = self
+            .symmetric_approximation
+            .take()
+            .unwrap_or_else(|| self.matrix.clone());
+        approx.values.copy_from_slice(&self.matrix.values);
+        self.correction_upper.resize(self.matrix.nnz(), 0.0);
+        let nu_loc = 3 * self.tables.nf;
+        let mut loc = Vec::with_capacity(self.layout.local_len);
+        let mut ignored = vec![0.0; self.layout.n_total()];
+        let zero = vec![0.0; nu_loc];
+        for (e, _, k) in sink.entries {
+            let Some(k) = k.filter(|k| k.nrows() == nu_loc) else {
+                continue;
+            };
+            self.layout
+                .element_unknowns_into(&problem.mesh, e, &mut loc);
+            loc.truncate(nu_loc);
+            scatter(
+                &mut approx.values,
+                Some(&mut self.correction_upper),
+                &self.positions[e * self.tri_len..(e + 1) * self.tri_len],
+                &self.layout.free_index,
+                &loc,
+                &zero,
+                Some(&k),
+                None,
+                &mut ignored,
+            );
+        }
+        self.symmetric_approximation = Some(approx);
+        Ok(())
     }
 
     /// One contribution (contact...): its element entries scattered like element kernels, its

@@ -131,6 +131,22 @@ pub trait Contribution: std::any::Any + Send + Sync {
         true
     }
 
+    /// For a non-symmetric tangent ([`Contribution::symmetric`] `false`): add to `sink`, per
+    /// element, the correction `K_s - K` that turns the element tangent `K` added by
+    /// [`Contribution::assemble`] at the state in `ctx` into a symmetric approximation `K_s`
+    /// (frictional slip without its non-symmetric term). The solver factorises the tangent so
+    /// corrected by `LDL^T` and uses it to precondition GMRES on the exact tangent
+    /// ([`crate::NonSymmetricSolver::SymmetricPartGmres`]). Only element tangents are read
+    /// (residuals and global entries are ignored). Return `false` when there is none (the
+    /// default): the solver then preconditions with the tangent's symmetric part.
+    fn symmetric_correction(
+        &self,
+        _ctx: &ContributionContext<'_>,
+        _sink: &mut ElementSink,
+    ) -> Result<bool, MechanicsError> {
+        Ok(false)
+    }
+
     /// Rigid translations this contribution resists (e.g. a plate along its normal), for the
     /// under-constraint check before the first solve. Default none.
     fn resisted_translations(&self) -> Vec<Vector3<f64>> {

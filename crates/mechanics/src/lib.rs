@@ -23,6 +23,7 @@ pub mod contribution;
 pub mod dofs;
 pub mod error;
 pub mod kernel;
+pub mod krylov;
 pub mod linsolve;
 pub mod ordering;
 pub mod problem;
@@ -38,8 +39,8 @@ pub use dofs::{DofLayout, Unknown};
 pub use error::{MechanicsError, ProblemField};
 pub use linsolve::LinearSolverError;
 pub use problem::{
-    BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, Ordering, Predictor,
-    Problem, ProblemBuilder, SolverSettings, TangentKind, Traction,
+    BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, NonSymmetricSolver,
+    Ordering, Predictor, Problem, ProblemBuilder, SolverSettings, TangentKind, Traction,
 };
 pub use regions::{
     DEFAULT_MATERIAL, MaterialRegions, NamedMaterial, PointLaw, Region, RegionKind, TissueMap,

@@ -555,6 +555,12 @@ impl LdltSolver {
         }
     }
 
+    /// The symmetric scaling `D` (one entry per row) of the last factorisation: the factor is
+    /// that of `D a D`.
+    pub fn scale(&self) -> &[f64] {
+        &self.scale
+    }
+
     /// Solve `a x = b` in place (`b` becomes `x`): the scaled system `(D a D) y = D b` is solved
     /// with the factorisation and iterative refinement against `D a D` (up to `max_refinement`
     /// steps, stopping at relative residual 1e-14), then `x = D y`.

@@ -227,6 +227,20 @@ pub enum NewtonKind {
     Modified,
 }
 
+/// How a non-symmetric tangent (the consistent linearisation of frictional slip) is solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum NonSymmetricSolver {
+    /// GMRES on the full tangent, right-preconditioned by the `LDL^T` factorisation of its
+    /// symmetric part (`crate::krylov`): the exact Newton step at the frictionless solve's
+    /// factorisation cost; falls back to [`NonSymmetricSolver::Lu`] for an iteration where GMRES
+    /// does not meet its tolerance in 100 iterations.
+    #[default]
+    SymmetricPartGmres,
+    /// Sparse LU of the full tangent (faer, COLAMD ordering, partial pivoting).
+    Lu,
+}
+
 /// The starting point of a load step's Newton iteration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -361,6 +375,10 @@ pub struct SolverSettings {
     /// default: assembly is always deterministic, and so is the whole solve unless this is set.
     #[serde(default)]
     pub parallel_factorization: bool,
+    /// How a non-symmetric tangent (frictional slip) is solved. Default GMRES preconditioned by
+    /// the symmetric part's `LDL^T` (docs/contact.md, "The non-symmetric tangent").
+    #[serde(default)]
+    pub nonsymmetric: NonSymmetricSolver,
 }
 
 impl Default for SolverSettings {
@@ -382,6 +400,7 @@ impl Default for SolverSettings {
             ordering: Ordering::default(),
             newton: NewtonKind::default(),
             parallel_factorization: false,
+            nonsymmetric: NonSymmetricSolver::default(),
         }
     }
 }

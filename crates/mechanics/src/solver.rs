@@ -22,8 +22,9 @@ use crate::MechanicsError;
 use crate::assembly::{Assembled, Assembler, split_displacement};
 use crate::contribution::{AugmentationPass, Contribution, ContributionContext};
 use crate::dofs::{CONSTRAINED, DofLayout, PressureLayout};
-use crate::linsolve::{LdltSolver, norm};
-use crate::problem::{NewtonKind, Predictor, Problem};
+use crate::krylov::{GmresOptions, gmres_right, mul_nonsymmetric, symmetric_part_into};
+use crate::linsolve::{LdltSolver, SymmetricMatrix, norm};
+use crate::problem::{NewtonKind, NonSymmetricSolver, Predictor, Problem};
 use crate::state::State;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -162,6 +163,26 @@ pub struct StageStatistics {
     pub factor_flops: f64,
     /// Supernodes of the factor (0 for a simplicial factorisation).
     pub supernodes: usize,
+    /// Non-symmetric (frictional) solves by GMRES preconditioned with the symmetric part's
+    /// `LDL^T` ([`crate::NonSymmetricSolver::SymmetricPartGmres`]).
+    pub gmres_solves: usize,
+    /// GMRES iterations over those solves.
+    pub gmres_iterations: usize,
+    /// Non-symmetric solves that fell back to sparse LU (GMRES missed its tolerance, or the
+    /// LU was chosen).
+    pub lu_solves: usize,
+}
+
+/// The factorisation a [`Solver`] holds, for modified Newton's reuse.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Factored {
+    Nothing,
+    /// `LDL^T` of the (symmetric) tangent.
+    Ldlt,
+    /// `LDL^T` of a non-symmetric tangent's symmetric part (GMRES preconditioner).
+    SymmetricPart,
+    /// Sparse LU of the non-symmetric tangent.
+    Lu,
 }
 
 /// Augmentation passes of the contributions per load step before the step is cut back.
@@ -445,6 +466,10 @@ pub struct Solver<'p> {
     assembler: Assembler,
     linear: Option<LdltSolver>,
     lu: Option<crate::linsolve::LuSolver>,
+    /// The symmetric part of a non-symmetric tangent (the GMRES preconditioner's matrix).
+    symmetric_part: SymmetricMatrix,
+    /// Which factorisation the last `factor_and_solve` left (reused by modified Newton).
+    factored: Factored,
     contributions: Vec<Box<dyn Contribution>>,
     force_scale: f64,
     volume_scale: f64,
@@ -479,6 +504,8 @@ impl<'p> Solver<'p> {
             assembler,
             linear: None,
             lu: None,
+            symmetric_part: SymmetricMatrix::default(),
+            factored: Factored::Nothing,
             contributions,
             force_scale,
             volume_scale: v0,
@@ -670,31 +697,54 @@ impl<'p> Solver<'p> {
         a <= tol * self.force_scale && b <= tol * self.volume_scale
     }
 
+    /// Factorise the assembled tangent and solve `rhs` in place: `LDL^T` for a symmetric
+    /// tangent; for a non-symmetric one either GMRES preconditioned by the `LDL^T` of a
+    /// symmetric approximation (the contributions' [`Contribution::symmetric_correction`], else
+    /// the tangent's symmetric part), falling back to sparse LU where GMRES misses its
+    /// tolerance, or sparse LU, as `settings.nonsymmetric` says.
     fn factor_and_solve(
         &mut self,
         rhs: &mut [f64],
         timing: &mut SolveReport,
     ) -> Result<(), MechanicsError> {
         let t = Instant::now();
-        if let Some(upper) = self.assembler.upper.as_ref() {
-            if self.lu.is_none() {
-                self.lu = Some(crate::linsolve::LuSolver::analyse(&self.assembler.matrix)?);
+        let result = match self.assembler.upper.as_ref() {
+            None => {
+                self.factor_ldlt(timing, false)?;
+                self.factored = Factored::Ldlt;
+                self.solve_ldlt(rhs, timing)
             }
-            let lu = self.lu.as_mut().expect("analysed");
-            let tf = Instant::now();
-            // faer's LU names an elimination step, not a row (its column ordering is its own):
-            // no unknown to map it to
-            lu.factorize(&self.assembler.matrix, upper)?;
-            timing.stages.factorisations += 1;
-            timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
-            let ts = Instant::now();
-            lu.solve(rhs, 4)?;
-            timing.stages.linear_solves += 1;
-            timing.stages.linear_solve_s += ts.elapsed().as_secs_f64();
-            timing.solve_time_s += t.elapsed().as_secs_f64();
-            return Ok(());
-        }
+            Some(_) if self.problem.settings.nonsymmetric == NonSymmetricSolver::Lu => {
+                self.factor_lu(timing)?;
+                self.solve_lu(rhs, timing)
+            }
+            Some(upper) => {
+                if self.assembler.symmetric_approximation.is_none() {
+                    symmetric_part_into(&self.assembler.matrix, upper, &mut self.symmetric_part);
+                }
+                self.factor_ldlt(timing, true)?;
+                self.factored = Factored::SymmetricPart;
+                if self.solve_gmres(rhs, timing)? {
+                    Ok(())
+                } else {
+                    self.factor_lu(timing)?;
+                    self.solve_lu(rhs, timing)
+                }
+            }
+        };
+        timing.solve_time_s += t.elapsed().as_secs_f64();
+        result
+    }
+
+    /// Analyse (once) and factorise by `LDL^T` the assembled tangent, or with `symmetric_part`
+    /// the symmetric approximation of a non-symmetric one (same pattern, same analysis).
+    fn factor_ldlt(
+        &mut self,
+        timing: &mut SolveReport,
+        symmetric_part: bool,
+    ) -> Result<(), MechanicsError> {
         if self.linear.is_none() {
+            let t = Instant::now();
             let l = &self.assembler.layout;
             let signs = if l.pressure == PressureLayout::None {
                 None
@@ -725,10 +775,18 @@ impl<'p> Solver<'p> {
             self.linear = Some(solver);
         }
         let lin = self.linear.as_mut().expect("analysed");
+        let matrix = if symmetric_part {
+            self.assembler
+                .symmetric_approximation
+                .as_ref()
+                .unwrap_or(&self.symmetric_part)
+        } else {
+            &self.assembler.matrix
+        };
         let tf = Instant::now();
         let layout = &self.assembler.layout;
         let mesh = &self.problem.mesh;
-        lin.factorize(&self.assembler.matrix)
+        lin.factorize(matrix)
             .map_err(|e| singular_at(e, layout, mesh))?;
         if let (Some(&row), None) = (lin.regularised_rows().first(), &timing.singular_tangent) {
             let unknown = layout.unknown_of_free(mesh, row);
@@ -741,12 +799,124 @@ impl<'p> Solver<'p> {
         }
         timing.stages.factorisations += 1;
         timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn solve_ldlt(
+        &mut self,
+        rhs: &mut [f64],
+        timing: &mut SolveReport,
+    ) -> Result<(), MechanicsError> {
+        let lin = self
+            .linear
+            .as_mut()
+            .ok_or(crate::linsolve::LinearSolverError::NotFactored)?;
         let ts = Instant::now();
         lin.solve(&self.assembler.matrix, rhs, 4)?;
         timing.stages.linear_solves += 1;
         timing.stages.linear_solve_s += ts.elapsed().as_secs_f64();
-        timing.solve_time_s += t.elapsed().as_secs_f64();
         Ok(())
+    }
+
+    /// Analyse (once) and factorise the non-symmetric tangent by sparse LU.
+    fn factor_lu(&mut self, timing: &mut SolveReport) -> Result<(), MechanicsError> {
+        let upper = self
+            .assembler
+            .upper
+            .as_ref()
+            .ok_or(crate::linsolve::LinearSolverError::NotFactored)?;
+        if self.lu.is_none() {
+            self.lu = Some(crate::linsolve::LuSolver::analyse(&self.assembler.matrix)?);
+        }
+        let lu = self.lu.as_mut().expect("analysed");
+        let tf = Instant::now();
+        // faer's LU names an elimination step, not a row (its column ordering is its own):
+        // no unknown to map it to
+        lu.factorize(&self.assembler.matrix, upper)?;
+        self.factored = Factored::Lu;
+        timing.stages.factorisations += 1;
+        timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn solve_lu(
+        &mut self,
+        rhs: &mut [f64],
+        timing: &mut SolveReport,
+    ) -> Result<(), MechanicsError> {
+        let lu = self
+            .lu
+            .as_mut()
+            .ok_or(crate::linsolve::LinearSolverError::NotFactored)?;
+        let ts = Instant::now();
+        lu.solve(rhs, 4)?;
+        timing.stages.linear_solves += 1;
+        timing.stages.lu_solves += 1;
+        timing.stages.linear_solve_s += ts.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// GMRES on the non-symmetric tangent, right-preconditioned by the factorised symmetric
+    /// part, in the factorisation's scaling (`D A D`, so displacement and pressure rows weigh
+    /// alike in the residual norm). `rhs` becomes the solution when it converges (`true`);
+    /// otherwise `rhs` is left as it was (`false`).
+    fn solve_gmres(
+        &mut self,
+        rhs: &mut [f64],
+        timing: &mut SolveReport,
+    ) -> Result<bool, MechanicsError> {
+        let upper = self
+            .assembler
+            .upper
+            .as_ref()
+            .ok_or(crate::linsolve::LinearSolverError::NotFactored)?;
+        let lin = self
+            .linear
+            .as_mut()
+            .ok_or(crate::linsolve::LinearSolverError::NotFactored)?;
+        let ts = Instant::now();
+        let d = lin.scale().to_vec();
+        let matrix = &self.assembler.matrix;
+        let sym = self
+            .assembler
+            .symmetric_approximation
+            .as_ref()
+            .unwrap_or(&self.symmetric_part);
+        let b: Vec<f64> = rhs.iter().zip(&d).map(|(r, di)| r * di).collect();
+        let mut x = vec![0.0; b.len()];
+        let mut scratch = vec![0.0; b.len()];
+        let info = gmres_right(
+            |v, out| {
+                // out = D A D v
+                scratch
+                    .iter_mut()
+                    .zip(v.iter().zip(&d))
+                    .for_each(|(s, (vi, di))| *s = vi * di);
+                mul_nonsymmetric(matrix, upper, &scratch, out);
+                out.iter_mut().zip(&d).for_each(|(o, di)| *o *= di);
+            },
+            |v| {
+                // v <- D^-1 S^-1 D^-1 v
+                v.iter_mut().zip(&d).for_each(|(vi, di)| *vi /= di);
+                lin.solve(sym, v, 2)?;
+                v.iter_mut().zip(&d).for_each(|(vi, di)| *vi /= di);
+                Ok(())
+            },
+            &b,
+            &mut x,
+            &GmresOptions::default(),
+        )?;
+        timing.stages.linear_solves += 1;
+        timing.stages.gmres_iterations += info.iterations;
+        timing.stages.linear_solve_s += ts.elapsed().as_secs_f64();
+        if !info.converged {
+            return Ok(false);
+        }
+        timing.stages.gmres_solves += 1;
+        rhs.iter_mut()
+            .zip(x.iter().zip(&d))
+            .for_each(|(r, (xi, di))| *r = xi * di);
+        Ok(true)
     }
 
     /// Solve with the current factorisation (modified Newton), without refactorising.
@@ -756,17 +926,21 @@ impl<'p> Solver<'p> {
         timing: &mut SolveReport,
     ) -> Result<(), MechanicsError> {
         let t = Instant::now();
-        if let Some(lu) = self.lu.as_mut() {
-            lu.solve(rhs, 4)?;
-        } else if let Some(lin) = self.linear.as_mut() {
-            lin.solve(&self.assembler.matrix, rhs, 4)?;
-            timing.stages.linear_solves += 1;
-            timing.stages.linear_solve_s += t.elapsed().as_secs_f64();
-        } else {
-            return Err(crate::linsolve::LinearSolverError::NotFactored.into());
-        }
+        let result = match self.factored {
+            Factored::Ldlt => self.solve_ldlt(rhs, timing),
+            Factored::Lu => self.solve_lu(rhs, timing),
+            Factored::SymmetricPart => {
+                if self.solve_gmres(rhs, timing)? {
+                    Ok(())
+                } else {
+                    self.factor_lu(timing)?;
+                    self.solve_lu(rhs, timing)
+                }
+            }
+            Factored::Nothing => Err(crate::linsolve::LinearSolverError::NotFactored.into()),
+        };
         timing.solve_time_s += t.elapsed().as_secs_f64();
-        Ok(())
+        result
     }
 
     /// Solve from the undeformed state to load factor 1.
