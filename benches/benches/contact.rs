@@ -28,9 +28,12 @@ use mamma_benches::{
 use mamma_benches::{apply_update, pivot_signs};
 use mamma_contact::{ContactSet, ContactSettings, PlateSpec};
 use mamma_mechanics::assembly::Assembler;
+use mamma_mechanics::krylov::solve_preconditioned;
 use mamma_mechanics::linsolve::{LdltSolver, LuSolver};
 use mamma_mechanics::solver::node_block_ordering;
-use mamma_mechanics::{Contribution, ContributionContext, DofLayout, ElementSink};
+use mamma_mechanics::{
+    Contribution, ContributionContext, DofLayout, ElementSink, NonSymmetricSolver,
+};
 use std::hint::black_box;
 
 fn far_plate() -> PlateSpec {
@@ -130,7 +133,8 @@ fn rough_plates(set: &ContactSet, mu: f64) -> Vec<PlateSpec> {
 }
 
 /// One Newton iteration at `z` with `contributions`: tangent assembly, factorisation (LDL^T
-/// for a symmetric tangent, LU otherwise), solve, residual assembly at the full update.
+/// for a symmetric tangent; for the frictional one sparse LU, or the LDL^T of the symmetric slip
+/// tangent with GMRES, the solver's default), solve, residual assembly at the full update.
 fn newton_iteration(c: &mut Criterion) {
     let mut g = c.benchmark_group("contact-newton");
     let level = 2;
@@ -144,7 +148,11 @@ fn newton_iteration(c: &mut Criterion) {
     let layout = DofLayout::new(problem).expect("layout");
     let (u0, x0) =
         displacement_and_geometry(problem, &mamma_mechanics::State::zero(problem, layout.n_p));
-    for (name, mu) in [("frictionless", 0.0), ("mu-0.2", 0.2)] {
+    for (name, mu, nonsymmetric) in [
+        ("frictionless", 0.0, NonSymmetricSolver::default()),
+        ("mu-0.2", 0.2, NonSymmetricSolver::Lu),
+        ("mu-0.2-gmres", 0.2, NonSymmetricSolver::SymmetricPartGmres),
+    ] {
         let mut set = ContactSet::new(problem, &rough_plates(plate, mu), &settings).expect("plate");
         set.begin_step(&ContributionContext {
             problem,
@@ -162,19 +170,31 @@ fn newton_iteration(c: &mut Criterion) {
             .expect("assembly");
         let mut dz = asm.free_part(&a.residual);
         let symmetric = asm.upper.is_none();
+        let gmres = !symmetric && nonsymmetric == NonSymmetricSolver::SymmetricPartGmres;
         let order = node_block_ordering(problem, &asm.layout).expect("ordering");
-        let mut ldlt = symmetric.then(|| {
+        let mut ldlt = (symmetric || gmres).then(|| {
             LdltSolver::analyse(&asm.matrix, pivot_signs(&asm.layout), Some(order), 1)
                 .expect("analysis")
         });
-        let mut lu = (!symmetric).then(|| LuSolver::analyse(&asm.matrix).expect("analysis"));
+        let mut lu =
+            (!symmetric && !gmres).then(|| LuSolver::analyse(&asm.matrix).expect("analysis"));
+        let gmres_iterations = std::cell::Cell::new(0);
         let mut step = |asm: &mut Assembler, dz: &mut Vec<f64>| {
             let a = asm
                 .assemble(problem, black_box(&z), 1.0, true, None, &cs)
                 .expect("tangent");
             *dz = asm.free_part(&a.residual);
             dz.iter_mut().for_each(|v| *v = -*v);
-            if let Some(l) = ldlt.as_mut() {
+            if let (Some(l), true) = (ldlt.as_mut(), gmres) {
+                // the solver's default for a frictional tangent
+                let m = asm.symmetric_approximation.as_ref().expect("a correction");
+                l.factorize(m).expect("LDL^T");
+                let upper = asm.upper.as_deref().expect("both triangles");
+                let info = solve_preconditioned(&asm.matrix, upper, m, l, dz, &Default::default())
+                    .expect("GMRES");
+                assert!(info.converged, "{info:?}");
+                gmres_iterations.set(info.iterations);
+            } else if let Some(l) = ldlt.as_mut() {
                 l.factorize(&asm.matrix).expect("LDL^T");
                 l.solve(&asm.matrix, dz, 4).expect("solve");
             }
@@ -190,7 +210,14 @@ fn newton_iteration(c: &mut Criterion) {
         eprintln!(
             "contact-newton/ml/L{level}/{name}: {} free unknowns, {}",
             asm.layout.n_free,
-            if symmetric { "LDL^T" } else { "LU" }
+            match (symmetric, gmres) {
+                (true, _) => "LDL^T".to_string(),
+                (false, true) => format!(
+                    "GMRES, {} iterations, LDL^T of the symmetric slip tangent",
+                    gmres_iterations.get()
+                ),
+                (false, false) => "LU".to_string(),
+            }
         );
         g.bench_function(format!("ml/L{level}/{name}"), |b| {
             b.iter(|| black_box(step(&mut asm, &mut dz)))

@@ -12,7 +12,7 @@
 //! tangent. [`NonSymmetricSolver`](crate::NonSymmetricSolver) chooses between the two.
 
 use crate::MechanicsError;
-use crate::linsolve::{SymmetricMatrix, norm};
+use crate::linsolve::{LdltSolver, SymmetricMatrix, norm};
 
 /// Options of [`gmres_right`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -170,6 +170,52 @@ pub fn gmres_right(
     })
 }
 
+/// Solve the non-symmetric system `A x = rhs` (`a` lower, `upper` the transposed entries, as
+/// the assembler stores it) in place by [`gmres_right`], preconditioned by `ldlt`, a
+/// factorisation of the symmetric `preconditioner` (same pattern), in the factorisation's
+/// scaling `D` (GMRES on `D A D`, so displacement and pressure rows weigh alike in the residual
+/// norm). `rhs` becomes the solution only when GMRES converges (see the returned info).
+pub fn solve_preconditioned(
+    a: &SymmetricMatrix,
+    upper: &[f64],
+    preconditioner: &SymmetricMatrix,
+    ldlt: &mut LdltSolver,
+    rhs: &mut [f64],
+    opts: &GmresOptions,
+) -> Result<GmresInfo, MechanicsError> {
+    let d = ldlt.scale().to_vec();
+    let b: Vec<f64> = rhs.iter().zip(&d).map(|(r, di)| r * di).collect();
+    let mut x = vec![0.0; b.len()];
+    let mut scratch = vec![0.0; b.len()];
+    let info = gmres_right(
+        |v, out| {
+            // out = D A D v
+            scratch
+                .iter_mut()
+                .zip(v.iter().zip(&d))
+                .for_each(|(s, (vi, di))| *s = vi * di);
+            mul_nonsymmetric(a, upper, &scratch, out);
+            out.iter_mut().zip(&d).for_each(|(o, di)| *o *= di);
+        },
+        |v| {
+            // v <- D^-1 M^-1 D^-1 v
+            v.iter_mut().zip(&d).for_each(|(vi, di)| *vi /= di);
+            ldlt.solve(preconditioner, v, 2)?;
+            v.iter_mut().zip(&d).for_each(|(vi, di)| *vi /= di);
+            Ok(())
+        },
+        &b,
+        &mut x,
+        opts,
+    )?;
+    if info.converged {
+        rhs.iter_mut()
+            .zip(x.iter().zip(&d))
+            .for_each(|(r, (xi, di))| *r = xi * di);
+    }
+    Ok(info)
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -177,7 +223,6 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linsolve::LdltSolver;
 
     /// A banded SPD matrix plus a skew part confined to `rank` rows/columns: the frictional
     /// tangent's structure. Returns (lower, upper).

@@ -22,7 +22,7 @@ use crate::MechanicsError;
 use crate::assembly::{Assembled, Assembler, split_displacement};
 use crate::contribution::{AugmentationPass, Contribution, ContributionContext};
 use crate::dofs::{CONSTRAINED, DofLayout, PressureLayout};
-use crate::krylov::{GmresOptions, gmres_right, mul_nonsymmetric, symmetric_part_into};
+use crate::krylov::{GmresOptions, solve_preconditioned, symmetric_part_into};
 use crate::linsolve::{LdltSolver, SymmetricMatrix, norm};
 use crate::problem::{NewtonKind, NonSymmetricSolver, Predictor, Problem};
 use crate::state::State;
@@ -875,35 +875,17 @@ impl<'p> Solver<'p> {
             .as_mut()
             .ok_or(crate::linsolve::LinearSolverError::NotFactored)?;
         let ts = Instant::now();
-        let d = lin.scale().to_vec();
-        let matrix = &self.assembler.matrix;
         let sym = self
             .assembler
             .symmetric_approximation
             .as_ref()
             .unwrap_or(&self.symmetric_part);
-        let b: Vec<f64> = rhs.iter().zip(&d).map(|(r, di)| r * di).collect();
-        let mut x = vec![0.0; b.len()];
-        let mut scratch = vec![0.0; b.len()];
-        let info = gmres_right(
-            |v, out| {
-                // out = D A D v
-                scratch
-                    .iter_mut()
-                    .zip(v.iter().zip(&d))
-                    .for_each(|(s, (vi, di))| *s = vi * di);
-                mul_nonsymmetric(matrix, upper, &scratch, out);
-                out.iter_mut().zip(&d).for_each(|(o, di)| *o *= di);
-            },
-            |v| {
-                // v <- D^-1 S^-1 D^-1 v
-                v.iter_mut().zip(&d).for_each(|(vi, di)| *vi /= di);
-                lin.solve(sym, v, 2)?;
-                v.iter_mut().zip(&d).for_each(|(vi, di)| *vi /= di);
-                Ok(())
-            },
-            &b,
-            &mut x,
+        let info = solve_preconditioned(
+            &self.assembler.matrix,
+            upper,
+            sym,
+            lin,
+            rhs,
             &GmresOptions::default(),
         )?;
         timing.stages.linear_solves += 1;
@@ -913,9 +895,6 @@ impl<'p> Solver<'p> {
             return Ok(false);
         }
         timing.stages.gmres_solves += 1;
-        rhs.iter_mut()
-            .zip(x.iter().zip(&d))
-            .for_each(|(r, (xi, di))| *r = xi * di);
         Ok(true)
     }
 
