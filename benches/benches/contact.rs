@@ -190,7 +190,7 @@ fn newton_iteration(c: &mut Criterion) {
                 let m = asm.symmetric_approximation.as_ref().expect("a correction");
                 l.factorize(m).expect("LDL^T");
                 let upper = asm.upper.as_deref().expect("both triangles");
-                let info = solve_preconditioned(&asm.matrix, upper, m, l, dz, &Default::default())
+                let info = solve_preconditioned(&asm.matrix, upper, l, dz, &Default::default())
                     .expect("GMRES");
                 assert!(info.converged, "{info:?}");
                 gmres_iterations.set(info.iterations);

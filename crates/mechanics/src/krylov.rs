@@ -171,14 +171,13 @@ pub fn gmres_right(
 }
 
 /// Solve the non-symmetric system `A x = rhs` (`a` lower, `upper` the transposed entries, as
-/// the assembler stores it) in place by [`gmres_right`], preconditioned by `ldlt`, a
-/// factorisation of the symmetric `preconditioner` (same pattern), in the factorisation's
+/// the assembler stores it) in place by [`gmres_right`], preconditioned by `ldlt`, the
+/// factorisation of a symmetric approximation of `A` (same pattern), in the factorisation's
 /// scaling `D` (GMRES on `D A D`, so displacement and pressure rows weigh alike in the residual
 /// norm). `rhs` becomes the solution only when GMRES converges (see the returned info).
 pub fn solve_preconditioned(
     a: &SymmetricMatrix,
     upper: &[f64],
-    preconditioner: &SymmetricMatrix,
     ldlt: &mut LdltSolver,
     rhs: &mut [f64],
     opts: &GmresOptions,
@@ -200,7 +199,7 @@ pub fn solve_preconditioned(
         |v| {
             // v <- D^-1 M^-1 D^-1 v
             v.iter_mut().zip(&d).for_each(|(vi, di)| *vi /= di);
-            ldlt.solve(preconditioner, v, 2)?;
+            ldlt.apply_inverse(v)?;
             v.iter_mut().zip(&d).for_each(|(vi, di)| *vi /= di);
             Ok(())
         },

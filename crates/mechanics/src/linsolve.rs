@@ -561,6 +561,26 @@ impl LdltSolver {
         &self.scale
     }
 
+    /// Apply the factorisation's inverse to `b` in place (`b <- D (D a D)^-1 D b`, no iterative
+    /// refinement): a preconditioner application, exact but for the static regularisation of
+    /// tiny pivots.
+    pub fn apply_inverse(&mut self, b: &mut [f64]) -> Result<(), MechanicsError> {
+        if !self.factored {
+            return Err(LinearSolverError::NotFactored.into());
+        }
+        let n = b.len();
+        b.iter_mut().zip(&self.scale).for_each(|(v, d)| *v *= d);
+        let ldlt = faer::sparse::linalg::cholesky::LdltRef::new(&self.symbolic, &self.l_values);
+        let stack = MemStack::new(&mut self.solve_mem);
+        let m = MatMut::from_column_major_slice_mut(b, n, 1);
+        ldlt.solve_in_place_with_conj(Conj::No, m, self.par, stack);
+        b.iter_mut().zip(&self.scale).for_each(|(v, d)| *v *= d);
+        if b.iter().any(|v| !v.is_finite()) {
+            return Err(LinearSolverError::NonFiniteResult.into());
+        }
+        Ok(())
+    }
+
     /// Solve `a x = b` in place (`b` becomes `x`): the scaled system `(D a D) y = D b` is solved
     /// with the factorisation and iterative refinement against `D a D` (up to `max_refinement`
     /// steps, stopping at relative residual 1e-14), then `x = D y`.

@@ -875,15 +875,9 @@ impl<'p> Solver<'p> {
             .as_mut()
             .ok_or(crate::linsolve::LinearSolverError::NotFactored)?;
         let ts = Instant::now();
-        let sym = self
-            .assembler
-            .symmetric_approximation
-            .as_ref()
-            .unwrap_or(&self.symmetric_part);
         let info = solve_preconditioned(
             &self.assembler.matrix,
             upper,
-            sym,
             lin,
             rhs,
             &GmresOptions::default(),
