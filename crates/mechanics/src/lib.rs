@@ -39,8 +39,9 @@ pub use dofs::{DofLayout, Unknown};
 pub use error::{MechanicsError, ProblemField};
 pub use linsolve::LinearSolverError;
 pub use problem::{
-    BodyForce, BoundaryCondition, Gravity, Incompressibility, NewtonKind, NonSymmetricSolver,
-    Ordering, Predictor, Problem, ProblemBuilder, SolverSettings, TangentKind, Traction,
+    BodyForce, BoundaryCondition, Gravity, Incompressibility, MIN_HERMITE_QUADRATURE,
+    MIN_LAGRANGE_QUADRATURE, NewtonKind, NonSymmetricSolver, Ordering, Predictor, Problem,
+    ProblemBuilder, SolverSettings, TangentKind, Traction,
 };
 pub use regions::{
     DEFAULT_MATERIAL, MaterialRegions, NamedMaterial, PointLaw, Region, RegionKind, TissueMap,

@@ -405,6 +405,36 @@ impl Default for SolverSettings {
     }
 }
 
+/// Fewest Gauss points per direction for a tricubic Hermite element: its material stiffness has
+/// rank at most `6 q^3` against 186 non-rigid displacement modes, so with 2 points (rank 48) every
+/// element has more than 130 zero-energy (hourglass) modes and a solve "converges" to an
+/// element inverted between its Gauss points (docs/trade.md, the block at quadrature 2); with 3
+/// (rank 162) neighbours and supports hold the remaining modes (docs/performance.md,
+/// "Quadrature").
+pub const MIN_HERMITE_QUADRATURE: usize = 3;
+
+/// Fewest Gauss points per direction for a trilinear element: with 1 point its stiffness has rank
+/// 6 against 18 non-rigid modes (the hourglass modes of reduced integration, held by nothing here).
+pub const MIN_LAGRANGE_QUADRATURE: usize = 2;
+
+/// Refuse a volume quadrature that leaves an element of `kind` with zero-energy modes.
+fn check_quadrature_rank(kind: ElementKind, q: usize) -> Result<(), MechanicsError> {
+    let (min, element) = match kind {
+        ElementKind::Hermite => (MIN_HERMITE_QUADRATURE, "tricubic Hermite"),
+        ElementKind::Lagrange => (MIN_LAGRANGE_QUADRATURE, "trilinear"),
+    };
+    if q >= min {
+        return Ok(());
+    }
+    Err(MechanicsError::InvalidField {
+        field: ProblemField::Solver("quadrature"),
+        value: q.to_string(),
+        reason: format!(
+            "{element} elements need at least {min} Gauss points per direction: with fewer each element has zero-energy (hourglass) modes and the solve can converge to a state inverted between its Gauss points"
+        ),
+    })
+}
+
 impl SolverSettings {
     /// The first load increment: `initial_step`, else `1 / load_steps`, capped by `max_step`.
     pub fn first_step(&self) -> f64 {
@@ -676,6 +706,7 @@ impl Problem {
             ElementKind::Hermite => 4,
             ElementKind::Lagrange => 2,
         });
+        check_quadrature_rank(mesh.kind(), q)?;
         let quadrature = VolumeQuadrature::gauss(q)?;
         mesh.check_orientation(&quadrature)?;
         Ok(Self {

@@ -215,3 +215,44 @@ fn a_loose_piece_is_reported_as_a_singular_tangent_at_its_nodes() {
         "the first tangent is singular"
     );
 }
+
+/// A volume quadrature that leaves every element with zero-energy (hourglass) modes is refused
+/// at setup, naming the field: 2 points per direction on tricubic Hermite elements (the block
+/// "converged" there to an element inverted between its Gauss points), 1 on trilinear ones; the
+/// smallest admissible rules build.
+#[test]
+fn under_integrated_elements_are_refused() {
+    for (kind, q, ok) in [
+        (ElementKind::Hermite, 2, false),
+        (ElementKind::Hermite, 1, false),
+        (ElementKind::Hermite, MIN_HERMITE_QUADRATURE, true),
+        (ElementKind::Lagrange, 1, false),
+        (ElementKind::Lagrange, MIN_LAGRANGE_QUADRATURE, true),
+    ] {
+        let mesh = BoxSpec::seed_block([1, 1, 1]).build(kind).unwrap();
+        let built = Problem::new(
+            mesh,
+            law(),
+            Incompressibility::Mixed,
+            vec![],
+            None,
+            vec![],
+            SolverSettings {
+                quadrature: Some(q),
+                ..Default::default()
+            },
+        );
+        match (built, ok) {
+            (Ok(_), true) => {}
+            (
+                Err(MechanicsError::InvalidField {
+                    field: ProblemField::Solver("quadrature"),
+                    value,
+                    ..
+                }),
+                false,
+            ) => assert_eq!(value, q.to_string()),
+            (other, _) => panic!("{kind:?}, quadrature {q}: {:?}", other.err()),
+        }
+    }
+}
