@@ -223,7 +223,8 @@ pub enum NewtonKind {
     #[default]
     Full,
     /// Reuse the last factorisation while it contracts the residual fast enough (linear
-    /// convergence, cheaper iterations).
+    /// convergence, cheaper iterations). Not while the tangent is non-symmetric (frictional
+    /// slip): there every iteration is a full one.
     Modified,
 }
 

@@ -1364,7 +1364,8 @@ impl<'p> Solver<'p> {
 
     /// The Newton direction `dz = -K^-1 R` over the free unknowns and the merit of `R`. Modified
     /// Newton keeps the last factorisation while it still contracts the residual by 4x per
-    /// iteration (no tangent assembly, no factorisation).
+    /// iteration (no tangent assembly, no factorisation), unless the tangent is non-symmetric
+    /// (frictional slip), where every iteration is a full one.
     fn newton_direction(
         &mut self,
         z: &[f64],
@@ -1373,7 +1374,11 @@ impl<'p> Solver<'p> {
         report: &mut SolveReport,
     ) -> Result<(Vec<f64>, f64), MechanicsError> {
         let h = &ns.history;
+        // not with a non-symmetric (frictional) tangent: the stick/slip/open set changes between
+        // iterations and a stale tangent then costs more iterations than it saves (docs/contact.md,
+        // "Modified Newton and friction": ML level 2, mu = 0.2, 64 iterations against 11)
         let reuse = self.problem.settings.newton == NewtonKind::Modified
+            && self.assembler.upper.is_none()
             && ns.factor_fresh
             && h.len() >= 2
             && h[h.len() - 1] < MODIFIED_NEWTON_CONTRACTION * h[h.len() - 2];

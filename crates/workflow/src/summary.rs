@@ -69,8 +69,20 @@ pub struct PlateSummary {
     pub force: [f64; 3],
     /// Normal component (positive in compression) \[N\].
     pub normal_force: f64,
+    /// Magnitude of the in-plane (friction) component \[N\].
+    #[serde(default)]
+    pub tangential_force: f64,
     /// Deformed contact area \[m^2\].
     pub contact_area: f64,
+    /// Deformed area of the sticking points \[m^2\] (all of `contact_area` when frictionless).
+    #[serde(default)]
+    pub stick_area: f64,
+    /// Deformed area of the slipping points \[m^2\].
+    #[serde(default)]
+    pub slip_area: f64,
+    /// Largest slip accumulated over the solve at an enforcement point \[m\].
+    #[serde(default)]
+    pub max_slip: f64,
     /// Largest penetration \[m\].
     pub max_penetration: f64,
     /// Whether the penetration tolerance was met.
@@ -235,7 +247,11 @@ pub fn summarise(
             name: r.name,
             force: r.force,
             normal_force: r.normal_force,
+            tangential_force: r.tangential_force,
             contact_area: r.contact_area,
+            stick_area: r.stick_area,
+            slip_area: r.slip_area,
+            max_slip: r.max_slip,
             max_penetration: r.max_penetration,
             tolerance_met: r.tolerance_met,
         }));
