@@ -337,7 +337,9 @@ fn block_configs(c: &mut Configs) {
         );
     }
     if !quick {
-        for q in [2, 3, 5] {
+        // 2 points leave every tricubic element with hourglass modes and are refused at setup
+        // (`MIN_HERMITE_QUADRATURE`); docs/trade.md keeps the row measured before that
+        for q in [3, 5] {
             c.add(
                 format!("block-q{q}"),
                 Case::Block,
