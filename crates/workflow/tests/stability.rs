@@ -870,7 +870,7 @@ fn stiff_penalty_converges_or_fails_with_a_typed_error() {
 
 #[test]
 fn friction_mu_1_converges_when_the_sides_may_touch_and_fails_cleanly_otherwise() {
-    // the consistent slip tangent (sparse LU) converges at mu = 1 when the free sides may touch
+    // the consistent slip tangent (GMRES or sparse LU) converges at mu = 1 when the sides may touch
     // the plates (crates/contact/tests/friction.rs); with only the end faces as contact surfaces
     // it is not expected to (docs/stability.md, failure 1), but must end with a typed error and a
     // finite last converged state
