@@ -59,6 +59,16 @@ const DEFAULT_PENALTY_GROWTH: f64 = 100.0;
 const GROWTH_PER_STALL: f64 = 10.0;
 /// Default stick penalty over the normal one (`ContactSettings::tangential_ratio`).
 const DEFAULT_TANGENTIAL_RATIO: f64 = 0.1;
+/// Default smallest stick penalty over the normal one that rejected load steps soften it to
+/// (`ContactSettings::tangential_min`; measured in docs/contact.md, "Softening the stick
+/// penalty on a rejected step").
+const DEFAULT_TANGENTIAL_MIN: f64 = 1e-3;
+/// Factor by which a rejected load step, or a stalled Newton solve, of a frictional scene
+/// softens the stick penalty.
+const STICK_SOFTENING: f64 = 10.0;
+/// A frictional Newton solve has stalled when its relative residual has not halved over this
+/// many iterations.
+const STALL_ITERATIONS: usize = 4;
 /// Default relative Newton residual below which the multipliers are updated between Newton
 /// iterations (`ContactSettings::interleave_below`; measured in docs/contact.md).
 const DEFAULT_INTERLEAVE_BELOW: f64 = 1e-4;
@@ -84,6 +94,9 @@ fn default_subdivisions() -> usize {
 }
 fn default_tangential_ratio() -> f64 {
     DEFAULT_TANGENTIAL_RATIO
+}
+fn default_tangential_min() -> f64 {
+    DEFAULT_TANGENTIAL_MIN
 }
 fn default_interleave() -> f64 {
     DEFAULT_INTERLEAVE_BELOW
@@ -127,6 +140,15 @@ pub struct ContactSettings {
     /// cutting back when points switch between stick and slip (docs/contact.md).
     #[serde(default = "default_tangential_ratio")]
     pub tangential_ratio: f64,
+    /// Smallest stick over normal penalty: every rejected load step of a frictional scene
+    /// softens the stick penalty x10 for the rest of the solve, down to this ratio. Where `mu
+    /// t_N` is small the slip direction turns within `mu t_N / eps_T` of tangential motion, and
+    /// Newton with a stiff stick then stalls at line-search fractions of 1/32 without any point
+    /// changing status; the softer stick widens that basin, the augmentation still makes stick
+    /// exact, and the converged result does not depend on it. Values at or above
+    /// `tangential_ratio` turn the softening off. Default 1e-3.
+    #[serde(default = "default_tangential_min")]
+    pub tangential_min: f64,
     /// Largest penetration, and largest residual stick slip of a load step, accepted after
     /// augmentation \[m\]. Default 1e-6 (0.001 mm).
     #[serde(default = "default_tolerance")]
@@ -168,6 +190,7 @@ impl Default for ContactSettings {
             penalty_factor: default_factor(),
             penalty: None,
             tangential_ratio: default_tangential_ratio(),
+            tangential_min: default_tangential_min(),
             tolerance: default_tolerance(),
             augment_every_step: false,
             max_augmentations: default_max_aug(),
@@ -196,6 +219,9 @@ impl ContactSettings {
         }
         if !positive(self.tangential_ratio) {
             return bad("tangential_ratio", "must be finite and > 0");
+        }
+        if !positive(self.tangential_min) {
+            return bad("tangential_min", "must be finite and > 0");
         }
         if !(self.penalty_growth.is_finite() && self.penalty_growth >= 1.0) {
             return bad("penalty_growth", "must be finite and >= 1");
@@ -258,6 +284,9 @@ pub struct AugmentationStats {
     pub chattering_steps: usize,
     /// Times the penalty was raised after a stall.
     pub penalty_raises: usize,
+    /// Times a rejected load step softened the stick penalty.
+    #[serde(default)]
+    pub stick_softenings: usize,
     /// Constraint error (largest of penetration and residual stick slip, m) after each pass of
     /// the last load step.
     pub last_step_errors: Vec<f64>,
@@ -347,6 +376,12 @@ pub struct ContactSet {
     eps: Penalties,
     /// The initial penalties (`eps` is raised by `penalty_growth` at most).
     eps0: Penalties,
+    /// Factor on `eps0.tangential` left by the rejected steps so far (1 down to `stick_floor`).
+    stick_factor: f64,
+    /// Smallest `stick_factor` (`tangential_min / tangential_ratio`, at most 1).
+    stick_floor: f64,
+    /// Relative Newton residuals since the last change of the frictional law (stall watch).
+    newton_residuals: Vec<f64>,
     penalty_growth: f64,
     tolerance: f64,
     npts: usize,
@@ -480,6 +515,9 @@ impl ContactSet {
             face_rows,
             eps,
             eps0: eps,
+            stick_factor: 1.0,
+            stick_floor: (settings.tangential_min / settings.tangential_ratio).min(1.0),
+            newton_residuals: Vec::new(),
             penalty_growth: settings.penalty_growth,
             tolerance: settings.tolerance,
             npts,
@@ -1107,6 +1145,46 @@ impl ContactSet {
         self.every_step || self.frictional() || lambda >= 1.0 - 1e-12
     }
 
+    /// Soften the stick penalty x`STICK_SOFTENING` for the rest of the solve, down to the floor;
+    /// `true` if it changed (frictional scenes only).
+    fn soften_stick(&mut self) -> bool {
+        if !self.frictional() || self.stick_factor <= self.stick_floor * (1.0 + 1e-12) {
+            return false;
+        }
+        let f = (self.stick_factor / STICK_SOFTENING).max(self.stick_floor);
+        self.eps.tangential *= f / self.stick_factor;
+        self.stick_factor = f;
+        self.stats.stick_softenings += 1;
+        true
+    }
+
+    /// Watch the relative Newton residual of a frictional solve and soften the stick penalty
+    /// when it has not halved over `STALL_ITERATIONS` iterations; `true` if softened (the
+    /// residual changed).
+    fn soften_on_stall(&mut self, residual: f64) -> bool {
+        if !self.frictional() {
+            return false;
+        }
+        self.newton_residuals.push(residual);
+        let h = &self.newton_residuals;
+        let stalled =
+            h.len() > STALL_ITERATIONS && residual > 0.5 * h[h.len() - 1 - STALL_ITERATIONS];
+        if stalled && self.soften_stick() {
+            self.newton_residuals.clear();
+            return true;
+        }
+        false
+    }
+
+    /// The penalties a load step starts with: the initial ones, the stick penalty softened by
+    /// the rejected steps so far.
+    fn initial_penalties(&self) -> Penalties {
+        Penalties {
+            tangential: self.eps0.tangential * self.stick_factor,
+            ..self.eps0
+        }
+    }
+
     /// Whether any plate is frictional.
     fn frictional(&self) -> bool {
         self.plates.iter().any(|p| p.friction > 0.0)
@@ -1165,7 +1243,8 @@ impl Contribution for ContactSet {
         self.passes.clear();
         self.interleaved = 0;
         self.interleaved_at = f64::INFINITY;
-        self.eps = self.eps0;
+        self.eps = self.initial_penalties();
+        self.newton_residuals.clear();
         if self.frictional() {
             self.set_positions(ctx, false);
         }
@@ -1177,6 +1256,9 @@ impl Contribution for ContactSet {
         ctx: &ContributionContext<'_>,
         residual: f64,
     ) -> Result<bool, MechanicsError> {
+        if self.soften_on_stall(residual) {
+            return Ok(true);
+        }
         if residual > self.interleave_below
             || residual * INTERLEAVE_PROGRESS > self.interleaved_at
             || !self.augments_at(ctx.load_factor)
@@ -1189,6 +1271,7 @@ impl Contribution for ContactSet {
             return Ok(false);
         }
         self.state = updated;
+        self.newton_residuals.clear();
         self.interleaved_at = residual;
         self.interleaved += 1;
         self.stats.interleaved += 1;
@@ -1233,6 +1316,7 @@ impl Contribution for ContactSet {
             return Ok(false);
         }
         self.state = updated;
+        self.newton_residuals.clear();
         self.stats.passes += 1;
         // the restarted Newton may interleave again from its first small residual
         self.interleaved_at = f64::INFINITY;
@@ -1263,6 +1347,8 @@ impl Contribution for ContactSet {
             }
             self.state = next;
             self.set_positions(ctx, true);
+            // an accepted step recovers one softening of the stick penalty
+            self.stick_factor = (self.stick_factor * STICK_SOFTENING).min(1.0);
         }
         self.saved = self.state.clone();
         Ok(())
@@ -1273,7 +1359,9 @@ impl Contribution for ContactSet {
         self.passes.clear();
         self.interleaved = 0;
         self.interleaved_at = f64::INFINITY;
-        self.eps = self.eps0;
+        self.soften_stick();
+        self.eps = self.initial_penalties();
+        self.newton_residuals.clear();
     }
 
     fn last_augmentation(&self) -> Option<AugmentationPass> {

@@ -26,6 +26,11 @@ fn compress(mu: f64) -> Outcome {
 }
 
 fn compress_with(mu: f64, nonsymmetric: NonSymmetricSolver) -> Outcome {
+    compress_stick(mu, nonsymmetric, ContactSettings::default())
+}
+
+/// The block at `mu`, with the stick penalty settings (`tangential_*`) of `stick`.
+fn compress_stick(mu: f64, nonsymmetric: NonSymmetricSolver, stick: ContactSettings) -> Outcome {
     let mesh = BoxSpec::seed_block([2, 2, 2])
         .build(ElementKind::Hermite)
         .unwrap();
@@ -68,6 +73,8 @@ fn compress_with(mu: f64, nonsymmetric: NonSymmetricSolver) -> Outcome {
             "y_max".into(),
             "z_max".into(),
         ],
+        tangential_ratio: stick.tangential_ratio,
+        tangential_min: stick.tangential_min,
         ..Default::default()
     };
     let c = ContactSet::new(
@@ -188,4 +195,35 @@ fn gmres_and_lu_take_the_same_frictional_newton_path() {
     assert!((gmres.force - lu.force).abs() <= 1e-8 * lu.force);
     assert!(g.gmres_solves > 0 && g.lu_solves == 0, "{g:?}");
     assert!(l.lu_solves > 0 && l.gmres_solves == 0, "{l:?}");
+}
+
+/// A stick penalty as stiff as the normal one (10x the default) makes Newton stall at small
+/// line-search fractions; the stall watch softens it (`tangential_min`) and the block then
+/// takes the default's 8-step load path without a cut-back and reaches the same force: the
+/// augmentation makes stick exact whatever the penalty. (Measured with `mamma run`: softening
+/// off, the stiff stick cut back 4 times and the changed load path moved the force by 2.6e-4.)
+#[test]
+fn a_stalled_stiff_stick_is_softened_and_gives_the_default_force() {
+    let default = compress(0.3);
+    let stiff = compress_stick(
+        0.3,
+        NonSymmetricSolver::default(),
+        ContactSettings {
+            tangential_ratio: 1.0,
+            ..Default::default()
+        },
+    );
+    let rel = (stiff.force - default.force).abs() / default.force;
+    println!(
+        "default stick: {:.9} N, {} iterations, {} cut-backs; stiff stick: {:.9} N, {} iterations, {} cut-backs; difference {rel:.2e}",
+        default.force,
+        default.report.newton_iterations,
+        default.report.cutbacks,
+        stiff.force,
+        stiff.report.newton_iterations,
+        stiff.report.cutbacks
+    );
+    assert_eq!(stiff.report.cutbacks, 0);
+    assert_eq!(stiff.report.steps.len(), default.report.steps.len());
+    assert!(rel < 1e-4, "{rel:.3e}");
 }

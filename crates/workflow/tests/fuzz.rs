@@ -184,7 +184,7 @@ fn line_strategy() -> impl Strategy<Value = String> {
             "mode = \"penalty\"", "mode = \"mixed\"", "kappa_over_mu = 0",
             "kappa_over_mu = 1e300", "form = \"quadratic\"", "[contact]",
             "surfaces = [\"nope\"]", "surfaces = []", "penalty = 0", "penalty_factor = 1e300",
-            "tangential_ratio = 0", "max_augmentations = 0", "augment_every_step = true",
+            "tangential_ratio = 0", "tangential_min = -1", "max_augmentations = 0", "augment_every_step = true",
             "[output]", "vtu_subdivisions = 0", "vtu_subdivisions = 17",
             "t1 = [-1.0, 0.0, 0.0]", "t1 = [0.0, 0.0, 0.0]", "to = [0.0, 0.0, 0.0]",
             "travel = 1e300", "travel = 0.01", "normal = [0.0, 0.0, 0.0]",
