@@ -26,12 +26,18 @@ fn compress(mu: f64) -> Outcome {
 }
 
 fn compress_with(mu: f64, nonsymmetric: NonSymmetricSolver) -> Outcome {
-    compress_stick(mu, nonsymmetric, ContactSettings::default())
+    compress_stick(mu, nonsymmetric, ContactSettings::default(), 2)
 }
 
-/// The block at `mu`, with the stick penalty settings (`tangential_*`) of `stick`.
-fn compress_stick(mu: f64, nonsymmetric: NonSymmetricSolver, stick: ContactSettings) -> Outcome {
-    let mesh = BoxSpec::seed_block([2, 2, 2])
+/// The block at `mu` on `n x n x n` Hermite elements, with the stick penalty settings
+/// (`tangential_*`) of `stick`.
+fn compress_stick(
+    mu: f64,
+    nonsymmetric: NonSymmetricSolver,
+    stick: ContactSettings,
+    n: usize,
+) -> Outcome {
+    let mesh = BoxSpec::seed_block([n, n, n])
         .build(ElementKind::Hermite)
         .unwrap();
     let bcs = vec![
@@ -212,6 +218,7 @@ fn a_stalled_stiff_stick_is_softened_and_gives_the_default_force() {
             tangential_ratio: 1.0,
             ..Default::default()
         },
+        2,
     );
     let rel = (stiff.force - default.force).abs() / default.force;
     println!(
@@ -226,4 +233,26 @@ fn a_stalled_stiff_stick_is_softened_and_gives_the_default_force() {
     assert_eq!(stiff.report.cutbacks, 0);
     assert_eq!(stiff.report.steps.len(), default.report.steps.len());
     assert!(rel < 1e-4, "{rel:.3e}");
+}
+
+/// The single-element block at mu = 0.3: with the stick stiff (softening off) its first load
+/// step failed (line search without decrease down to a step of 1e-4); the stall watch softens
+/// the stick and all 8 steps converge without a cut-back.
+#[test]
+fn the_one_element_frictional_block_converges_in_its_eight_steps() {
+    let one = compress_stick(
+        0.3,
+        NonSymmetricSolver::default(),
+        ContactSettings::default(),
+        1,
+    );
+    println!(
+        "1 x 1 x 1, mu = 0.3: {:.6} N, {} iterations, {} steps, {} cut-backs",
+        one.force,
+        one.report.newton_iterations,
+        one.report.steps.len(),
+        one.report.cutbacks
+    );
+    assert_eq!(one.report.cutbacks, 0);
+    assert_eq!(one.report.steps.len(), 8);
 }

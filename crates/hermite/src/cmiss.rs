@@ -11,8 +11,16 @@
 //! **Import.** Parameters referenced by the same (node, value index) are shared; the dofs are
 //! numbered in order of first use (element, local node, derivative), as mamma numbers them, and
 //! derivative labels are rebuilt from the first derivatives, so a mesh exported and read back
-//! equals the original (face sets aside: exelem files carry none; the import names every
-//! boundary face `boundary`). Errors name the file and the line.
+//! equals the original, face sets included. Errors name the file and the line.
+//!
+//! **Face sets** are cmgui face groups: the exelem file declares one 2D face element (`Shape.
+//! Dimension=2`, `Element: 0 F 0`, no fields) per face that is in a face set, each 3D element
+//! lists its six faces (`Faces:`, in the order `xi1 = 0, xi1 = 1, xi2 = 0, xi2 = 1, xi3 = 0,
+//! xi3 = 1`, `0 0 0` for a face without a number), and each face set is a `Group name:` of
+//! face elements. The import reads such groups (a group of 2D elements whose faces are boundary
+//! faces of the 3D elements) as face sets; a file without face groups gets every boundary face
+//! in the face set `boundary`. The layout follows the cmgui EX format guide; it was not
+//! checked against cmgui itself (none in this project's CI).
 
 use crate::MeshError;
 use crate::build::face_adjacency;
@@ -111,8 +119,33 @@ fn exnode_text(mesh: &Mesh, versions: &[usize], slot: &HashMap<usize, usize>) ->
     out
 }
 
+/// The header of 2D face elements without fields.
+const FACE_SHAPE: &str =
+    " Shape.  Dimension=2, line*line\n #Scale factor sets=0\n #Nodes=0\n #Fields=0\n";
+
+/// Face numbers (1-based) of the faces in face sets, in order of first appearance over the
+/// face sets by name.
+fn face_numbers(mesh: &Mesh) -> HashMap<(usize, LocalFace), usize> {
+    let mut numbers = HashMap::new();
+    for faces in mesh.face_sets().values() {
+        for bf in faces {
+            let next = numbers.len() + 1;
+            numbers.entry((bf.element, bf.face)).or_insert(next);
+        }
+    }
+    numbers
+}
+
 fn exelem_text(mesh: &Mesh, slot: &HashMap<usize, usize>) -> String {
-    let mut out = String::from(" Group name: mamma\n Shape.  Dimension=3, line*line*line\n");
+    let numbers = face_numbers(mesh);
+    let mut out = String::from(" Group name: mamma\n");
+    if !numbers.is_empty() {
+        out += FACE_SHAPE;
+        for f in 1..=numbers.len() {
+            let _ = writeln!(out, " Element: 0 {f} 0");
+        }
+    }
+    out += " Shape.  Dimension=3, line*line*line\n";
     let mut current: Option<Vec<usize>> = None;
     for e in 0..mesh.n_elements() {
         let indices: Vec<usize> = mesh
@@ -133,13 +166,27 @@ fn exelem_text(mesh: &Mesh, slot: &HashMap<usize, usize>) -> String {
             .iter()
             .map(|w| format!("{w:e}"))
             .collect();
+        let _ = writeln!(out, " Element: {} 0 0", e + 1);
+        if !numbers.is_empty() {
+            out += "   Faces:\n";
+            for face in LocalFace::ALL {
+                let f = numbers.get(&(e, face)).copied().unwrap_or(0);
+                let _ = writeln!(out, "   0 {f} 0");
+            }
+        }
         let _ = write!(
             out,
-            " Element: {} 0 0\n   Nodes:\n   {}\n   Scale factors:\n   {}\n",
-            e + 1,
+            "   Nodes:\n   {}\n   Scale factors:\n   {}\n",
             nodes.join(" "),
             scales.join(" ")
         );
+    }
+    for (name, faces) in mesh.face_sets() {
+        let _ = writeln!(out, " Group name: {name}");
+        out += FACE_SHAPE;
+        for bf in faces {
+            let _ = writeln!(out, " Element: 0 {} 0", numbers[&(bf.element, bf.face)]);
+        }
     }
     out
 }
@@ -305,10 +352,53 @@ struct ElementRecord {
     nodes: [usize; 8],
     indices: Vec<usize>,
     scales: Vec<f64>,
+    /// The face numbers of its six faces (`LocalFace::ALL` order; 0: none), when listed.
+    faces: [usize; 6],
 }
 
-fn parse_exelem(path: &Path, text: &str) -> Result<Vec<ElementRecord>, MeshError> {
+/// A face element in a group: the group's name, the face number and its line.
+struct FaceRecord {
+    group: String,
+    face: usize,
+    line: usize,
+}
+
+/// The element identifier `e f l` of an `Element:` line.
+fn element_id(l: &Lines, line: usize, rest: &str) -> Result<[usize; 3], MeshError> {
+    let ids: Vec<usize> = rest
+        .split_whitespace()
+        .map(|t| t.parse())
+        .collect::<Result<_, _>>()
+        .map_err(|_| l.err(line, format!("bad element identifier `{}`", rest.trim())))?;
+    <[usize; 3]>::try_from(ids).map_err(|_| {
+        l.err(
+            line,
+            "an element identifier has three numbers (element face line)",
+        )
+    })
+}
+
+/// The `Faces:` list of an element, if it follows: the middle number of each `0 F 0` (the
+/// face numbers), `count` of them.
+fn element_faces(l: &mut Lines, count: usize) -> Result<Vec<usize>, MeshError> {
+    if !l.peek().is_some_and(|(_, t)| t.starts_with("Faces:")) {
+        return Ok(vec![0; count]);
+    }
+    l.at += 1;
+    let (_, ids) = l.numbers::<usize>(3 * count, "element faces")?;
+    Ok(ids.chunks(3).map(|c| c[1]).collect())
+}
+
+fn parse_exelem(
+    path: &Path,
+    text: &str,
+) -> Result<(Vec<ElementRecord>, Vec<FaceRecord>), MeshError> {
     let mut l = Lines::new(path, text);
+    let mut group = String::new();
+    let mut dimension = 3;
+    let mut face_records: Vec<FaceRecord> = Vec::new();
+    // groups with 3D elements declare faces but are no face sets
+    let mut element_groups: HashSet<String> = HashSet::new();
     let mut indices: Vec<usize> = Vec::new();
     let mut component_indices: Vec<usize> = Vec::new();
     let mut components: Vec<Vec<usize>> = Vec::new();
@@ -341,13 +431,38 @@ fn parse_exelem(path: &Path, text: &str) -> Result<Vec<ElementRecord>, MeshError
             // a new element field template
             (components, component_indices, indices) = (Vec::new(), Vec::new(), Vec::new());
         }
-        if t.starts_with("Shape.") && !t.contains("Dimension=3") {
-            return Err(l.err(line, "only 3D elements are read"));
+        if let Some(name) = t.strip_prefix("Group name:") {
+            group = name.trim().to_string();
+            continue;
+        }
+        if t.starts_with("Shape.") {
+            dimension = header_count(&l, line, t, "Dimension=")?;
+            if !(1..=3).contains(&dimension) {
+                return Err(l.err(line, format!("{dimension}D elements")));
+            }
+            continue;
         }
         if t.contains("#Scale factors=") && header_count(&l, line, t, "#Scale factors=")? != 64 {
             return Err(l.err(line, "tricubic Hermite elements need 64 scale factors"));
         }
-        if !t.starts_with("Element:") {
+        let Some(id) = t.strip_prefix("Element:") else {
+            continue;
+        };
+        let id = element_id(&l, line, id)?;
+        if dimension == 2 {
+            // a face: a face set member when its group is a face group
+            element_faces(&mut l, 4)?;
+            if id[1] == 0 {
+                return Err(l.err(line, "a 2D element needs a face number (`0 F 0`)"));
+            }
+            face_records.push(FaceRecord {
+                group: group.clone(),
+                face: id[1],
+                line,
+            });
+            continue;
+        }
+        if dimension == 1 {
             continue;
         }
         if indices.len() != 64 {
@@ -356,7 +471,12 @@ fn parse_exelem(path: &Path, text: &str) -> Result<Vec<ElementRecord>, MeshError
                 "element before a complete field template (64 value indices)",
             ));
         }
-        let _ = l.next("`Nodes:`")?;
+        element_groups.insert(group.clone());
+        let faces = element_faces(&mut l, 6)?;
+        let (hl, header) = l.next("`Nodes:`")?;
+        if !header.starts_with("Nodes") {
+            return Err(l.err(hl, "expected `Nodes:`"));
+        }
         let (nl, nodes) = l.numbers::<usize>(8, "element nodes")?;
         if nodes.contains(&0) {
             return Err(l.err(nl, "node number 0 (numbers are 1-based)"));
@@ -374,12 +494,56 @@ fn parse_exelem(path: &Path, text: &str) -> Result<Vec<ElementRecord>, MeshError
             nodes: std::array::from_fn(|k| nodes[k] - 1),
             indices: indices.clone(),
             scales,
+            faces: std::array::from_fn(|k| faces[k]),
         });
     }
     if out.is_empty() {
         return Err(l.err(0, "no elements"));
     }
-    Ok(out)
+    face_records.retain(|r| !element_groups.contains(&r.group));
+    Ok((out, face_records))
+}
+
+/// The face sets of the face groups in `records`: each face number resolved to the boundary
+/// face of a 3D element that lists it; `None` when the file has no face groups.
+fn face_groups(
+    path: &Path,
+    elements: &[ElementRecord],
+    records: &[FaceRecord],
+    boundary: &HashSet<(usize, LocalFace)>,
+) -> Result<Option<BTreeMap<String, Vec<BoundaryFace>>>, MeshError> {
+    let mut owners: HashMap<usize, Vec<(usize, LocalFace)>> = HashMap::new();
+    for (e, rec) in elements.iter().enumerate() {
+        for (k, &f) in rec.faces.iter().enumerate() {
+            if f != 0 {
+                owners.entry(f).or_default().push((e, LocalFace::ALL[k]));
+            }
+        }
+    }
+    let mut sets: BTreeMap<String, Vec<BoundaryFace>> = BTreeMap::new();
+    for r in records {
+        let err = |message: String| MeshError::Parse {
+            path: path.display().to_string(),
+            line: r.line,
+            message,
+        };
+        let on = owners.get(&r.face).ok_or_else(|| {
+            err(format!(
+                "face {} of group `{}` is on no element's `Faces:` list",
+                r.face, r.group
+            ))
+        })?;
+        let &(element, face) = on.iter().find(|o| boundary.contains(o)).ok_or_else(|| {
+            err(format!(
+                "face {} of group `{}` is an interior face",
+                r.face, r.group
+            ))
+        })?;
+        sets.entry(r.group.clone())
+            .or_default()
+            .push(BoundaryFace { element, face });
+    }
+    Ok((!sets.is_empty()).then_some(sets))
 }
 
 /// Read a tricubic Hermite mesh from cmgui exnode and exelem files.
@@ -396,7 +560,7 @@ pub fn cmiss_from_text(
     elem_path: &Path,
 ) -> Result<Mesh, MeshError> {
     let nodes = parse_exnode(node_path, node_text)?;
-    let elements = parse_exelem(elem_path, elem_text)?;
+    let (elements, face_records) = parse_exelem(elem_path, elem_text)?;
     let at = |line: usize, message: String| MeshError::Parse {
         path: elem_path.display().to_string(),
         line,
@@ -508,6 +672,10 @@ pub fn cmiss_from_text(
         .flat_map(|e| LocalFace::ALL.map(|face| BoundaryFace { element: e, face }))
         .filter(|bf| !inner.contains(&(bf.element, bf.face)))
         .collect();
+    let on_boundary: HashSet<(usize, LocalFace)> =
+        boundary.iter().map(|bf| (bf.element, bf.face)).collect();
+    let face_sets = face_groups(elem_path, &elements, &face_records, &on_boundary)?
+        .unwrap_or_else(|| BTreeMap::from([("boundary".to_string(), boundary)]));
     let mut mesh = Mesh {
         kind: ElementKind::Hermite,
         n_nodes,
@@ -518,7 +686,7 @@ pub fn cmiss_from_text(
         node_value_dof,
         geometry,
         interior_faces: Vec::new(),
-        face_sets: BTreeMap::from([("boundary".to_string(), boundary)]),
+        face_sets,
     };
     mesh.interior_faces = interior
         .iter()

@@ -1,6 +1,6 @@
 //! CMISS exnode/exelem: a tricubic Hermite mesh (with derivative versions, a fitted and a
-//! refined one) written and read back is identical; bad files name the file and the line;
-//! the readers never panic (proptest).
+//! refined one) written and read back is identical, face sets included; bad files name the
+//! file and the line; the readers never panic (proptest).
 use mamma_hermite::{
     ElementKind, Mesh, MeshError, PhantomPart, PhantomSpec, cmiss_from_text, cmiss_text,
     read_cmiss, write_cmiss,
@@ -14,6 +14,33 @@ fn without_face_sets(m: &Mesh) -> String {
     let at = text.find("\"face_sets\"").unwrap();
     text.truncate(at);
     text
+}
+
+/// The exelem text without its face groups and element face lists (a file from a tool that
+/// writes none).
+fn without_faces(e: &str) -> String {
+    let mut out = Vec::new();
+    let mut lines = e.lines().peekable();
+    let mut in_faces = false;
+    while let Some(l) = lines.next() {
+        let t = l.trim();
+        if t == "Faces:" {
+            for _ in 0..6 {
+                lines.next();
+            }
+            continue;
+        }
+        if t.starts_with("Group name:") && !t.ends_with("mamma") {
+            break;
+        }
+        if t.starts_with("Shape.") {
+            in_faces = t.contains("Dimension=2");
+        }
+        if !in_faces {
+            out.push(l);
+        }
+    }
+    out.join("\n") + "\n"
 }
 
 #[test]
@@ -33,18 +60,38 @@ fn a_hermite_mesh_round_trips_through_exnode_and_exelem() {
         let (n, e) = (dir.join("m.exnode"), dir.join("m.exelem"));
         write_cmiss(&mesh, &n, &e).unwrap();
         let back = read_cmiss(&n, &e).unwrap();
-        // identical: elements, dofs (numbering, orders, labels), weights, geometry, smoothness
+        // identical: elements, dofs (numbering, orders, labels), weights, geometry, smoothness,
+        // face sets (the whole mesh file)
         assert_eq!(without_face_sets(&back), without_face_sets(&mesh));
+        assert_eq!(
+            mamma_hermite::mesh_to_json(&back),
+            mamma_hermite::mesh_to_json(&mesh)
+        );
         assert_eq!(back.interior_faces(), mesh.interior_faces());
+        assert!(back.face_set("skin").is_ok());
         // and the files of the read mesh are the files written
         let (tn, te) = cmiss_text(&back).unwrap();
         assert_eq!(tn, std::fs::read_to_string(&n).unwrap());
         assert_eq!(te, std::fs::read_to_string(&e).unwrap());
-        // every boundary face is in `boundary`
+        // without face groups (another tool's file), every boundary face is in `boundary`
+        let bare = dir.join("bare.exelem");
+        std::fs::write(&bare, without_faces(&te)).unwrap();
+        let plain = read_cmiss(&n, &bare).unwrap();
+        assert_eq!(without_face_sets(&plain), without_face_sets(&mesh));
         let all: usize = mesh.face_sets().values().map(|v| v.len()).sum();
-        assert_eq!(back.face_set("boundary").unwrap().len(), all);
+        assert_eq!(plain.face_sets().len(), 1);
+        assert_eq!(plain.face_set("boundary").unwrap().len(), all);
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `text` with its 1-based line `line` replaced by `f(line)`.
+fn with_line(text: &str, line: usize, f: impl Fn(&str) -> String) -> String {
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| if i + 1 == line { f(l) } else { l.to_string() })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[test]
@@ -67,53 +114,28 @@ fn bad_cmiss_files_name_the_file_and_the_line() {
     };
     // a value that is not a number, in node 3
     let node3 = line_of(&n, " Node: 3\n") + 1;
-    let bad: String = n
-        .lines()
-        .enumerate()
-        .map(|(i, l)| {
-            if i + 1 == node3 {
-                l.replacen('e', "q", 1)
-            } else {
-                l.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
+    let bad = with_line(&n, node3, |l| l.replacen('e', "q", 1));
     expect(cmiss_from_text(&bad, np, &e, ep), "m.exnode", node3);
     // an element naming a node that does not exist
     let el = line_of(&e, " Element: 2 0 0");
-    let nodes_line = el + 2;
-    let bad: String = e
-        .lines()
-        .enumerate()
-        .map(|(i, l)| {
-            if i + 1 == nodes_line {
-                format!(
-                    "   9999{}",
-                    &l.trim_start()[l.trim_start().find(' ').unwrap()..]
-                )
-            } else {
-                l.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
+    // `Element:`, `Faces:` and its 6 lines, `Nodes:`, the node numbers
+    let nodes_line = el + 9;
+    let bad = with_line(&e, nodes_line, |l| {
+        format!(
+            "   9999{}",
+            &l.trim_start()[l.trim_start().find(' ').unwrap()..]
+        )
+    });
     expect(cmiss_from_text(&n, np, &bad, ep), "m.exelem", el);
     // a zero scale factor
-    let sf = line_of(&e, " Element: 1 0 0") + 4;
-    let bad: String = e
-        .lines()
-        .enumerate()
-        .map(|(i, l)| {
-            if i + 1 == sf {
-                l.replacen("1e0", "0e0", 1)
-            } else {
-                l.to_string()
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
+    let sf = line_of(&e, " Element: 1 0 0") + 11;
+    let bad = with_line(&e, sf, |l| l.replacen("1e0", "0e0", 1));
     expect(cmiss_from_text(&n, np, &bad, ep), "m.exelem", sf);
+    // a face group naming a face that no element lists
+    let skin = line_of(&e, " Group name: skin");
+    let member = skin + 5;
+    let bad = with_line(&e, member, |_| " Element: 0 99999 0".to_string());
+    expect(cmiss_from_text(&n, np, &bad, ep), "m.exelem", member);
     // a truncated exnode file
     let cut = &n[..n.len() / 2];
     assert!(matches!(

@@ -32,8 +32,8 @@ pub enum MeshState {
 pub enum MeshFileFormat {
     /// The mamma mesh file (versioned JSON, `docs/mesh.md` "Mesh files").
     Mamma,
-    /// A CMISS `.exnode` + `.exelem` pair (tricubic Hermite; the exelem carries no face sets,
-    /// every boundary face is in the face set `boundary`).
+    /// A CMISS `.exnode` + `.exelem` pair (tricubic Hermite; face sets as cmgui face groups,
+    /// or, in a file without them, every boundary face in the face set `boundary`).
     Cmiss,
     /// Gmsh 4.1 ASCII, trilinear hexahedra, physical groups as face sets.
     Gmsh,

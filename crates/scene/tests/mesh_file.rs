@@ -57,16 +57,17 @@ fn a_cmiss_pair_is_read_from_either_file() {
     let mesh = block_mesh();
     let (node, elem) = (dir.join("meshes/b.exnode"), dir.join("meshes/b.exelem"));
     write_cmiss(&mesh, &node, &elem).unwrap();
-    // the exelem carries no face sets: every boundary face is `boundary`
+    // the exelem carries the face sets (cmgui face groups): the box's own `x_min` is fixed
     let text = Preset::Block.text();
     let end = text.find("[incompressibility]").unwrap();
     for file in ["meshes/b.exnode", "meshes/b.exelem"] {
         let scene = format!(
-            "[mesh]\nfile = \"{file}\"\n\n{}\n[[boundary]]\ntype = \"fixed\"\nfaces = \"boundary\"\n",
+            "[mesh]\nfile = \"{file}\"\n\n{}\n[[boundary]]\ntype = \"fixed\"\nfaces = \"x_min\"\n",
             &text[text.find("[material]").unwrap()..end]
         );
         let p = prepare(&scene, &dir.join("s.toml")).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(p.problem.mesh.geometry(), mesh.geometry(), "{file}");
+        assert_eq!(p.problem.mesh.face_sets(), mesh.face_sets(), "{file}");
     }
     fs::remove_file(&elem).unwrap();
     let scene = format!(

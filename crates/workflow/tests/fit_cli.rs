@@ -119,7 +119,8 @@ fn the_fitted_mesh_converts_to_cmiss_and_back_unchanged(dir: &Path, mesh_file: &
     };
     let read_back = read_mesh_file(&back.written[0]).unwrap();
     assert_eq!(geometry(&read_back), geometry(&original));
-    assert!(read_back.face_set("boundary").is_ok());
+    // the face sets travel as cmgui face groups
+    assert_eq!(read_back.face_sets(), original.face_sets());
 }
 
 #[test]
