@@ -59,9 +59,9 @@ const DEFAULT_PENALTY_GROWTH: f64 = 100.0;
 const GROWTH_PER_STALL: f64 = 10.0;
 /// Default stick penalty over the normal one (`ContactSettings::tangential_ratio`).
 const DEFAULT_TANGENTIAL_RATIO: f64 = 0.1;
-/// Default smallest stick penalty over the normal one that rejected load steps soften it to
-/// (`ContactSettings::tangential_min`; measured in docs/contact.md, "Softening the stick
-/// penalty on a rejected step").
+/// Default smallest stick penalty over the normal one that stalls and rejected steps soften it
+/// to (`ContactSettings::tangential_min`; measured in docs/contact.md, "Softening the stick
+/// penalty on a stall").
 const DEFAULT_TANGENTIAL_MIN: f64 = 1e-3;
 /// Factor by which a rejected load step, or a stalled Newton solve, of a frictional scene
 /// softens the stick penalty.
@@ -140,13 +140,14 @@ pub struct ContactSettings {
     /// cutting back when points switch between stick and slip (docs/contact.md).
     #[serde(default = "default_tangential_ratio")]
     pub tangential_ratio: f64,
-    /// Smallest stick over normal penalty: every rejected load step of a frictional scene
-    /// softens the stick penalty x10 for the rest of the solve, down to this ratio. Where `mu
-    /// t_N` is small the slip direction turns within `mu t_N / eps_T` of tangential motion, and
-    /// Newton with a stiff stick then stalls at line-search fractions of 1/32 without any point
-    /// changing status; the softer stick widens that basin, the augmentation still makes stick
-    /// exact, and the converged result does not depend on it. Values at or above
-    /// `tangential_ratio` turn the softening off. Default 1e-3.
+    /// Smallest stick over normal penalty: a frictional Newton solve whose relative residual has
+    /// not halved over `STALL_ITERATIONS` iterations, and a rejected frictional load step,
+    /// soften the stick penalty x10, down to this ratio; each accepted step recovers one x10,
+    /// up to `tangential_ratio`. Where `mu t_N` is small the slip direction turns within `mu t_N
+    /// / eps_T` of tangential motion, and Newton with a stiff stick then stalls at line-search
+    /// fractions of 1/32 without any point changing status; the softer stick widens that basin,
+    /// the augmentation still makes stick exact, and the converged result does not depend on it.
+    /// Values at or above `tangential_ratio` turn the softening off. Default 1e-3.
     #[serde(default = "default_tangential_min")]
     pub tangential_min: f64,
     /// Largest penetration, and largest residual stick slip of a load step, accepted after
@@ -284,7 +285,7 @@ pub struct AugmentationStats {
     pub chattering_steps: usize,
     /// Times the penalty was raised after a stall.
     pub penalty_raises: usize,
-    /// Times a rejected load step softened the stick penalty.
+    /// Times a stalled Newton solve or a rejected load step softened the stick penalty.
     #[serde(default)]
     pub stick_softenings: usize,
     /// Constraint error (largest of penetration and residual stick slip, m) after each pass of
@@ -376,7 +377,8 @@ pub struct ContactSet {
     eps: Penalties,
     /// The initial penalties (`eps` is raised by `penalty_growth` at most).
     eps0: Penalties,
-    /// Factor on `eps0.tangential` left by the rejected steps so far (1 down to `stick_floor`).
+    /// Factor on `eps0.tangential` left by the softenings so far, less the recoveries of the
+    /// accepted steps (1 down to `stick_floor`).
     stick_factor: f64,
     /// Smallest `stick_factor` (`tangential_min / tangential_ratio`, at most 1).
     stick_floor: f64,
@@ -1145,8 +1147,8 @@ impl ContactSet {
         self.every_step || self.frictional() || lambda >= 1.0 - 1e-12
     }
 
-    /// Soften the stick penalty x`STICK_SOFTENING` for the rest of the solve, down to the floor;
-    /// `true` if it changed (frictional scenes only).
+    /// Soften the stick penalty x`STICK_SOFTENING`, down to the floor (the accepted steps recover
+    /// it); `true` if it changed (frictional scenes only).
     fn soften_stick(&mut self) -> bool {
         if !self.frictional() || self.stick_factor <= self.stick_floor * (1.0 + 1e-12) {
             return false;
@@ -1176,8 +1178,8 @@ impl ContactSet {
         false
     }
 
-    /// The penalties a load step starts with: the initial ones, the stick penalty softened by
-    /// the rejected steps so far.
+    /// The penalties a load step starts with: the initial ones, the stick penalty scaled by
+    /// `stick_factor`.
     fn initial_penalties(&self) -> Penalties {
         Penalties {
             tangential: self.eps0.tangential * self.stick_factor,
