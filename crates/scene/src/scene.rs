@@ -178,12 +178,20 @@ impl Scene {
     /// Build the mesh and the problem, validating every value; errors name the field and, when
     /// it can be found, the line in `text`.
     pub fn prepare(self, text: &str, path: &Path) -> Result<Prepared, SceneError> {
+        let mesh = self.build_mesh(text, path)?;
+        self.prepare_on(mesh, text, path)
+    }
+
+    /// [`Scene::prepare`] on a mesh the caller already built with [`Scene::build_mesh`] of a
+    /// scene with the same `[mesh]` table (the build is deterministic, so the result is that of
+    /// `prepare`). For callers that prepare variants of one scene (other quadratures, regions or
+    /// materials) without re-generating or re-fitting its mesh each time.
+    pub fn prepare_on(self, mesh: Mesh, text: &str, path: &Path) -> Result<Prepared, SceneError> {
         let at = |section: &str, index: Option<usize>, key: &str, message: String| SceneError {
             file: path.to_path_buf(),
             line: key_line(text, section, index, key),
             message,
         };
-        let mesh = self.build_mesh(text, path)?;
         let mesh = self.version_interfaces(mesh, text, path)?;
         if self.unload.is_some() && self.mesh.state != MeshState::Loaded {
             return Err(at(

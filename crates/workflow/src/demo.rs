@@ -31,8 +31,8 @@ use crate::error::WorkflowError;
 use crate::images::{display_png, draw_candidates};
 pub use crate::imaging::TumourModel;
 use crate::imaging::{
-    StateView, TUMOUR_MATERIAL, ViewKind, region_baseline, tumour as tumour_inclusion,
-    tumour_points, with_tumour_region,
+    StateView, TUMOUR_MATERIAL, ViewKind, build_mesh, region_baseline, tumour as tumour_inclusion,
+    tumour_points, with_tumour_region_on,
 };
 use crate::output::state_grid;
 use crate::progress::Progress;
@@ -40,6 +40,7 @@ use crate::report::report;
 use crate::run::solve_prepared;
 use crate::summary::{PlateSummary, PointSummary};
 use crate::track::{mirrored, track};
+use mamma_hermite::Mesh;
 use mamma_io::vtu::{SampledMesh, write_vtu};
 use mamma_io::{SavedState, Staging, write_atomic, write_json_atomic};
 use mamma_scene::{Prepared, Preset, Scene};
@@ -48,6 +49,7 @@ use mamma_tracking::{
     detect_roi_contrast, localise,
 };
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -210,7 +212,7 @@ pub fn solve_state(
     solve_scene_state(preset, preset.phantom(phantom, level), &path, progress)
 }
 
-/// Stage 1 with the tumour as a material region ([`with_tumour_region`]): the preset at the
+/// Stage 1 with the tumour as a material region ([`crate::imaging::with_tumour_region`]): the preset at the
 /// given semi-axes and level with a tumour of `diameter` \[m\] at the material point `tumour`.
 /// Returns the state and the tumour's Gauss-point summary.
 pub fn solve_tumour_state(
@@ -223,10 +225,11 @@ pub fn solve_tumour_state(
 ) -> Result<(DemoState, TumourRegionSummary), WorkflowError> {
     let kind = preset.short_name();
     let path = PathBuf::from(format!("<built-in phantom-{kind} with a tumour region>"));
-    let (scene, volume) =
-        with_tumour_region(preset.phantom(phantom, level), tumour, diameter, &path)?;
+    let scene = preset.phantom(phantom, level);
+    let mesh = build_mesh(&scene, &path)?;
+    let (scene, volume) = with_tumour_region_on(scene, &mesh, tumour, diameter, &path)?;
     let quadrature = scene.solver.quadrature.unwrap_or_default();
-    let s = solve_scene_state(preset, scene, &path, progress)?;
+    let s = solve_scene_state_on(preset, scene, mesh, &path, progress)?;
     let (points, v) = tumour_points(&s.prepared.problem);
     debug_assert_eq!(v, volume);
     let summary = TumourRegionSummary {
@@ -246,10 +249,22 @@ pub fn solve_scene_state(
     path: &Path,
     progress: &dyn Progress,
 ) -> Result<DemoState, WorkflowError> {
+    let mesh = build_mesh(&scene, path)?;
+    solve_scene_state_on(preset, scene, mesh, path, progress)
+}
+
+/// [`solve_scene_state`] on `mesh`, the scene's mesh already built ([`build_mesh`]).
+pub fn solve_scene_state_on(
+    preset: Preset,
+    scene: Scene,
+    mesh: Mesh,
+    path: &Path,
+    progress: &dyn Progress,
+) -> Result<DemoState, WorkflowError> {
     let kind = preset.short_name();
     let text = toml::to_string(&scene)?;
     let path = path.to_path_buf();
-    let prepared = scene.clone().prepare(&text, &path)?;
+    let prepared = scene.clone().prepare_on(mesh, &text, &path)?;
     let contributions = prepared.contributions(&text, &path)?;
     let o = solve_prepared(&prepared, contributions, &path, kind, progress, None)?;
     if let Some(error) = o.failure {
@@ -538,7 +553,7 @@ pub(crate) fn write_mammograms(
 /// `mesh` into `dir/candidates.png`, with the estimate and `truth`; nothing with fewer sets.
 pub(crate) fn write_candidates(
     dir: &Path,
-    mesh: &mamma_hermite::Mesh,
+    mesh: &Mesh,
     located: &Localised,
     truth: Vector3<f64>,
 ) -> Result<(), WorkflowError> {
@@ -659,6 +674,36 @@ fn tumour_notes(summary: &DemoSummary, views: &[String]) -> Vec<String> {
         .collect()
 }
 
+/// Stage 1 for every state of the demo ([`Preset::PHANTOM_STATES`], in that order), solved
+/// concurrently on the current rayon pool: the solves are independent and each is bitwise
+/// independent of the thread count (docs/performance.md, "Determinism"), so the result is that of
+/// solving them one after the other. With [`TumourModel::Region`] each state comes with its
+/// tumour's Gauss-point summary. The first failed state (in the preset order) is the error.
+pub fn solve_demo_states(
+    opts: &DemoOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<(DemoState, Option<TumourRegionSummary>)>, WorkflowError> {
+    let tumour = Vector3::from(opts.tumour);
+    let results: Vec<Result<_, WorkflowError>> = Preset::PHANTOM_STATES
+        .par_iter()
+        .map(|&preset| match opts.tumour_model {
+            TumourModel::Channel => {
+                solve_state(preset, opts.phantom, opts.level, progress).map(|s| (s, None))
+            }
+            TumourModel::Region => solve_tumour_state(
+                preset,
+                opts.phantom,
+                opts.level,
+                tumour,
+                opts.tumour_size,
+                progress,
+            )
+            .map(|(s, r)| (s, Some(r))),
+        })
+        .collect();
+    results.into_iter().collect()
+}
+
 /// Run the demonstration: every stage, with the outputs written into `opts.out` atomically.
 pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, WorkflowError> {
     let t0 = Instant::now();
@@ -666,26 +711,11 @@ pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, 
     let staging = Staging::new(&opts.out, opts.force)?;
     let dir = staging.dir.clone();
     let tumour = Vector3::from(opts.tumour);
-    let mut solved = Vec::new();
-    let mut region = None;
-    for preset in Preset::PHANTOM_STATES {
-        let s = match opts.tumour_model {
-            TumourModel::Channel => solve_state(preset, opts.phantom, opts.level, progress)?,
-            TumourModel::Region => {
-                let (s, r) = solve_tumour_state(
-                    preset,
-                    opts.phantom,
-                    opts.level,
-                    tumour,
-                    opts.tumour_size,
-                    progress,
-                )?;
-                region = Some(r);
-                s
-            }
-        };
-        write_state(&dir, &s)?;
-        solved.push(s);
+    let (mut solved, regions): (Vec<DemoState>, Vec<Option<TumourRegionSummary>>) =
+        solve_demo_states(opts, progress)?.into_iter().unzip();
+    let region = regions.into_iter().flatten().last();
+    for s in &solved {
+        write_state(&dir, s)?;
     }
     let compressed: Vec<&DemoState> = solved.iter().take(2).collect();
     let located = locate_tumour_as(

@@ -192,7 +192,20 @@ pub fn with_tumour_region(
     diameter: f64,
     path: &Path,
 ) -> Result<(Scene, f64), WorkflowError> {
-    let homogeneous = prepare(&scene, path)?;
+    let mesh = build_mesh(&scene, path)?;
+    with_tumour_region_on(scene, &mesh, centre, diameter, path)
+}
+
+/// [`with_tumour_region`] on `mesh`, the scene's mesh already built ([`build_mesh`]): the scene
+/// is prepared once per quadrature tried, and the phantom is generated and fitted only once.
+pub fn with_tumour_region_on(
+    scene: Scene,
+    mesh: &Mesh,
+    centre: Vector3<f64>,
+    diameter: f64,
+    path: &Path,
+) -> Result<(Scene, f64), WorkflowError> {
+    let homogeneous = prepare_on(&scene, mesh, path)?;
     let mu0 = homogeneous.shear_modulus();
     // a part model: the region is the reflection into the modelled part, imaged in its copy
     let (centre, copy) = mirrored(Configuration::reference(&homogeneous.mesh))?.to_part(&centre);
@@ -225,7 +238,7 @@ pub fn with_tumour_region(
     let last = TUMOUR_QUADRATURES.len() - 1;
     for (k, q) in TUMOUR_QUADRATURES.into_iter().enumerate() {
         scene.solver.quadrature = Some(q);
-        let problem = match prepare(&scene, path) {
+        let problem = match prepare_on(&scene, mesh, path) {
             Ok(p) => p,
             Err(_) if k < last => continue,
             Err(e) => return Err(e),
@@ -240,10 +253,17 @@ pub fn with_tumour_region(
     unreachable!("the last quadrature returns")
 }
 
-/// The problem of `scene` (read from `path`).
-fn prepare(scene: &Scene, path: &Path) -> Result<Problem, WorkflowError> {
+/// The mesh of `scene` (read from `path`: a mesh file is relative to it), generated, fitted or
+/// read as [`Scene::build_mesh`] does.
+pub fn build_mesh(scene: &Scene, path: &Path) -> Result<Mesh, WorkflowError> {
     let text = toml::to_string(scene)?;
-    Ok(scene.clone().prepare(&text, path)?.problem)
+    Ok(scene.build_mesh(&text, path)?)
+}
+
+/// The problem of `scene` (read from `path`) on its mesh `mesh`, already built.
+fn prepare_on(scene: &Scene, mesh: &Mesh, path: &Path) -> Result<Problem, WorkflowError> {
+    let text = toml::to_string(scene)?;
+    Ok(scene.clone().prepare_on(mesh.clone(), &text, path)?.problem)
 }
 
 /// The Gauss points of the tumour material of `problem` and their volume \[m^3\] (none

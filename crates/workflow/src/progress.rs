@@ -6,8 +6,9 @@ use mamma_mechanics::SolverEvent;
 /// A solver observer ([`mamma_mechanics::Solver::solve`]'s callback).
 pub type SolveObserver = Box<dyn FnMut(&SolverEvent<'_>) + Send>;
 
-/// Where the workflows report progress.
-pub trait Progress {
+/// Where the workflows report progress. Shared between concurrent solves (the demo solves its
+/// states in parallel), hence `Sync`.
+pub trait Progress: Sync {
     /// The observer of one solve, with a short label (`solve`, `cc`, `level 2`).
     fn solve(&self, label: &str) -> SolveObserver;
     /// A line of progress text (the accuracy mode's estimate at each level).

@@ -75,3 +75,33 @@ fn region_demo_locates_the_stiff_tumour_by_contrast() {
     assert!(error <= channel + p, "{error} vs {channel}");
     assert!(located.localisation.volume > 0.0);
 }
+
+/// The demo solves its four states concurrently (`solve_demo_states`); each must be the state a
+/// sequential solve gives, bit for bit (the solves share nothing but the rayon pool).
+#[test]
+fn concurrent_demo_states_equal_the_sequential_solves() {
+    let opts = mamma_workflow::demo::DemoOptions::default();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let concurrent = pool
+        .install(|| mamma_workflow::demo::solve_demo_states(&opts, &Silent))
+        .unwrap();
+    assert_eq!(concurrent.len(), Preset::PHANTOM_STATES.len());
+    let site = Vector3::from(opts.tumour);
+    for (preset, (state, region)) in Preset::PHANTOM_STATES.iter().zip(&concurrent).take(2) {
+        assert_eq!(state.preset, *preset);
+        let (alone, alone_region) = solve_tumour_state(
+            *preset,
+            opts.phantom,
+            opts.level,
+            site,
+            opts.tumour_size,
+            &Silent,
+        )
+        .unwrap();
+        assert_eq!(state.x, alone.x, "{}", state.summary.name);
+        assert_eq!(region.as_ref().map(|r| r.points), Some(alone_region.points));
+    }
+}
