@@ -11,6 +11,7 @@ use mamma_render::{
     Body, BodyOptions, Camera, Colour, LineStyle, Marker, Picture, PointCloud, Style, Visibility,
 };
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use std::path::Path;
 
 /// Size of the demo's pictures \[pixels\].
@@ -57,9 +58,8 @@ pub fn draw_pictures(
         .supersampling(DEMO_SUPERSAMPLING)
         .tumour(tumour)
         .tumour_size(size);
-    let mut pictures = Vec::new();
     let Some(first) = states.first() else {
-        return Ok(pictures);
+        return Ok(Vec::new());
     };
     let zero = State::zero(&first.prepared.problem, first.state.pressure.len());
     let reference = StateScene {
@@ -73,7 +73,7 @@ pub fn draw_pictures(
         .field(SkinField::None)
         .plates(false)
         .caption("reference: tumour red");
-    pictures.push(draw(&reference, &request, dir, "reference")?);
+    let mut jobs = vec![(reference, request, "reference")];
     for s in states {
         let kind = s.preset.short_name();
         let scene = StateScene {
@@ -82,8 +82,13 @@ pub fn draw_pictures(
             source: Path::new(kind),
         };
         let caption = format!("{}: |u| on the skin, tumour red", kind.to_uppercase());
-        pictures.push(draw(&scene, &base.clone().caption(caption), dir, kind)?);
+        jobs.push((scene, base.clone().caption(caption), kind));
     }
+    // independent drawings into separate files: drawn concurrently, kept in this order
+    let mut pictures = jobs
+        .par_iter()
+        .map(|(scene, request, name)| draw(scene, request, dir, name))
+        .collect::<Result<Vec<_>, _>>()?;
     pictures.push(candidates(dir, first, located)?);
     Ok(pictures)
 }
