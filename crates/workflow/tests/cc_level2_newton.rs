@@ -1,0 +1,22 @@
+//! Issue 17's Newton target on the CC scene, pinned: `examples/scenes/phantom-cc.toml` (four load
+//! steps, full Newton, the extrapolating predictor) at level 2 takes at most 20 Newton
+//! iterations (15 measured on 2026-12-23; with the former two steps the second step crawled in
+//! the line search and was cut back: 37). docs/performance.md, "Newton iterations at level 2,
+//! re-measured".
+use mamma_scene::Preset;
+use mamma_workflow::Silent;
+use mamma_workflow::demo::{PHANTOM_SEMI_AXES, solve_state};
+
+#[test]
+fn phantom_cc_level2_converges_in_at_most_20_newton_iterations() {
+    let s = solve_state(Preset::PhantomCc, PHANTOM_SEMI_AXES, 2, &Silent).unwrap();
+    let summary = &s.summary;
+    println!(
+        "CC level 2: {} steps, {} Newton iterations, {:.6} N",
+        summary.load_steps, summary.newton_iterations, summary.plates[0].normal_force
+    );
+    assert!(summary.newton_iterations <= 20, "{summary:?}");
+    // a cut-back would show as more than the scene's four steps
+    assert!(summary.load_steps <= 4, "{summary:?}");
+    assert!(summary.plates[0].tolerance_met, "{summary:?}");
+}
