@@ -8,7 +8,7 @@
 use crate::MechanicsError;
 use crate::problem::{BoundaryCondition, Problem};
 use mamma_hermite::{ElementKind, FaceQuadrature, Mesh};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// Where the pressure field lives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,6 +108,27 @@ pub struct DofLayout {
     pub local_len: usize,
 }
 
+/// The mirror condition's `d u_t / d n = 0`: at the nodes of the trace dofs `trace` of a plane
+/// with normal axis `normal`, every dof that is not a trace dof (a derivative with an across-plane
+/// direction) gets its tangential components held at 0. A dof some other condition already
+/// prescribes keeps that value.
+fn hold_across_tangential(
+    mesh: &Mesh,
+    trace: &[usize],
+    normal: usize,
+    prescribed: &mut BTreeMap<usize, f64>,
+) {
+    let on_plane: BTreeSet<_> = trace.iter().map(|&g| mesh.dofs()[g].node).collect();
+    let trace: BTreeSet<usize> = trace.iter().copied().collect();
+    for (g, dof) in mesh.dofs().iter().enumerate() {
+        if on_plane.contains(&dof.node) && !trace.contains(&g) {
+            for c in (0..3).filter(|&c| c != normal) {
+                prescribed.entry(3 * g + c).or_insert(0.0);
+            }
+        }
+    }
+}
+
 impl DofLayout {
     /// Number the unknowns of `problem` and resolve its boundary conditions.
     pub fn new(problem: &Problem) -> Result<Self, MechanicsError> {
@@ -129,6 +150,10 @@ impl DofLayout {
             let comps: Vec<(usize, f64)> = match bc {
                 BoundaryCondition::Fixed { .. } => vec![(0, 0.0), (1, 0.0), (2, 0.0)],
                 BoundaryCondition::Symmetry {
+                    component,
+                    faces: name,
+                }
+                | BoundaryCondition::Mirror {
                     component,
                     faces: name,
                 } => {
@@ -168,6 +193,13 @@ impl DofLayout {
                 }
             }
             reaction_dofs.push(react);
+            if let BoundaryCondition::Mirror { component, faces } = bc {
+                let c = match component {
+                    Some(c) => *c,
+                    None => detect_normal_axis(mesh, faces)?,
+                };
+                hold_across_tangential(mesh, &trace, c, &mut prescribed);
+            }
         }
         fix_unconstrained_pressures(problem, pressure, n_u, &mut prescribed);
         let total = n_u + n_p;

@@ -50,4 +50,4 @@ pub use solver::{
     IterationReport, SingularTangent, Solution, SolveFailure, SolveReport, Solver, SolverEvent,
     StageStatistics, StepReport,
 };
-pub use state::{PointValues, State};
+pub use state::{FOLD_CHECK_POINTS, PointValues, SmallestDetF, State};

@@ -66,6 +66,22 @@ pub enum BoundaryCondition {
         #[serde(default)]
         component: Option<usize>,
     },
+    /// A mirror-symmetry plane of a C1 body: [`BoundaryCondition::Symmetry`] and, in addition,
+    /// `d u_t / d n = 0`, the derivatives across the plane of the two tangential components held
+    /// at zero (at the nodes on the plane: every derivative dof with an across-plane direction,
+    /// cross derivatives included). This is what a mirrored full Hermite mesh has by symmetry; a
+    /// plain symmetry plane leaves it natural (met only weakly), and a coarse mesh can then fold
+    /// its skin over the plane (docs/mesh.md, "A fold between the Gauss points"). Exact when the
+    /// mesh meets the plane at right angles (the across derivatives normal to it: the phantom's
+    /// within 2.6 % at level 1); otherwise it keeps the reference's small tangential part.
+    Mirror {
+        /// Face set name.
+        faces: String,
+        /// The normal component (0 = x, 1 = y, 2 = z); detected from the face normal when
+        /// omitted.
+        #[serde(default)]
+        component: Option<usize>,
+    },
     /// A uniform prescribed displacement \[m\] of the given components, ramped linearly with the
     /// load factor; components given as `None` stay free.
     Displacement {
@@ -173,6 +189,7 @@ impl BoundaryCondition {
         match self {
             BoundaryCondition::Fixed { faces }
             | BoundaryCondition::Symmetry { faces, .. }
+            | BoundaryCondition::Mirror { faces, .. }
             | BoundaryCondition::Displacement { faces, .. } => faces,
         }
     }
@@ -667,6 +684,9 @@ impl Problem {
                 }
             }
             if let BoundaryCondition::Symmetry {
+                component: Some(c), ..
+            }
+            | BoundaryCondition::Mirror {
                 component: Some(c), ..
             } = bc
                 && *c > 2

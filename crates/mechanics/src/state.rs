@@ -38,6 +38,25 @@ pub struct PointValues {
     pub pressure: f64,
 }
 
+/// Points per element direction of the fold check ([`State::smallest_det_f`]): the lattice
+/// `xi in {0, 1/4, 1/2, 3/4, 1}^3`, element corners, edges and faces included. The solve sees
+/// det F only at its Gauss points, which are interior: a C1 element can fold at a corner or
+/// along an edge between them (the quarter phantom's CC compression on `core = [3, 3, 2]` does,
+/// docs/mesh.md) and still converge.
+pub const FOLD_CHECK_POINTS: usize = 5;
+
+/// Where the volume ratio det F is smallest on the fold check's lattice of material points.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SmallestDetF {
+    /// Element index.
+    pub element: usize,
+    /// Element coordinates of the point.
+    pub xi: [f64; 3],
+    /// `det F = det(dx/dxi) / det(dX/dxi)` there: <= 0 is a fold (the element is inverted at
+    /// that point); an incompressible solve is near 1 everywhere else.
+    pub det_f: f64,
+}
+
 impl State {
     /// The undeformed state of a problem.
     pub fn zero(problem: &Problem, n_pressure: usize) -> Self {
@@ -105,6 +124,34 @@ impl State {
             cauchy,
             pressure,
         })
+    }
+
+    /// The smallest det F over `n` x `n` x `n` equally spaced points `xi in [0, 1]^3` of every
+    /// element (`n >= 2`: corners included; [`FOLD_CHECK_POINTS`] is the default of the
+    /// summaries). None for a mesh without elements. A point where the reference Jacobian is not
+    /// positive (a degenerate corner of the mesh itself) is skipped.
+    pub fn smallest_det_f(&self, problem: &Problem, n: usize) -> Option<SmallestDetF> {
+        let mesh = &problem.mesh;
+        let x = self.geometry(problem);
+        let n = n.max(2);
+        let t = |i: usize| i as f64 / (n - 1) as f64;
+        let mut smallest: Option<SmallestDetF> = None;
+        for element in 0..mesh.n_elements() {
+            for (i, j, k) in
+                (0..n).flat_map(|i| (0..n).flat_map(move |j| (0..n).map(move |k| (i, j, k))))
+            {
+                let xi = [t(i), t(j), t(k)];
+                let det0 = mesh.point_and_jacobian(element, xi).1.determinant();
+                if det0.is_nan() || det0 <= 0.0 {
+                    continue;
+                }
+                let det_f = mesh.eval_with_jacobian(&x, element, xi).1.determinant() / det0;
+                if smallest.is_none_or(|s| det_f < s.det_f) {
+                    smallest = Some(SmallestDetF { element, xi, det_f });
+                }
+            }
+        }
+        smallest
     }
 
     /// Interpolated pressure field at `(e, xi)` (0 for the penalty formulation).

@@ -13,8 +13,17 @@ fn block_problem(
     inc: Incompressibility,
     settings: SolverSettings,
 ) -> Problem {
+    block_problem_with(n, kind, inc, settings, common::block_conditions())
+}
+
+fn block_problem_with(
+    n: [usize; 3],
+    kind: ElementKind,
+    inc: Incompressibility,
+    settings: SolverSettings,
+    bcs: Vec<BoundaryCondition>,
+) -> Problem {
     let mesh = BoxSpec::seed_block(n).build(kind).unwrap();
-    let bcs = common::block_conditions();
     Problem::new(
         mesh,
         Box::new(NeoHookean::new(426.0).unwrap()),
@@ -113,4 +122,81 @@ fn block_trilinear_mixed_reproduces_the_homogeneous_solution() {
         ),
         "trilinear 2x2x2",
     );
+}
+
+/// The block's conditions with its three symmetry planes as mirror planes.
+fn mirrored(bcs: Vec<BoundaryCondition>) -> Vec<BoundaryCondition> {
+    bcs.into_iter()
+        .map(|bc| match bc {
+            BoundaryCondition::Symmetry { faces, component } => {
+                BoundaryCondition::Mirror { faces, component }
+            }
+            bc => bc,
+        })
+        .collect()
+}
+
+#[test]
+fn block_with_mirror_planes_reproduces_the_homogeneous_solution() {
+    // the homogeneous stretch has d u_t / d n = 0 on every plane, so the mirror condition is
+    // consistent with it and must leave the exact solution in the discrete space
+    for n in [1, 2] {
+        let problem = block_problem_with(
+            [n, n, n],
+            ElementKind::Hermite,
+            Incompressibility::Mixed,
+            SolverSettings::default(),
+            mirrored(common::block_conditions()),
+        );
+        check_homogeneous(&problem, &format!("Hermite {n}x{n}x{n}, mirror planes"));
+    }
+}
+
+#[test]
+fn a_mirror_plane_holds_the_tangential_across_derivatives_and_frees_the_normal_one() {
+    let symmetric = block_problem(
+        [2, 2, 2],
+        ElementKind::Hermite,
+        Incompressibility::Mixed,
+        SolverSettings::default(),
+    );
+    let mirror = block_problem_with(
+        [2, 2, 2],
+        ElementKind::Hermite,
+        Incompressibility::Mixed,
+        SolverSettings::default(),
+        mirrored(common::block_conditions()),
+    );
+    let (sym, mir) = (
+        DofLayout::new(&symmetric).unwrap(),
+        DofLayout::new(&mirror).unwrap(),
+    );
+    let mesh = &mirror.mesh;
+    let faces = mesh.face_set("x_min").unwrap();
+    let trace = mesh.trace_dofs_of(faces);
+    let nodes: std::collections::BTreeSet<_> = trace.iter().map(|&g| mesh.dofs()[g].node).collect();
+    let mut across = 0;
+    for (g, dof) in mesh.dofs().iter().enumerate() {
+        if !nodes.contains(&dof.node) || trace.contains(&g) {
+            continue;
+        }
+        across += 1;
+        for c in [1, 2] {
+            assert_eq!(
+                mir.free_index[3 * g + c],
+                dofs::CONSTRAINED,
+                "dof {g} comp {c}"
+            );
+        }
+    }
+    assert!(across > 0);
+    assert!(mir.n_free < sym.n_free, "{} vs {}", mir.n_free, sym.n_free);
+    // the normal component of an across derivative stays free at a node inside the face
+    let inside = mesh
+        .dofs()
+        .iter()
+        .enumerate()
+        .filter(|(g, d)| nodes.contains(&d.node) && !trace.contains(g))
+        .any(|(g, _)| mir.free_index[3 * g] != dofs::CONSTRAINED);
+    assert!(inside);
 }

@@ -36,6 +36,8 @@ pub enum ReactionKind {
     Fixed,
     /// `type = "symmetry"`.
     Symmetry,
+    /// `type = "mirror"`.
+    Mirror,
     /// `type = "displacement"`.
     Displacement,
 }
@@ -46,6 +48,7 @@ impl ReactionKind {
         match bc {
             BoundaryCondition::Fixed { .. } => ReactionKind::Fixed,
             BoundaryCondition::Symmetry { .. } => ReactionKind::Symmetry,
+            BoundaryCondition::Mirror { .. } => ReactionKind::Mirror,
             BoundaryCondition::Displacement { .. } => ReactionKind::Displacement,
         }
     }
@@ -55,6 +58,7 @@ impl ReactionKind {
         match self {
             ReactionKind::Fixed => "fixed",
             ReactionKind::Symmetry => "symmetry",
+            ReactionKind::Mirror => "mirror",
             ReactionKind::Displacement => "displacement",
         }
     }
@@ -189,6 +193,12 @@ pub struct Summary {
     /// docs/contact.md; refine the mesh), load steps accepted on stagnation of the residual.
     #[serde(default)]
     pub warnings: Vec<String>,
+    /// The smallest volume ratio det F of the state on the fold check's lattice
+    /// (`mamma_mechanics::FOLD_CHECK_POINTS`^3 points per element, corners and edges included),
+    /// with its element and xi. At or below 0 the mesh folds there between the solve's Gauss
+    /// points, and a warning says so. Null for a summary written before the check existed.
+    #[serde(default)]
+    pub smallest_det_f: Option<mamma_mechanics::SmallestDetF>,
     /// Peak resident memory of the process at the end of the run (`VmHWM` of
     /// `/proc/self/status`) \[bytes\]; null where `/proc` is not available.
     #[serde(default)]
@@ -256,6 +266,8 @@ pub fn summarise(
             tolerance_met: r.tolerance_met,
         }));
     }
+    let smallest_det_f = state.smallest_det_f(problem, mamma_mechanics::FOLD_CHECK_POINTS);
+    warnings.extend(smallest_det_f.and_then(|s| fold_warning(&s)));
     let mats: Vec<[f64; 3]> = prepared.scene.points.iter().map(|p| p.material).collect();
     let tracked = track(mesh, &x, &mats)?;
     let points = prepared
@@ -298,9 +310,20 @@ pub fn summarise(
         reactions,
         points,
         iterations: Vec::new(),
+        smallest_det_f,
         peak_memory_bytes: None,
         accuracy: None,
         regions: region_volumes(problem, state)?,
+    })
+}
+
+/// The warning for a state that folds: det F <= 0 at a point of the fold check's lattice.
+pub fn fold_warning(s: &mamma_mechanics::SmallestDetF) -> Option<String> {
+    (s.det_f.is_nan() || s.det_f <= 0.0).then(|| {
+        format!(
+            "element {} folds: det F = {:.3e} at xi ({:.2}, {:.2}, {:.2}), between the Gauss points where the solve checks it; the result there is not physical: refine the mesh where it folds (docs/mesh.md, \"A fold between the Gauss points\")",
+            s.element, s.det_f, s.xi[0], s.xi[1], s.xi[2]
+        )
     })
 }
 

@@ -2,24 +2,12 @@
 //! per plate: the tangential force, the stick and slip areas and the largest slip (issue 20,
 //! item 3). The frictional block of examples/scenes/block-friction.toml (Hermite 2 x 2 x 2),
 //! and the same scene without friction.
-use mamma_workflow::progress::Silent;
-use mamma_workflow::run::{RunOptions, run_scene};
-use std::path::{Path, PathBuf};
+mod common;
 
 fn solved(name: &str, friction: &str) -> mamma_workflow::summary::Summary {
-    let dir = std::env::temp_dir().join(format!("mamma-wf-friction-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let src =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/block-friction.toml");
-    let text = std::fs::read_to_string(src)
-        .unwrap()
-        .replace("friction = 0.3", friction);
-    let scene: PathBuf = dir.join("scene.toml");
-    std::fs::write(&scene, text).unwrap();
-    let report = run_scene(&scene, &RunOptions::new(dir.join("out")), &Silent).expect("solves");
-    let _ = std::fs::remove_dir_all(&dir);
-    report.summary
+    common::solve_edited_example("block-friction.toml", &format!("friction-{name}"), |text| {
+        text.replace("friction = 0.3", friction)
+    })
 }
 
 #[test]

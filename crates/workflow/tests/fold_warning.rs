@@ -1,0 +1,53 @@
+//! The fold check of the summaries, pinned on the case that found it: the quarter phantom's CC
+//! compression (`examples/scenes/phantom-cc.toml`) on `core = [3, 3, 2]` converges with an
+//! element inverted at a corner next to the symmetry plane x = 0 (det F = -4.6e-3 there,
+//! measured 2026-12-23), which no Gauss point of the solve sees; the default level-1 mesh does
+//! not fold, and neither does `core = [3, 3, 2]` with mirror planes (`type = "mirror"`).
+//! docs/mesh.md, "A fold between the Gauss points".
+use mamma_workflow::summary::{Summary, fold_warning};
+
+mod common;
+
+fn solved(name: &str, core: Option<&str>, mirror: bool) -> Summary {
+    common::solve_edited_example("phantom-cc.toml", &format!("fold-{name}"), |mut text| {
+        if let Some(core) = core {
+            text = text.replace("[mesh]\n", &format!("[mesh]\ncore = {core}\n"));
+        }
+        if mirror {
+            for plane in ["symmetry_x", "symmetry_z"] {
+                let plain = format!("type = \"symmetry\"\nfaces = \"{plane}\"");
+                assert!(text.contains(&plain), "{plane}");
+                text = text.replace(&plain, &format!("type = \"mirror\"\nfaces = \"{plane}\""));
+            }
+        }
+        text
+    })
+}
+
+#[test]
+fn the_cc_fold_on_core_332_is_reported_and_the_default_mesh_does_not_fold() {
+    let folded = solved("c332", Some("[3, 3, 2]"), false);
+    let s = folded.smallest_det_f.expect("checked");
+    println!("core [3, 3, 2]: {s:?}; warnings {:?}", folded.warnings);
+    assert!(s.det_f <= 0.0, "{s:?}");
+    let warning = fold_warning(&s).expect("a fold warns");
+    assert!(folded.warnings.contains(&warning), "{:?}", folded.warnings);
+
+    let default = solved("level1", None, false);
+    let s = default.smallest_det_f.expect("checked");
+    println!("level 1: {s:?}");
+    assert!(s.det_f > 0.0, "{s:?}");
+    assert!(fold_warning(&s).is_none());
+}
+
+#[test]
+fn mirror_planes_remove_the_cc_fold_on_core_332() {
+    let mirrored = solved("c332-mirror", Some("[3, 3, 2]"), true);
+    let s = mirrored.smallest_det_f.expect("checked");
+    println!(
+        "core [3, 3, 2], mirror planes: {s:?}; force {:.6} N",
+        mirrored.plates[0].normal_force
+    );
+    assert!(s.det_f > 0.0, "{s:?}");
+    assert!(fold_warning(&s).is_none());
+}
