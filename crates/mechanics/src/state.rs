@@ -52,6 +52,8 @@ pub struct SmallestDetF {
     pub element: usize,
     /// Element coordinates of the point.
     pub xi: [f64; 3],
+    /// Its reference position X \[m\].
+    pub reference: [f64; 3],
     /// `det F = det(dx/dxi) / det(dX/dxi)` there: <= 0 is a fold (the element is inverted at
     /// that point); an incompressible solve is near 1 everywhere else.
     pub det_f: f64,
@@ -147,11 +149,22 @@ impl State {
                 }
                 let det_f = mesh.eval_with_jacobian(&x, element, xi).1.determinant() / det0;
                 if smallest.is_none_or(|s| det_f < s.det_f) {
-                    smallest = Some(SmallestDetF { element, xi, det_f });
+                    smallest = Some(SmallestDetF {
+                        element,
+                        xi,
+                        reference: [0.0; 3],
+                        det_f,
+                    });
                 }
             }
         }
-        smallest
+        smallest.map(|s| {
+            let x = mesh.point(s.element, s.xi);
+            SmallestDetF {
+                reference: [x.x, x.y, x.z],
+                ..s
+            }
+        })
     }
 
     /// Interpolated pressure field at `(e, xi)` (0 for the penalty formulation).

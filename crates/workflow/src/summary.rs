@@ -321,8 +321,15 @@ pub fn summarise(
 pub fn fold_warning(s: &mamma_mechanics::SmallestDetF) -> Option<String> {
     (s.det_f.is_nan() || s.det_f <= 0.0).then(|| {
         format!(
-            "element {} folds: det F = {:.3e} at xi ({:.2}, {:.2}, {:.2}), between the Gauss points where the solve checks it; the result there is not physical: refine the mesh where it folds (docs/mesh.md, \"A fold between the Gauss points\")",
-            s.element, s.det_f, s.xi[0], s.xi[1], s.xi[2]
+            "element {} folds: det F = {:.3e} at xi ({:.2}, {:.2}, {:.2}), reference position ({:.1}, {:.1}, {:.1}) mm, between the Gauss points where the solve checks it; the result there is not physical: refine the mesh where it folds, or use mirror planes if it is at a symmetry plane (docs/mesh.md, \"A fold between the Gauss points\")",
+            s.element,
+            s.det_f,
+            s.xi[0],
+            s.xi[1],
+            s.xi[2],
+            s.reference[0] * 1e3,
+            s.reference[1] * 1e3,
+            s.reference[2] * 1e3
         )
     })
 }

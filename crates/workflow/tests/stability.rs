@@ -60,6 +60,8 @@ struct Outcome {
     notes: String,
     /// Residual history of the last step attempted: (load factor, |R_u| / force scale).
     last_history: Vec<(f64, f64)>,
+    /// The fold check of the returned state (smallest det F on the summaries' lattice).
+    smallest_det_f: Option<SmallestDetF>,
 }
 
 impl Outcome {
@@ -137,6 +139,7 @@ fn solve(
         unknowns: 0,
         notes: String::new(),
         last_history: Vec::new(),
+        smallest_det_f: None,
     };
     let result = catch_unwind(AssertUnwindSafe(|| {
         let mut solver = match Solver::new(p, contributions) {
@@ -205,6 +208,7 @@ fn solve(
                 serde_json::to_value(c.report(&ctx).obstacles).unwrap_or(serde_json::Value::Null);
         }
         out.volume_ratio = state.volume_ratio(p).unwrap_or(f64::NAN);
+        out.smallest_det_f = state.smallest_det_f(p, FOLD_CHECK_POINTS);
         out.u = state.displacement;
         out.pressure = state.pressure;
     }));
@@ -894,13 +898,13 @@ fn table(rows: &[Outcome]) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "| group | case | result | unknowns | steps | cut-backs | Newton its | wall [s] | last converged lambda | observations |"
+        "| group | case | result | unknowns | steps | cut-backs | Newton its | wall [s] | last converged lambda | smallest det F | observations |"
     );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
     for o in rows {
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} |",
             o.group,
             o.case,
             o.status(),
@@ -913,6 +917,12 @@ fn table(rows: &[Outcome]) -> String {
                 "1".to_string()
             } else {
                 format!("{:.4}", o.lambda)
+            },
+            match o.smallest_det_f {
+                Some(d) if d.det_f <= 0.0 =>
+                    format!("**{:.3}** (fold, element {})", d.det_f, d.element),
+                Some(d) => format!("{:.3}", d.det_f),
+                None => "-".into(),
             },
             o.notes.replace('|', "/")
         );
