@@ -5,13 +5,15 @@
 use mamma_hermite::{BoxSpec, ElementKind, Mesh, write_cmiss, write_mesh_file};
 use mamma_scene::{MeshState, Preset, Scene, SceneError};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A fresh directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mamma-scene-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(dir.join("meshes")).unwrap();
+fn scratch(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("mamma-scene-{name}-"))
+        .tempdir()
+        .unwrap();
+    fs::create_dir_all(dir.path().join("meshes")).unwrap();
     dir
 }
 
@@ -39,7 +41,8 @@ fn block_mesh() -> Mesh {
 
 #[test]
 fn a_mamma_mesh_file_relative_to_the_scene_is_read_with_its_face_sets() {
-    let dir = scratch("json");
+    let tmp = scratch("json");
+    let dir = tmp.path().to_path_buf();
     let mesh = block_mesh();
     write_mesh_file(&mesh, dir.join("meshes/block.mesh.json")).unwrap();
     let path = dir.join("scene.toml");
@@ -53,7 +56,8 @@ fn a_mamma_mesh_file_relative_to_the_scene_is_read_with_its_face_sets() {
 
 #[test]
 fn a_cmiss_pair_is_read_from_either_file() {
-    let dir = scratch("cmiss");
+    let tmp = scratch("cmiss");
+    let dir = tmp.path().to_path_buf();
     let mesh = block_mesh();
     let (node, elem) = (dir.join("meshes/b.exnode"), dir.join("meshes/b.exelem"));
     write_cmiss(&mesh, &node, &elem).unwrap();
@@ -87,7 +91,8 @@ fn a_cmiss_pair_is_read_from_either_file() {
 
 #[test]
 fn a_missing_file_is_an_error_at_the_file_line_of_the_scene() {
-    let dir = scratch("missing");
+    let tmp = scratch("missing");
+    let dir = tmp.path().to_path_buf();
     let path = dir.join("scene.toml");
     let text = block_scene("file = \"meshes/none.mesh.json\"");
     let e = prepare(&text, &path).err().expect("missing");
@@ -98,7 +103,8 @@ fn a_missing_file_is_an_error_at_the_file_line_of_the_scene() {
 
 #[test]
 fn a_broken_mesh_file_is_an_error_naming_that_file_and_its_line() {
-    let dir = scratch("broken");
+    let tmp = scratch("broken");
+    let dir = tmp.path().to_path_buf();
     let good = mamma_hermite::mesh_to_json(&block_mesh());
     // the first element's first node out of range
     let lines: Vec<&str> = good.lines().collect();
@@ -130,7 +136,8 @@ fn a_broken_mesh_file_is_an_error_naming_that_file_and_its_line() {
 
 #[test]
 fn an_unknown_format_asks_for_the_format_field() {
-    let dir = scratch("format");
+    let tmp = scratch("format");
+    let dir = tmp.path().to_path_buf();
     fs::write(dir.join("meshes/m.dat"), "hello\n").unwrap();
     let text = block_scene("file = \"meshes/m.dat\"");
     let e = prepare(&text, &dir.join("scene.toml"))

@@ -6,7 +6,7 @@ use mamma_hermite::{LabelVolume, RegionError};
 use mamma_mechanics::Incompressibility;
 use mamma_scene::{RegionIssue, RegionSceneError, Scene, TissueClass};
 use nalgebra::Vector3;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A 2 x 1 x 1 trilinear block `[0, 80] x [0, 120] x [0, 160]` mm (exact element volumes), no
 /// loads, followed by `extra`.
@@ -260,10 +260,12 @@ elements = [0]
 }
 
 /// A scratch directory of this test binary.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mamma-scene-regions-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("mamma-scene-regions-{name}-"))
+        .tempdir()
+        .unwrap();
+    dir
 }
 
 /// Labels on 5 mm voxels over `[lo, hi]` (m): 1 for x < 40 mm, 2 above; `extra` labels the
@@ -298,7 +300,8 @@ labels = [{labels}]
 
 #[test]
 fn a_nifti_label_volume_beside_the_scene_assigns_materials() {
-    let dir = scratch("ok");
+    let tmp = scratch("ok");
+    let dir = tmp.path().to_path_buf();
     // voxel centres at 0, 5, ..., 160 mm: every point within half a voxel
     write_labels(&dir.join("labels.nii"), 0.0, [0.080, 0.120, 0.160], 1);
     let text = nifti_scene(
@@ -315,7 +318,8 @@ fn a_nifti_label_volume_beside_the_scene_assigns_materials() {
 
 #[test]
 fn an_unknown_label_and_an_uncovered_mesh_are_typed() {
-    let dir = scratch("bad");
+    let tmp = scratch("bad");
+    let dir = tmp.path().to_path_buf();
     write_labels(&dir.join("labels.nii"), 0.0, [0.080, 0.120, 0.160], 7);
     let text = nifti_scene(
         "labels.nii",

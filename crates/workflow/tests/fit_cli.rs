@@ -20,10 +20,11 @@ const SHAPE_AXES: [f64; 3] = [0.042, 0.120, 0.076];
 /// the template starts at.
 const FIT_RMS_BOUND_M: f64 = 0.2e-3;
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mamma-fit-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
+fn scratch(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("mamma-fit-{name}-"))
+        .tempdir()
+        .unwrap();
     dir
 }
 
@@ -63,7 +64,8 @@ fn fit(dir: &Path) -> (PathBuf, FitSummary) {
 
 #[test]
 fn a_fit_writes_the_mesh_its_report_and_picture_and_compares_against_the_cloud() {
-    let dir = scratch("ellipsoid");
+    let tmp = scratch("ellipsoid");
+    let dir = tmp.path().to_path_buf();
     let (points, s) = fit(&dir);
     let first = s.iterations.first().unwrap();
     let last = s.iterations.last().unwrap();
@@ -125,7 +127,8 @@ fn the_fitted_mesh_converts_to_cmiss_and_back_unchanged(dir: &Path, mesh_file: &
 
 #[test]
 fn compare_needs_a_skin_and_fit_needs_points() {
-    let dir = scratch("noskin");
+    let tmp = scratch("noskin");
+    let dir = tmp.path().to_path_buf();
     let block = mamma_hermite::BoxSpec {
         size: [0.1, 0.1, 0.1],
         elements: [1, 1, 1],

@@ -17,10 +17,11 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mamma-unload-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
+fn scratch(name: &str) -> tempfile::TempDir {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("mamma-unload-{name}-"))
+        .tempdir()
+        .unwrap();
     dir
 }
 
@@ -44,7 +45,8 @@ fn phantom() -> Mesh {
 
 #[test]
 fn unloading_the_imaged_prone_phantom_recovers_the_phantom_and_scenes_start_from_it() {
-    let dir = scratch("prone");
+    let tmp = scratch("prone");
+    let dir = tmp.path().to_path_buf();
     let imaged_scene = root().join("examples/scenes/phantom-prone-imaged.toml");
     let out = dir.join("unloaded");
     let s =
@@ -97,7 +99,8 @@ fn unloading_the_imaged_prone_phantom_recovers_the_phantom_and_scenes_start_from
 
 #[test]
 fn running_a_loaded_scene_unloads_first_then_solves_forward() {
-    let dir = scratch("run");
+    let tmp = scratch("run");
+    let dir = tmp.path().to_path_buf();
     let mut opts = RunOptions::new(dir.join("run"));
     opts.force = true;
     let scene = root().join("examples/scenes/phantom-prone-imaged.toml");
@@ -114,7 +117,8 @@ fn running_a_loaded_scene_unloads_first_then_solves_forward() {
 
 #[test]
 fn a_loaded_mesh_without_support_is_a_scene_error_at_its_state_line() {
-    let dir = scratch("nosupport");
+    let tmp = scratch("nosupport");
+    let dir = tmp.path().to_path_buf();
     let text = fs::read_to_string(root().join("examples/scenes/phantom-prone-imaged.toml"))
         .unwrap()
         .replace(
@@ -146,9 +150,10 @@ fn a_loaded_mesh_without_support_is_a_scene_error_at_its_state_line() {
 
 #[test]
 fn unloading_a_reference_mesh_is_refused() {
+    let reference = scratch("reference");
     let e = unload_scene(
         &root().join("examples/scenes/phantom-prone.toml"),
-        &UnloadOptions::new(scratch("reference").join("out")),
+        &UnloadOptions::new(reference.path().join("out")),
     )
     .unwrap_err();
     assert!(matches!(e, WorkflowError::Scene(_)), "{e}");
