@@ -1119,7 +1119,6 @@ fn friction_diagnosis() {
         };
         let (left, right) = (0.008 * o.lambda, 0.080 - 0.008 * o.lambda);
         let mut worst: f64 = 0.0;
-        let mut min_j = f64::INFINITY;
         let m = 8;
         for e in 0..p.mesh.n_elements() {
             for i in 0..=m {
@@ -1135,13 +1134,15 @@ fn friction_diagnosis() {
                         if (r.y - 0.12).abs() < 1e-12 || (r.z - 0.16).abs() < 1e-12 {
                             worst = worst.max(x.x - right).max(left - x.x);
                         }
-                        if let Ok(pv) = state.evaluate(&p, e, xi) {
-                            min_j = min_j.min(pv.f.determinant());
-                        }
                     }
                 }
             }
         }
+        // every lattice point, the inverted ones included (`State::evaluate` refuses det F <= 0,
+        // so a minimum over its successes misses a fold)
+        let min_j = state
+            .smallest_det_f(&p, m + 1)
+            .map_or(f64::NAN, |s| s.det_f);
         println!(
             "  mu {mu}, sides {sides}: at lambda {:.4} the free sides pass {:.3} mm through the plates; min det F on a 9^3 grid {min_j:.3}",
             o.lambda,
