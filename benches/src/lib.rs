@@ -39,7 +39,7 @@ pub const XI: [f64; 3] = [0.31, 0.57, 0.83];
 /// Semi-axes `[a, b, c]` of the default phantom \[m\] (the demo's).
 pub const SEMI_AXES: [f64; 3] = [0.040, 0.120, 0.080];
 
-/// The quarter-phantom mesh levels of the per-layer benchmarks (28, 224, 756 elements).
+/// The quarter-phantom mesh levels of the per-layer benchmarks (102, 816, 2754 elements).
 pub const LEVELS: [usize; 3] = [1, 2, 3];
 
 /// A deformation gradient typical of a Gauss point of a mammographic compression: 37.5 %

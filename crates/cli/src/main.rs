@@ -149,7 +149,7 @@ enum Command {
         /// Phantom semi-axes [m]: half-width, depth, half-height.
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0.040,0.120,0.080")]
         phantom: [f64; 3],
-        /// Mesh level (1: 28 elements in the quarter model; 2: 224; 3: 756).
+        /// Mesh level (1: 102 elements in the quarter model; 2: 816; 3: 2754).
         #[arg(long, default_value_t = 1)]
         level: usize,
         /// Mammogram pixel size [m].

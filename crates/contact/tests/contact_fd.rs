@@ -22,9 +22,15 @@ fn setup(friction: f64, rule: ContactRule) -> (Problem, ContactSet) {
 }
 
 fn setup_with(friction: f64, rule: ContactRule, symmetric_friction: bool) -> (Problem, ContactSet) {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
-        .build(ElementKind::Hermite)
-        .unwrap();
+    // the former level-1 counts (28 elements): the FD check costs one residual per dof and the
+    // kernels it checks do not depend on the counts
+    let mesh = PhantomSpec {
+        core: [1, 3, 2],
+        radial: 2,
+        ..PhantomSpec::level(PhantomPart::Quarter, 1)
+    }
+    .build(ElementKind::Hermite)
+    .unwrap();
     let p = common::benchmark_problem(mesh, vec![], SolverSettings::default());
     // a tilted plate touching the side of the phantom, moving 4 mm in
     let n = Vector3::new(-1.0, -0.2, -0.1).normalize();

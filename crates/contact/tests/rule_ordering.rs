@@ -1,5 +1,5 @@
 //! The contact rules against the ordering their constraint sets prove, on the fitted phantom's
-//! CC compression at level 1 (the case where the control-net force came out below the Gauss
+//! CC compression on the former level-1 counts `core = [1, 3, 2]` (the case where the control-net force came out below the Gauss
 //! one, docs/contact.md "Why the control-net CC force is below the Gauss one").
 //!
 //! With a flat plate the control-net set `{g(P_ij) >= 0}` lies inside the exact set `{g >= 0}`
@@ -81,7 +81,9 @@ fn faces_touching(p: &Problem, state: &State) -> Vec<(usize, usize)> {
 
 #[test]
 fn control_net_and_gauss_energies_follow_their_constraint_sets_on_the_cc_phantom() {
-    let p = common::phantom::quarter_problem(1);
+    // the coarse faces (one element across x) on which the mechanism below was found; on finer
+    // faces one can lie flat on the plate (`core = [4, 3, 2]`: one of the eight does)
+    let p = common::phantom::quarter_problem_of(common::phantom::coarse_quarter());
     let rule = |rule, subdivisions| ContactSettings {
         rule,
         subdivisions,

@@ -80,14 +80,25 @@ impl PhantomPart {
     }
 }
 
+/// Elements of the core per half-axis `[x, y, z]` at level 1 (level `L` has `L` times these).
+///
+/// Four across x, the short semi-axis (16 mm of core half-width, 4 mm elements), three across
+/// z: at level 1 the ML plate force is within 0.04 % of the independent converged value (one
+/// element across x, the former default `[1, 3, 2]`: +2.4 %), the CC force within 0.26 %
+/// (`[1, 3, 2]`: -1.65 %), and the nipple of the CC, prone and supine states within 0.06-0.11
+/// mm of level 2 (`[4, 3, 2]`: 0.46 mm on CC, 0.31 on supine). Measured in docs/mesh.md, "The
+/// default element counts" (stop 29).
+pub const DEFAULT_CORE: [usize; 3] = [4, 3, 3];
+
 fn default_semi_axes() -> [f64; 3] {
     [0.040, 0.120, 0.080]
 }
 fn default_core_fraction() -> [f64; 3] {
     [0.4, 0.5, 0.4]
 }
+/// The core's elements per half-axis `[x, y, z]` at level 1, [`DEFAULT_CORE`].
 fn default_core() -> [usize; 3] {
-    [1, 3, 2]
+    DEFAULT_CORE
 }
 fn default_radial() -> usize {
     2
@@ -139,7 +150,7 @@ pub struct PhantomSpec {
     /// lie well inside (`h_x^2 + h_y^2 + h_z^2 <= 0.6`). Default `[0.4, 0.5, 0.4]`.
     #[serde(default = "default_core_fraction")]
     pub core_fraction: [f64; 3],
-    /// Elements of the core per half-axis `[x, y, z]`. Default `[1, 3, 2]`.
+    /// Elements of the core per half-axis `[x, y, z]`. Default [`DEFAULT_CORE`], `[4, 3, 3]`.
     #[serde(default = "default_core")]
     pub core: [usize; 3],
     /// Elements across the shell, core to skin. Default 2.
@@ -165,10 +176,10 @@ impl Default for PhantomSpec {
 
 impl PhantomSpec {
     /// The default phantom at mesh level `level >= 1`: `level` times the default element counts
-    /// in every direction (level 1: 28 elements in the quarter, level 2: 224, level 3: 756).
+    /// in every direction (level 1: 102 elements in the quarter, level 2: 816, level 3: 2754).
     /// The counts saturate at `usize::MAX`; [`PhantomSpec::build`] rejects a level whose mesh
-    /// would have more than [`MAX_ELEMENTS`] elements (from level 42 of the quarter model, 33 of
-    /// the half, 27 of the full).
+    /// would have more than [`MAX_ELEMENTS`] elements (from level 27 of the quarter model, 22 of
+    /// the half, 17 of the full).
     pub fn level(part: PhantomPart, level: usize) -> Self {
         let l = level.max(1);
         Self {

@@ -54,7 +54,8 @@ pub use fit::{
     Smoothing, SmoothingReference, SurfaceFit,
 };
 pub use generate::{
-    BoxSpec, MAX_ELEMENTS, MeshSpec, PhantomGeometry, PhantomPart, PhantomSpec, mapped_block_mesh,
+    BoxSpec, DEFAULT_CORE, MAX_ELEMENTS, MeshSpec, PhantomGeometry, PhantomPart, PhantomSpec,
+    mapped_block_mesh,
 };
 pub use gmsh::{gmsh_from_text, read_gmsh};
 pub use labels::LabelVolume;

@@ -128,11 +128,11 @@ fn box_limits() {
 
 /// Phantom levels: the first rejected level of each part, huge levels, saturation.
 fn phantom_level_limits() {
-    // the phantom's level: 28 level^3 elements in the quarter, 56 in the half, 112 in the full
+    // the phantom's level: 102 level^3 elements in the quarter, 204 in the half, 408 in the full
     for (part, first_rejected) in [
-        (PhantomPart::Quarter, 42usize),
-        (PhantomPart::Half, 33),
-        (PhantomPart::Full, 27),
+        (PhantomPart::Quarter, 27usize),
+        (PhantomPart::Half, 22),
+        (PhantomPart::Full, 17),
     ] {
         let ok = phantom(part, Some(first_rejected - 1), None, None, 0);
         assert!(ok.n_elements() <= MAX_ELEMENTS, "{part:?}");
@@ -288,7 +288,7 @@ fn the_element_count_is_computed_without_building() {
     }
     assert_eq!(boxed([2000, 1000, 1], 0).n_elements(), MAX_ELEMENTS);
     assert_eq!(
-        phantom(PhantomPart::Quarter, Some(41), None, None, 0).n_elements(),
-        28 * 41 * 41 * 41
+        phantom(PhantomPart::Quarter, Some(26), None, None, 0).n_elements(),
+        102 * 26 * 26 * 26
     );
 }

@@ -129,7 +129,7 @@ pub struct ModelSpec {
     pub semi_axes: [f64; 3],
     /// Modelled part. Default quarter.
     pub part: PhantomPart,
-    /// Mesh level (1: 28 elements in the quarter). Default 1.
+    /// Mesh level (1: 102 elements in the quarter). Default 1.
     pub level: usize,
     /// Neo-Hookean `c1` \[Pa\]. Default 426.
     pub c1: f64,

@@ -95,9 +95,10 @@ fn c1_does_not_change_a_displacement_driven_homogeneous_solution() {
     assert!(d < 1e-8, "{d}");
 }
 
-/// Reference volume of the stiff tumour region of a quarter model at order 8 \[m^3\].
-fn tumour_volume(site: [f64; 3]) -> Result<f64, StudyError> {
+/// Reference volume of the stiff tumour region of the phantom `part` at order 8 \[m^3\].
+fn tumour_volume(site: [f64; 3], part: PhantomPart) -> Result<f64, StudyError> {
     let spec = ModelSpec {
+        part,
         solver: mamma_mechanics::SolverSettings {
             quadrature: Some(STIFF_TUMOUR_QUADRATURE),
             ..Default::default()
@@ -118,19 +119,28 @@ fn stiff_tumour_is_mirrored_into_the_quarter_and_resolved_at_order_8() {
     let sphere = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
     // a site in the mirrored quadrant x < 0: its image (|x|, y, |z|) lies in the quarter (not
     // mirrored, the sphere would select no Gauss point)
-    let v = tumour_volume([-0.015, 0.070, 0.020]).unwrap();
-    // on both symmetry planes the quarter holds a quarter of the sphere
-    let q = tumour_volume([0.0, 0.100, 0.0]).unwrap();
+    let v = tumour_volume([-0.015, 0.070, 0.020], PhantomPart::Quarter).unwrap();
+    // on both symmetry planes the quarter holds a quarter of what the full model holds
+    let site = [0.0, 0.100, 0.0];
+    let q = tumour_volume(site, PhantomPart::Quarter).unwrap();
+    let full = tumour_volume(site, PhantomPart::Full).unwrap();
     println!(
-        "tumour volume by quadrature: {:.1} mm^3 (sphere {:.1}), on the planes {:.1} (quarter {:.1})",
+        "tumour volume by quadrature: {:.1} mm^3 (sphere {:.1}); on the planes {:.2} in the quarter, {:.2} / 4 in the full model (quarter sphere {:.1})",
         v * 1e9,
         sphere * 1e9,
         q * 1e9,
+        full * 1e9,
         sphere / 4.0 * 1e9
     );
-    // Gauss points resolve a 5 mm sphere in 20 mm elements to within a factor 1.5
+    // Gauss points resolve the 5 mm sphere at the first site to within a factor 1.5 (65.5
+    // against 65.4 mm^3 measured at level 1); at the planes' site (0, 100, 0) mm the shell's
+    // 30 mm radial elements hold one layer of order-8 points in the sphere (3.8 against 16.4
+    // mm^3, docs/mesh.md "The default element counts"), so only the mirroring is pinned there
     assert!((v / sphere - 1.0).abs() < 0.5, "{v}");
-    assert!((4.0 * q / sphere - 1.0).abs() < 0.5, "{q}");
+    assert!(
+        (4.0 * q / full - 1.0).abs() < 1e-3,
+        "quarter {q}, full {full}"
+    );
 }
 
 #[test]

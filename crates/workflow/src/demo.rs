@@ -617,7 +617,7 @@ pub fn validate(opts: &DemoOptions) -> Result<(), WorkflowError> {
     if opts.level == 0 {
         return Err(invalid(
             "--level",
-            "--level must be at least 1 (1: 28 elements in the quarter model)".into(),
+            "--level must be at least 1 (1: 102 elements in the quarter model)".into(),
         ));
     }
     if !(opts.pixel.is_finite() && opts.pixel > 0.0) {

@@ -1,15 +1,23 @@
 //! Issue 17's Newton target on the CC scene, pinned: `examples/scenes/phantom-cc.toml` (four load
-//! steps, full Newton, the extrapolating predictor) at level 2 takes at most 20 Newton
+//! steps, full Newton, the extrapolating predictor) on the level-2 mesh of the issue (`core =
+//! [2, 6, 4]`, radial 4: 224 elements, level 2 before stop 29) takes at most 20 Newton
 //! iterations (15 measured on 2026-12-23; with the former two steps the second step crawled in
 //! the line search and was cut back: 37). docs/performance.md, "Newton iterations at level 2,
-//! re-measured".
+//! re-measured". (The stop-29 level 2, `core = [8, 6, 6]`, 816 elements, is measured in docs/mesh.md.)
+use mamma_hermite::MeshSpec;
 use mamma_scene::Preset;
 use mamma_workflow::Silent;
-use mamma_workflow::demo::{PHANTOM_SEMI_AXES, solve_state};
+use mamma_workflow::demo::{PHANTOM_SEMI_AXES, solve_scene_state};
 
 #[test]
 fn phantom_cc_level2_converges_in_at_most_20_newton_iterations() {
-    let s = solve_state(Preset::PhantomCc, PHANTOM_SEMI_AXES, 2, &Silent).unwrap();
+    let mut scene = Preset::PhantomCc.phantom(PHANTOM_SEMI_AXES, 2);
+    let Some(MeshSpec::Phantom { core, radial, .. }) = scene.mesh.generator_mut() else {
+        panic!("the CC preset is a generated phantom");
+    };
+    (*core, *radial) = (Some([2, 6, 4]), Some(4));
+    let path = std::path::PathBuf::from("<built-in phantom-cc, core [2, 6, 4]>");
+    let s = solve_scene_state(Preset::PhantomCc, scene, &path, &Silent).unwrap();
     let summary = &s.summary;
     println!(
         "CC level 2: {} steps, {} Newton iterations, {:.6} N",

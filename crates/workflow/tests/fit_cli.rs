@@ -2,7 +2,9 @@
 //! away from the template's semi-axes is sampled (quarter, seeded, no noise), fitted from the
 //! quarter phantom template, and the written mesh file, report and picture are checked.
 
-use mamma_hermite::{Ellipsoid, PhantomPart, SampleSettings, read_mesh_file, sample_surface};
+use mamma_hermite::{
+    Ellipsoid, PhantomPart, PhantomSpec, SampleSettings, read_mesh_file, sample_surface,
+};
 use mamma_workflow::WorkflowError;
 use mamma_workflow::fit::{
     FitOptions, FitSummary, MeshOutFormat, Template, compare, convert_mesh, fit_points,
@@ -80,7 +82,10 @@ fn a_fit_writes_the_mesh_its_report_and_picture_and_compares_against_the_cloud()
     assert!(first.rms > 5.0 * FIT_RMS_BOUND_M, "the template starts off");
     assert!(s.min_det_j > 0.0 && s.min_scaled_jacobian > 0.0);
     let mesh = read_mesh_file(&s.mesh).unwrap();
-    assert_eq!(mesh.n_elements(), 28);
+    assert_eq!(
+        mesh.n_elements(),
+        PhantomSpec::level(PhantomPart::Quarter, 1).n_elements()
+    );
     // the report on disk is the summary returned
     let written: FitSummary =
         serde_json::from_str(&fs::read_to_string(&s.report).unwrap()).unwrap();

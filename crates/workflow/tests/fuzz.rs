@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Largest mesh a fuzz case may build (for speed).
-const MAX_ELEMENTS: u128 = 300;
+const MAX_ELEMENTS: u128 = 420;
 
 fn config() -> ProptestConfig {
     // PROPTEST_CASES (default 256) is read by ProptestConfig::default(); no regression files
@@ -333,7 +333,7 @@ fn mesh_elements(spec: &MeshSpec) -> u128 {
             let l = level.unwrap_or(1).max(1) as u128;
             let core: [u128; 3] = core
                 .map(|c| c.map(|n| n as u128))
-                .unwrap_or([l, 3 * l, 2 * l]);
+                .unwrap_or(mamma_hermite::DEFAULT_CORE.map(|n| n as u128 * l));
             let radial = radial.map(|n| n as u128).unwrap_or(2 * l);
             let mirror = match part {
                 PhantomPart::Full => [true, false, true],
@@ -677,7 +677,7 @@ fn example_scenes_prepare_and_a_huge_mesh_is_recognised_before_building() {
         let path = scene_dir().join(&name);
         let scene = Scene::from_str_at(&text, &path).unwrap();
         if let Some(spec) = scene.mesh.generator() {
-            assert!(mesh_elements(spec) <= 112, "{name}"); // the quarter phantom (28) and the full one of the MLO view (112)
+            assert!(mesh_elements(spec) <= 408, "{name}"); // the quarter phantom (102) and the full one of the MLO view (408)
             assert_eq!(spec.n_elements() as u128, mesh_elements(spec), "{name}");
         }
         let p = scene.prepare(&text, &path).unwrap();

@@ -2136,7 +2136,7 @@ mod tests {
     #[test]
     fn the_configurations_are_valid_scenes() {
         for quick in [true, false] {
-            let cs = configurations(quick, 3, &[1e-3, 2e-4]);
+            let cs = configurations(quick, 2, &[1e-3, 2e-4]);
             let mut ids: Vec<&str> = cs.iter().map(|c| c.id.as_str()).collect();
             ids.sort_unstable();
             let n = ids.len();

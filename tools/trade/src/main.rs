@@ -36,8 +36,9 @@ struct Args {
     /// A small subset: a few block configurations and the phantom at level 1.
     #[arg(long)]
     quick: bool,
-    /// Finest Hermite phantom level (the reference solution).
-    #[arg(long, default_value_t = 3)]
+    /// Finest Hermite phantom level (the reference solution). Default 2: since stop 29 level 2
+    /// (816 elements) is within 0.02 % of the independent plate forces, and level 3 has 2754.
+    #[arg(long, default_value_t = 2)]
     max_level: usize,
     /// Targets of the accuracy-mode demonstration [m] (comma separated; e.g. 1e-3,2e-4).
     #[arg(long, value_delimiter = ',', default_values_t = [1e-3, 5e-4, 2e-4])]

@@ -10,9 +10,22 @@ use mamma_mechanics::{BoundaryCondition, Predictor, Problem, SolverSettings};
 
 /// The quarter phantom at `level` with the scenes' supports and solver settings.
 pub fn quarter_problem(level: usize) -> Problem {
-    let mesh = PhantomSpec::level(PhantomPart::Quarter, level)
-        .build(ElementKind::Hermite)
-        .unwrap();
+    quarter_problem_of(PhantomSpec::level(PhantomPart::Quarter, level))
+}
+
+/// The quarter phantom's element counts before stop 29 (`core = [1, 3, 2]`, radial 2: 28
+/// elements, one across x), whose coarse contact faces the rule tests were written on.
+pub fn coarse_quarter() -> PhantomSpec {
+    PhantomSpec {
+        core: [1, 3, 2],
+        radial: 2,
+        ..PhantomSpec::level(PhantomPart::Quarter, 1)
+    }
+}
+
+/// The phantom `spec` (a quarter) with the scenes' supports and solver settings.
+pub fn quarter_problem_of(spec: PhantomSpec) -> Problem {
+    let mesh = spec.build(ElementKind::Hermite).unwrap();
     let sym = |faces: &str, component| BoundaryCondition::Symmetry {
         faces: faces.into(),
         component,
