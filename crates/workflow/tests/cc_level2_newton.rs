@@ -1,9 +1,11 @@
-//! Issue 17's Newton target on the CC scene, pinned: `examples/scenes/phantom-cc.toml` (four load
-//! steps, full Newton, the extrapolating predictor) on the level-2 mesh of the issue (`core =
-//! [2, 6, 4]`, radial 4: 224 elements, level 2 before stop 29) takes at most 20 Newton
-//! iterations (15 measured on 2026-12-23; with the former two steps the second step crawled in
-//! the line search and was cut back: 37). docs/performance.md, "Newton iterations at level 2,
-//! re-measured". (The stop-29 level 2, `core = [8, 6, 6]`, 816 elements, is measured in docs/mesh.md.)
+//! Issue 17's Newton target on the CC scene, pinned: `examples/scenes/phantom-cc.toml` (full
+//! Newton, the extrapolating predictor; three load steps since stop 29, four before) on the
+//! level-2 mesh of the issue (`core = [2, 6, 4]`, radial 4: 224 elements, level 2 before stop
+//! 29) takes at most 20 Newton iterations (18 measured on 2026-12-24 with three steps, 15 on
+//! 2026-12-23 with four; with two steps the second step crawled in the line search and was cut
+//! back: 37). docs/performance.md, "Newton iterations at level 2, re-measured". (The stop-29
+//! level 2, `core = [8, 6, 6]`, 816 elements, takes 23: docs/performance.md, "The stop-29
+//! levels".)
 use mamma_hermite::MeshSpec;
 use mamma_scene::Preset;
 use mamma_workflow::Silent;
@@ -24,7 +26,7 @@ fn phantom_cc_level2_converges_in_at_most_20_newton_iterations() {
         summary.load_steps, summary.newton_iterations, summary.plates[0].normal_force
     );
     assert!(summary.newton_iterations <= 20, "{summary:?}");
-    // a cut-back would show as more than the scene's four steps
-    assert!(summary.load_steps <= 4, "{summary:?}");
+    // a cut-back would show as more than the scene's three steps
+    assert!(summary.load_steps <= 3, "{summary:?}");
     assert!(summary.plates[0].tolerance_met, "{summary:?}");
 }
