@@ -52,8 +52,10 @@ use std::time::Instant;
 
 /// Assumed convergence order of the estimate when the scene gives none.
 pub const DEFAULT_ORDER: f64 = 1.0;
-/// Highest phantom `level` tried when the scene gives no `max_level`.
-pub const DEFAULT_MAX_LEVEL: usize = 4;
+/// Highest phantom `level` tried when the scene gives no `max_level`: 3, 2754 elements in the
+/// quarter (about 80k dofs) since the stop-29 counts (`core = L [4, 3, 3]`); it was 4 (1792
+/// elements) with the former `L [1, 3, 2]`.
+pub const DEFAULT_MAX_LEVEL: usize = 3;
 /// Highest `refine` tried when the scene gives no `max_level`.
 pub const DEFAULT_MAX_REFINE: usize = 3;
 /// Smallest order used by the estimate (observed orders below it are raised to it).
