@@ -1,9 +1,11 @@
 //! The fold check of the summaries, pinned on the case that found it: the quarter phantom's CC
-//! compression (`examples/scenes/phantom-cc.toml`) on `core = [3, 3, 2]` converges with an
-//! element inverted at a corner next to the symmetry plane x = 0 (det F = -4.6e-3 there,
-//! measured 2026-12-23), which no Gauss point of the solve sees; the default level-1 mesh does
-//! not fold, and neither does `core = [3, 3, 2]` with mirror planes (`type = "mirror"`).
-//! docs/mesh.md, "A fold between the Gauss points".
+//! compression (`examples/scenes/phantom-cc.toml` with the four load steps it had then) on
+//! `core = [3, 3, 2]` converges with an element inverted at a corner next to the symmetry plane
+//! x = 0 (det F = -4.6e-3 there, measured 2026-12-23), which no Gauss point of the solve sees;
+//! the default level-1 mesh does not fold, and neither does `core = [3, 3, 2]` with mirror
+//! planes (`type = "mirror"`). The fold depends on the load path: the scene's three steps of
+//! stop 29 do not fold on `[3, 3, 2]` (det F 0.58). docs/mesh.md, "A fold between the Gauss
+//! points".
 use mamma_workflow::summary::{Summary, fold_warning};
 
 mod common;
@@ -12,6 +14,12 @@ fn solved(name: &str, core: Option<&str>, mirror: bool) -> Summary {
     common::solve_edited_example("phantom-cc.toml", &format!("fold-{name}"), |mut text| {
         if let Some(core) = core {
             text = text.replace("[mesh]\n", &format!("[mesh]\ncore = {core}\n"));
+            // the load path on which the fold was found
+            assert!(
+                text.contains("\nload_steps = 3\n"),
+                "the scene's load steps"
+            );
+            text = text.replace("\nload_steps = 3\n", "\nload_steps = 4\n");
         }
         if mirror {
             for plane in ["symmetry_x", "symmetry_z"] {
