@@ -4,7 +4,7 @@
 mod common;
 
 use mamma_contact::*;
-use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
+use mamma_hermite::ElementKind;
 use mamma_material::testing::fd_jacobian;
 use mamma_mechanics::*;
 use nalgebra::Vector3;
@@ -24,13 +24,9 @@ fn setup(friction: f64, rule: ContactRule) -> (Problem, ContactSet) {
 fn setup_with(friction: f64, rule: ContactRule, symmetric_friction: bool) -> (Problem, ContactSet) {
     // the former level-1 counts (28 elements): the FD check costs one residual per dof and the
     // kernels it checks do not depend on the counts
-    let mesh = PhantomSpec {
-        core: [1, 3, 2],
-        radial: 2,
-        ..PhantomSpec::level(PhantomPart::Quarter, 1)
-    }
-    .build(ElementKind::Hermite)
-    .unwrap();
+    let mesh = common::phantom::coarse_quarter()
+        .build(ElementKind::Hermite)
+        .unwrap();
     let p = common::benchmark_problem(mesh, vec![], SolverSettings::default());
     // a tilted plate touching the side of the phantom, moving 4 mm in
     let n = Vector3::new(-1.0, -0.2, -0.1).normalize();
