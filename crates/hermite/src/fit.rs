@@ -676,9 +676,9 @@ impl<'a> SurfaceFit<'a> {
                 })
                 .collect()
         });
-        let k = laplace_triplets(self.mesh);
+        let k = laplace_triplets(self.mesh, self.settings.parallel);
         let all: Vec<usize> = (0..n).collect();
-        let u = harmonic_extension(self.mesh, &k, &prescribed)
+        let u = harmonic_extension(self.mesh, &k, &prescribed, self.settings.parallel)
             .map_err(|(_, f)| self.solve_error("interior", f, &all))?;
         let moved: Vec<Vector3<f64>> = template.iter().zip(&u).map(|(x, d)| x + d).collect();
         Ok(self.mesh.with_geometry_rescaled(moved)?)

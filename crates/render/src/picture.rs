@@ -131,13 +131,15 @@ pub struct Rendered {
 }
 
 impl Rendered {
-    /// The PNG encoding of the image.
+    /// The PNG encoding of the image, at the encoder's default compression. `Best` spent 3-4x
+    /// as long in deflate (0.37-0.47 s of a one-thread `mamma demo`, against 0.11 s) for files
+    /// 1 % smaller (the demo's seven pictures: 397,974 against 402,098 bytes; 2026-12-24).
     pub fn png_bytes(&self) -> Result<Vec<u8>> {
         use image::ImageEncoder;
         use image::codecs::png::{CompressionType, FilterType, PngEncoder};
         let mut out = Vec::new();
         let (w, h) = self.image.dimensions();
-        PngEncoder::new_with_quality(&mut out, CompressionType::Best, FilterType::Adaptive)
+        PngEncoder::new_with_quality(&mut out, CompressionType::Default, FilterType::Adaptive)
             .write_image(self.image.as_raw(), w, h, image::ExtendedColorType::Rgb8)?;
         Ok(out)
     }

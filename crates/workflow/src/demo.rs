@@ -223,10 +223,27 @@ pub fn solve_tumour_state(
     diameter: f64,
     progress: &dyn Progress,
 ) -> Result<(DemoState, TumourRegionSummary), WorkflowError> {
-    let kind = preset.short_name();
-    let path = PathBuf::from(format!("<built-in phantom-{kind} with a tumour region>"));
     let scene = preset.phantom(phantom, level);
-    let mesh = build_mesh(&scene, &path)?;
+    let mesh = build_mesh(&scene, &tumour_scene_path(preset))?;
+    solve_tumour_state_on(preset, scene, mesh, tumour, diameter, progress)
+}
+
+/// The name a preset's scene with a tumour region goes by in messages.
+fn tumour_scene_path(preset: Preset) -> PathBuf {
+    let kind = preset.short_name();
+    PathBuf::from(format!("<built-in phantom-{kind} with a tumour region>"))
+}
+
+/// [`solve_tumour_state`] of `scene` (a preset's scene) on `mesh`, its mesh already built.
+pub fn solve_tumour_state_on(
+    preset: Preset,
+    scene: Scene,
+    mesh: Mesh,
+    tumour: Vector3<f64>,
+    diameter: f64,
+    progress: &dyn Progress,
+) -> Result<(DemoState, TumourRegionSummary), WorkflowError> {
+    let path = tumour_scene_path(preset);
     let (scene, volume) = with_tumour_region_on(scene, &mesh, tumour, diameter, &path)?;
     let quadrature = scene.solver.quadrature.unwrap_or_default();
     let s = solve_scene_state_on(preset, scene, mesh, &path, progress)?;
@@ -684,24 +701,49 @@ pub fn solve_demo_states(
     progress: &dyn Progress,
 ) -> Result<Vec<(DemoState, Option<TumourRegionSummary>)>, WorkflowError> {
     let tumour = Vector3::from(opts.tumour);
+    let scenes: Vec<Scene> = Preset::PHANTOM_STATES
+        .iter()
+        .map(|p| p.phantom(opts.phantom, opts.level))
+        .collect();
+    let meshes = shared_meshes(&Preset::PHANTOM_STATES, &scenes)?;
     let results: Vec<Result<_, WorkflowError>> = Preset::PHANTOM_STATES
         .par_iter()
-        .map(|&preset| match opts.tumour_model {
+        .zip(scenes)
+        .zip(meshes)
+        .map(|((&preset, scene), mesh)| match opts.tumour_model {
             TumourModel::Channel => {
-                solve_state(preset, opts.phantom, opts.level, progress).map(|s| (s, None))
+                let path = PathBuf::from(format!("<built-in phantom-{}>", preset.short_name()));
+                solve_scene_state_on(preset, scene, mesh, &path, progress).map(|s| (s, None))
             }
-            TumourModel::Region => solve_tumour_state(
-                preset,
-                opts.phantom,
-                opts.level,
-                tumour,
-                opts.tumour_size,
-                progress,
-            )
-            .map(|(s, r)| (s, Some(r))),
+            TumourModel::Region => {
+                solve_tumour_state_on(preset, scene, mesh, tumour, opts.tumour_size, progress)
+                    .map(|(s, r)| (s, Some(r)))
+            }
         })
         .collect();
     results.into_iter().collect()
+}
+
+/// The meshes of `scenes`, each distinct `[mesh]` section built (generated and fitted) once:
+/// the four phantom states share one mesh, so the demo fits the phantom once, not four times.
+fn shared_meshes(presets: &[Preset], scenes: &[Scene]) -> Result<Vec<Mesh>, WorkflowError> {
+    let mut built: Vec<(usize, Mesh)> = Vec::new();
+    let mut out = Vec::with_capacity(scenes.len());
+    for (i, scene) in scenes.iter().enumerate() {
+        let same = built.iter().find(|(j, _)| scenes[*j].mesh == scene.mesh);
+        let mesh = match same {
+            Some((_, m)) => m.clone(),
+            None => {
+                let kind = presets[i].short_name();
+                let path = PathBuf::from(format!("<built-in phantom-{kind}>"));
+                let m = build_mesh(scene, &path)?;
+                built.push((i, m.clone()));
+                m
+            }
+        };
+        out.push(mesh);
+    }
+    Ok(out)
 }
 
 /// Run the demonstration: every stage, with the outputs written into `opts.out` atomically.
@@ -747,4 +789,27 @@ pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, 
     )?;
     staging.commit()?;
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The demo's states share one fitted mesh, and it is the mesh each state's scene builds
+    /// alone; a scene with another `[mesh]` section gets its own.
+    #[test]
+    fn shared_meshes_build_each_distinct_mesh_once_and_equal_the_separate_builds() {
+        let presets = [Preset::PhantomCc, Preset::PhantomProne, Preset::PhantomMl];
+        let mut scenes: Vec<Scene> = presets
+            .iter()
+            .map(|p| p.phantom(PHANTOM_SEMI_AXES, 1))
+            .collect();
+        scenes[2] = Preset::PhantomMl.phantom([0.05, 0.12, 0.08], 1);
+        let shared = shared_meshes(&presets, &scenes).unwrap();
+        for (scene, mesh) in scenes.iter().zip(&shared) {
+            assert_eq!(mesh, &build_mesh(scene, Path::new("alone")).unwrap());
+        }
+        assert_eq!(shared[0], shared[1]);
+        assert_ne!(shared[0], shared[2]);
+    }
 }
