@@ -207,9 +207,13 @@ pub fn solve_state(
     level: usize,
     progress: &dyn Progress,
 ) -> Result<DemoState, WorkflowError> {
-    let kind = preset.short_name();
-    let path = PathBuf::from(format!("<built-in phantom-{kind}>"));
+    let path = scene_path(preset);
     solve_scene_state(preset, preset.phantom(phantom, level), &path, progress)
+}
+
+/// The name a preset's built-in scene goes by in messages.
+fn scene_path(preset: Preset) -> PathBuf {
+    PathBuf::from(format!("<built-in phantom-{}>", preset.short_name()))
 }
 
 /// Stage 1 with the tumour as a material region ([`crate::imaging::with_tumour_region`]): the preset at the
@@ -712,8 +716,8 @@ pub fn solve_demo_states(
         .zip(meshes)
         .map(|((&preset, scene), mesh)| match opts.tumour_model {
             TumourModel::Channel => {
-                let path = PathBuf::from(format!("<built-in phantom-{}>", preset.short_name()));
-                solve_scene_state_on(preset, scene, mesh, &path, progress).map(|s| (s, None))
+                solve_scene_state_on(preset, scene, mesh, &scene_path(preset), progress)
+                    .map(|s| (s, None))
             }
             TumourModel::Region => {
                 solve_tumour_state_on(preset, scene, mesh, tumour, opts.tumour_size, progress)
@@ -727,19 +731,11 @@ pub fn solve_demo_states(
 /// The meshes of `scenes`, each distinct `[mesh]` section built (generated and fitted) once:
 /// the four phantom states share one mesh, so the demo fits the phantom once, not four times.
 fn shared_meshes(presets: &[Preset], scenes: &[Scene]) -> Result<Vec<Mesh>, WorkflowError> {
-    let mut built: Vec<(usize, Mesh)> = Vec::new();
-    let mut out = Vec::with_capacity(scenes.len());
+    let mut out: Vec<Mesh> = Vec::with_capacity(scenes.len());
     for (i, scene) in scenes.iter().enumerate() {
-        let same = built.iter().find(|(j, _)| scenes[*j].mesh == scene.mesh);
-        let mesh = match same {
-            Some((_, m)) => m.clone(),
-            None => {
-                let kind = presets[i].short_name();
-                let path = PathBuf::from(format!("<built-in phantom-{kind}>"));
-                let m = build_mesh(scene, &path)?;
-                built.push((i, m.clone()));
-                m
-            }
+        let mesh = match scenes[..i].iter().position(|s| s.mesh == scene.mesh) {
+            Some(j) => out[j].clone(),
+            None => build_mesh(scene, &scene_path(presets[i]))?,
         };
         out.push(mesh);
     }
