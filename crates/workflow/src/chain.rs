@@ -24,8 +24,8 @@
 
 use crate::demo::{
     DemoOptions, DemoState, LocalisationSummary, Localised, RenderedView, StateSummary,
-    draw_pictures, localise_views, render_view, solve_scene_state, solve_state, track_forward,
-    validate, write_candidates, write_mammograms, write_state,
+    draw_pictures, localise_views, render_view, scene_path, shared_meshes, solve_scene_state,
+    solve_scene_state_on, track_forward, validate, write_candidates, write_mammograms, write_state,
 };
 use crate::error::WorkflowError;
 use crate::imaging::{StateView, VIEW_SUBDIVISIONS, tumour as tumour_inclusion};
@@ -35,7 +35,7 @@ use crate::track::mirrored;
 use crate::unload::{REFERENCE_MESH_FILE, UnloadSummary, require_loaded, unload_and_check};
 use mamma_hermite::{Mesh, write_mesh_file};
 use mamma_io::{Staging, write_json_atomic};
-use mamma_scene::{MeshSection, Preset};
+use mamma_scene::{MeshSection, Preset, Scene};
 use mamma_tracking::{Configuration, InverseMap, View, map_point};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -243,13 +243,6 @@ pub struct ProneDemoSummary {
     pub wall_time_s: f64,
 }
 
-/// The demo's phantom (the true reference) at `opts.phantom` and `opts.level`.
-fn demo_phantom(opts: &DemoOptions) -> Result<Mesh, WorkflowError> {
-    let scene = COMPRESSIONS[0].phantom(opts.phantom, opts.level);
-    let text = toml::to_string(&scene)?;
-    Ok(scene.build_mesh(&text, Path::new("<built-in phantom>"))?)
-}
-
 /// The imaged mesh must be the phantom's topology at `--level` (the tumour's material point is
 /// carried from the phantom into it).
 fn check_same_topology(phantom: &Mesh, imaged: &Mesh, level: usize) -> Result<(), WorkflowError> {
@@ -375,12 +368,19 @@ pub fn demo_from_prone(
     let t0 = Instant::now();
     validate(opts)?;
     let body = unload_imaged(scene)?;
-    check_same_topology(&demo_phantom(opts)?, &body.imaged, opts.level)?;
+    let scenes: Vec<Scene> = COMPRESSIONS
+        .iter()
+        .map(|p| p.phantom(opts.phantom, opts.level))
+        .collect();
+    let meshes = shared_meshes(&COMPRESSIONS, &scenes)?;
+    check_same_topology(&meshes[0], &body.imaged, opts.level)?;
     let staging = Staging::new(&opts.out, opts.force)?;
     let dir = staging.dir.clone();
     let truth: Vec<DemoState> = COMPRESSIONS
         .iter()
-        .map(|&p| solve_state(p, opts.phantom, opts.level, progress))
+        .zip(scenes)
+        .zip(meshes)
+        .map(|((&p, scene), mesh)| solve_scene_state_on(p, scene, mesh, &scene_path(p), progress))
         .collect::<Result<_, _>>()?;
     let known = demo_truth(&truth, &body, opts, &dir)?;
     let imaged = body.imaged.geometry();

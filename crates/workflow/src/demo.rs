@@ -212,7 +212,7 @@ pub fn solve_state(
 }
 
 /// The name a preset's built-in scene goes by in messages.
-fn scene_path(preset: Preset) -> PathBuf {
+pub(crate) fn scene_path(preset: Preset) -> PathBuf {
     PathBuf::from(format!("<built-in phantom-{}>", preset.short_name()))
 }
 
@@ -730,7 +730,10 @@ pub fn solve_demo_states(
 
 /// The meshes of `scenes`, each distinct `[mesh]` section built (generated and fitted) once:
 /// the four phantom states share one mesh, so the demo fits the phantom once, not four times.
-fn shared_meshes(presets: &[Preset], scenes: &[Scene]) -> Result<Vec<Mesh>, WorkflowError> {
+pub(crate) fn shared_meshes(
+    presets: &[Preset],
+    scenes: &[Scene],
+) -> Result<Vec<Mesh>, WorkflowError> {
     let mut out: Vec<Mesh> = Vec::with_capacity(scenes.len());
     for (i, scene) in scenes.iter().enumerate() {
         let mesh = match scenes[..i].iter().position(|s| s.mesh == scene.mesh) {
