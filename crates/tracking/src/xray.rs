@@ -710,6 +710,45 @@ pub struct MammogramSidecar {
 }
 
 impl Mammogram {
+    /// The same rays with the attenuation `mu[t]` \[1/m\] for tissue `t` of this render:
+    /// `A = sum_t mu[t] L_t` per pixel from the per-tissue path lengths `tissue_paths`, no
+    /// inclusions. The path lengths do not depend on the attenuations, so this is bit for bit
+    /// [`View::render_regions`] with no inclusions and a map of the same regions, copy policies,
+    /// spacing and clipping whose attenuations are `mu` (the baseline of a contrast ROI at the
+    /// cost of a sum). `mu` has one entry per image of `tissue_paths`, each finite and >= 0.
+    pub fn reweighted(&self, mu: &[f64]) -> Result<Mammogram> {
+        if mu.len() != self.tissue_paths.len() {
+            return Err(TrackingError::InvalidParameter {
+                name: "tissue attenuations",
+                value: mu.len() as f64,
+                reason: "need one per tissue path image of the mammogram",
+            });
+        }
+        for &m in mu {
+            if !(m.is_finite() && m >= 0.0) {
+                return Err(TrackingError::InvalidParameter {
+                    name: "tissue mu",
+                    value: m,
+                    reason: "must be finite and >= 0",
+                });
+            }
+        }
+        let paths = &self.tissue_paths;
+        let attenuation = (0..self.tissue_path.len())
+            .map(|p| (0..mu.len()).map(|t| mu[t] * paths[t][p]).sum())
+            .collect();
+        Ok(Mammogram {
+            detector: self.detector,
+            tissue_mu: mu.first().copied().unwrap_or(self.tissue_mu),
+            inclusions: Vec::new(),
+            tissue_path: self.tissue_path.clone(),
+            tissue_paths: paths.clone(),
+            inclusion_path: Vec::new(),
+            attenuation,
+            inconsistent_rays: self.inconsistent_rays,
+        })
+    }
+
     /// Image width (pixels along `u`).
     pub fn width(&self) -> usize {
         self.detector.extent[0]

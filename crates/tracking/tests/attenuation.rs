@@ -13,7 +13,7 @@ use mamma_tracking::synthetic::{SmoothCompression, affine_compression};
 use mamma_tracking::{
     AttenuationMap, Configuration, CopyPolicy, DetectorSpec, Inclusion, InverseMap,
     InverseMapOptions, MU_CARCINOMA_20KEV, MU_FAT_20KEV, MU_GLANDULAR_20KEV, Mammogram, Mirror,
-    RegionClipping, RenderOptions, SamplingBounds, Shape, TissueAttenuation, View,
+    RegionClipping, RenderOptions, SamplingBounds, Shape, TissueAttenuation, TrackingError, View,
     detect_roi_contrast,
 };
 use nalgebra::Vector3;
@@ -199,6 +199,59 @@ fn roi_by_contrast_finds_the_tumour_region() {
     assert_eq!(pixels.len(), expected);
     assert!(expected > 20, "{expected} pixels");
     assert!(detect_roi_contrast(&img, &img, 1e-12).is_err());
+}
+
+/// `Mammogram::reweighted` is the render with those attenuations, bit for bit: the per-tissue
+/// path lengths do not depend on the attenuations (both copy policies, a compressed body).
+#[test]
+fn a_reweighted_mammogram_is_the_render_with_those_attenuations() {
+    let mesh = quarter(2);
+    let reference = Configuration::reference(&mesh)
+        .with_mirrors(Mirror::quarter_phantom())
+        .unwrap();
+    let ref_map = InverseMap::new(reference.clone()).unwrap();
+    let x = mesh.affine_image(&affine_compression(2, 0.7), &Vector3::zeros());
+    let conf = Configuration::new(&mesh, &x)
+        .unwrap()
+        .with_mirrors(Mirror::quarter_phantom())
+        .unwrap();
+    let view = View::new(conf, 8).unwrap();
+    let x0 = Vector3::new(0.012, 0.06, 0.025);
+    let regions = tumour_regions(&mesh, x0);
+    let det = DetectorSpec::centred_on(
+        Vector3::new(0.0, 0.06, 0.2),
+        Vector3::z(),
+        Vector3::x(),
+        0.001,
+        [41, 41],
+    )
+    .unwrap();
+    let opts = RenderOptions::default();
+    for copies in [CopyPolicy::ModelledPartOnly, CopyPolicy::AllCopies] {
+        let render = |mu| {
+            view.render_regions(&det, &ref_map, &map(&regions, mu, copies), &[], &opts)
+                .unwrap()
+        };
+        let img = render(MU_CARCINOMA_20KEV);
+        assert!(img.tissue_paths[1].iter().any(|&l| l > 1e-3));
+        let base = img.reweighted(&[MU_FAT_20KEV, MU_GLANDULAR_20KEV]).unwrap();
+        assert_eq!(base, render(MU_GLANDULAR_20KEV));
+    }
+    let img = view
+        .render_regions(
+            &det,
+            &ref_map,
+            &map(&regions, MU_FAT_20KEV, CopyPolicy::AllCopies),
+            &[],
+            &opts,
+        )
+        .unwrap();
+    for bad in [vec![MU_FAT_20KEV], vec![MU_FAT_20KEV, -1.0]] {
+        assert!(matches!(
+            img.reweighted(&bad),
+            Err(TrackingError::InvalidParameter { .. })
+        ));
+    }
 }
 
 /// The inverse map's tolerance of the bounded-against-whole comparisons: the two renders find

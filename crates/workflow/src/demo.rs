@@ -22,16 +22,19 @@
 //! 5. [`draw_pictures`]: the reference breast and every state as a shaded 3D picture with the
 //!    tumour marked, and the candidate sets in the reference breast (`crate::render`).
 //!
-//! [`demo`] runs them all and writes `report.md` (with the images), `summary.json`, the
+//! [`demo`] runs them all (the CC solve, the longest, overlapped with the other states' solves,
+//! the ML mammogram and the pictures that need no localisation) and writes `report.md` (with the images), `summary.json`, the
 //! mammograms (PNG + JSON sidecars), a picture of the candidate sets, the 3D pictures
 //! (`picture-*.png`), a state file and a VTU file per state.
 
-pub use crate::demo_pictures::{DemoPicture, draw_pictures};
+pub use crate::demo_pictures::{
+    DemoPicture, draw_candidates_picture, draw_pictures, draw_state_pictures,
+};
 use crate::error::WorkflowError;
 use crate::images::{display_png, draw_candidates};
 pub use crate::imaging::TumourModel;
 use crate::imaging::{
-    StateView, TUMOUR_MATERIAL, ViewKind, build_mesh, region_baseline, tumour as tumour_inclusion,
+    StateView, TUMOUR_MATERIAL, ViewKind, baseline_of, build_mesh, tumour as tumour_inclusion,
     tumour_points, with_tumour_region_on,
 };
 use crate::output::state_grid;
@@ -52,6 +55,7 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// The demo's default phantom semi-axes `[a, b, c]` \[m\]: half-width 40 mm, depth 120 mm,
@@ -376,10 +380,9 @@ pub fn render_region_view<'a>(
     let view = StateView::new(&problem.mesh, &state.x, kind, pixel)?;
     let opts = RenderOptions::default();
     let map = state.scene.attenuation_map(problem)?;
-    let base = region_baseline(&state.scene, problem, TUMOUR_MATERIAL)?;
     let (det, v) = (&view.detector, &view.view);
     let image = v.render_regions(det, reference_map, &map, diagnostic, &opts)?;
-    let baseline = v.render_regions(det, reference_map, &base, &[], &opts)?;
+    let baseline = baseline_of(&image, &state.scene, problem, TUMOUR_MATERIAL)?;
     Ok((RenderedView { kind, view, image }, baseline))
 }
 
@@ -393,17 +396,25 @@ pub fn contrast_rois(
     contrast: f64,
     size: f64,
 ) -> Result<Vec<Roi>, WorkflowError> {
-    let threshold = contrast * 0.25 * size.min(ROI_PATH_LENGTH);
     views
         .iter()
         .zip(baselines)
-        .map(|(v, b)| {
-            detect_roi_contrast(&v.image, b, threshold).map_err(|source| WorkflowError::Roi {
-                view: v.kind.name().into(),
-                source,
-            })
-        })
+        .map(|(v, b)| contrast_roi(v, b, contrast, size))
         .collect()
+}
+
+/// [`contrast_rois`] of one view.
+fn contrast_roi(
+    view: &RenderedView<'_>,
+    baseline: &Mammogram,
+    contrast: f64,
+    size: f64,
+) -> Result<Roi, WorkflowError> {
+    let threshold = contrast * 0.25 * size.min(ROI_PATH_LENGTH);
+    detect_roi_contrast(&view.image, baseline, threshold).map_err(|source| WorkflowError::Roi {
+        view: view.kind.name().into(),
+        source,
+    })
 }
 
 /// The result of [`localise_views`].
@@ -433,17 +444,15 @@ pub fn localise_views(
 /// The tumour's ROI in each view from the inclusion channel: where its path length exceeds a
 /// quarter of `min(size, 2 mm)`.
 fn channel_rois(views: &[RenderedView<'_>], size: f64) -> Result<Vec<Roi>, WorkflowError> {
-    views
-        .iter()
-        .map(|v| {
-            detect_roi(&v.image, 0.25 * size.min(ROI_PATH_LENGTH)).map_err(|source| {
-                WorkflowError::Roi {
-                    view: v.kind.name().into(),
-                    source,
-                }
-            })
-        })
-        .collect()
+    views.iter().map(|v| channel_roi(v, size)).collect()
+}
+
+/// [`channel_rois`] of one view.
+fn channel_roi(view: &RenderedView<'_>, size: f64) -> Result<Roi, WorkflowError> {
+    detect_roi(&view.image, 0.25 * size.min(ROI_PATH_LENGTH)).map_err(|source| WorkflowError::Roi {
+        view: view.kind.name().into(),
+        source,
+    })
 }
 
 /// Stage 3 from given ROIs (`rois[k]` of `views[k]`): back-project each to `reference` and
@@ -523,34 +532,90 @@ pub fn locate_tumour_as(
     let reference = mirrored(Configuration::reference(mesh))?;
     let ref_map = InverseMap::new(reference.clone())?;
     let inclusion = [tumour_inclusion(tumour, size)];
-    let (views, rois) = match model {
-        TumourModel::Channel => {
-            let views: Vec<RenderedView<'_>> = states
-                .iter()
-                .map(|s| render_view(s, &ref_map, &inclusion, pixel))
-                .collect::<Result<_, _>>()?;
-            let rois = channel_rois(&views, size)?;
-            (views, rois)
+    let views = states
+        .iter()
+        .map(|s| render_as(model, s, &ref_map, &inclusion, pixel))
+        .collect::<Result<Vec<_>, _>>()?;
+    locate_rendered(views, &reference, tumour, size, out)
+}
+
+/// A view rendered for a tumour model: the mammogram, and with [`TumourModel::Region`] its
+/// baseline.
+pub struct ModelView<'a> {
+    /// The view and its mammogram.
+    pub view: RenderedView<'a>,
+    /// With [`TumourModel::Region`] only: the baseline and the tumour's contrast.
+    pub baseline: Option<Baseline>,
+}
+
+/// The baseline of a region-model view: the same view with the tumour attenuating as the
+/// default tissue.
+pub struct Baseline {
+    /// The baseline mammogram.
+    pub image: Mammogram,
+    /// The tumour's attenuation over the default tissue's \[1/m\].
+    pub contrast: f64,
+}
+
+impl ModelView<'_> {
+    /// The tumour's ROI: by contrast against the baseline ([`contrast_rois`]) or, with no
+    /// baseline, from the inclusion channel's path length ([`localise_views`]); `size` is the
+    /// tumour diameter \[m\].
+    pub fn roi(&self, size: f64) -> Result<Roi, WorkflowError> {
+        match &self.baseline {
+            Some(b) => contrast_roi(&self.view, &b.image, b.contrast, size),
+            None => channel_roi(&self.view, size),
         }
+    }
+}
+
+/// Stage 2 for either tumour model: [`render_view`] with the tumour `inclusion` as the channel,
+/// or [`render_region_view`] with it as a diagnostic, and the baseline.
+pub fn render_as<'a>(
+    model: TumourModel,
+    state: &'a DemoState,
+    reference_map: &InverseMap<'_>,
+    inclusion: &[Inclusion],
+    pixel: f64,
+) -> Result<ModelView<'a>, WorkflowError> {
+    Ok(match model {
+        TumourModel::Channel => ModelView {
+            view: render_view(state, reference_map, inclusion, pixel)?,
+            baseline: None,
+        },
         TumourModel::Region => {
-            let (views, baselines): (Vec<RenderedView<'_>>, Vec<Mammogram>) = states
-                .iter()
-                .map(|s| render_region_view(s, &ref_map, &inclusion, pixel))
-                .collect::<Result<Vec<_>, _>>()?
-                .into_iter()
-                .unzip();
-            let scene = &states[0].scene;
-            let contrast = mamma_scene::TissueClass::Carcinoma.mu() - scene.default_tissue.mu();
-            let rois = contrast_rois(&views, &baselines, contrast, size)?;
-            (views, rois)
+            let (view, image) = render_region_view(state, reference_map, inclusion, pixel)?;
+            let tissue = state.scene.default_tissue.mu();
+            let contrast = mamma_scene::TissueClass::Carcinoma.mu() - tissue;
+            ModelView {
+                view,
+                baseline: Some(Baseline { image, contrast }),
+            }
         }
-    };
+    })
+}
+
+/// Stage 3 on views rendered by [`render_as`]: each view's ROI ([`ModelView::roi`]),
+/// back-projected to `reference` and intersected. With `out`, writes the mammograms and the
+/// picture of the candidate sets.
+pub fn locate_rendered(
+    views: Vec<ModelView<'_>>,
+    reference: &Configuration<'_>,
+    tumour: Vector3<f64>,
+    size: f64,
+    out: Option<&Path>,
+) -> Result<Localised, WorkflowError> {
+    let rois = views
+        .iter()
+        .map(|v| v.roi(size))
+        .collect::<Result<Vec<_>, _>>()?;
+    let views: Vec<RenderedView<'_>> = views.into_iter().map(|v| v.view).collect();
     if let Some(dir) = out {
         write_mammograms(dir, &views)?;
     }
-    let located = localise_rois(&views, &rois, &reference, tumour)?;
+    let located = localise_rois(&views, &rois, reference, tumour)?;
     if let Some(dir) = out {
-        write_candidates(dir, mesh, &located, tumour)?;
+        write_candidates(dir, reference.mesh, &located, tumour)?;
     }
     Ok(located)
 }
@@ -695,6 +760,10 @@ fn tumour_notes(summary: &DemoSummary, views: &[String]) -> Vec<String> {
         .collect()
 }
 
+/// A state of the demo solved, with its tumour's Gauss-point summary under
+/// [`TumourModel::Region`].
+pub type SolvedState = (DemoState, Option<TumourRegionSummary>);
+
 /// Stage 1 for every state of the demo ([`Preset::PHANTOM_STATES`], in that order), solved
 /// concurrently on the current rayon pool: the solves are independent and each is bitwise
 /// independent of the thread count (docs/performance.md, "Determinism"), so the result is that of
@@ -703,29 +772,50 @@ fn tumour_notes(summary: &DemoSummary, views: &[String]) -> Vec<String> {
 pub fn solve_demo_states(
     opts: &DemoOptions,
     progress: &dyn Progress,
-) -> Result<Vec<(DemoState, Option<TumourRegionSummary>)>, WorkflowError> {
-    let tumour = Vector3::from(opts.tumour);
+) -> Result<Vec<SolvedState>, WorkflowError> {
+    let results: Vec<Result<_, WorkflowError>> = demo_jobs(opts)?
+        .into_par_iter()
+        .map(|job| solve_demo_state(opts, job, progress))
+        .collect();
+    results.into_iter().collect()
+}
+
+/// One state of the demo to solve: its preset, scene and built mesh.
+pub(crate) type DemoJob = (Preset, Scene, Mesh);
+
+/// The demo's states ([`Preset::PHANTOM_STATES`], in that order) at its semi-axes and level,
+/// each distinct mesh built once ([`shared_meshes`]).
+fn demo_jobs(opts: &DemoOptions) -> Result<Vec<DemoJob>, WorkflowError> {
     let scenes: Vec<Scene> = Preset::PHANTOM_STATES
         .iter()
         .map(|p| p.phantom(opts.phantom, opts.level))
         .collect();
     let meshes = shared_meshes(&Preset::PHANTOM_STATES, &scenes)?;
-    let results: Vec<Result<_, WorkflowError>> = Preset::PHANTOM_STATES
-        .par_iter()
+    Ok(Preset::PHANTOM_STATES
+        .into_iter()
         .zip(scenes)
         .zip(meshes)
-        .map(|((&preset, scene), mesh)| match opts.tumour_model {
-            TumourModel::Channel => {
-                solve_scene_state_on(preset, scene, mesh, &scene_path(preset), progress)
-                    .map(|s| (s, None))
-            }
-            TumourModel::Region => {
-                solve_tumour_state_on(preset, scene, mesh, tumour, opts.tumour_size, progress)
-                    .map(|(s, r)| (s, Some(r)))
-            }
-        })
-        .collect();
-    results.into_iter().collect()
+        .map(|((p, s), m)| (p, s, m))
+        .collect())
+}
+
+/// Stage 1 of one demo state by the demo's tumour model.
+fn solve_demo_state(
+    opts: &DemoOptions,
+    (preset, scene, mesh): DemoJob,
+    progress: &dyn Progress,
+) -> Result<SolvedState, WorkflowError> {
+    match opts.tumour_model {
+        TumourModel::Channel => {
+            solve_scene_state_on(preset, scene, mesh, &scene_path(preset), progress)
+                .map(|s| (s, None))
+        }
+        TumourModel::Region => {
+            let tumour = Vector3::from(opts.tumour);
+            solve_tumour_state_on(preset, scene, mesh, tumour, opts.tumour_size, progress)
+                .map(|(s, r)| (s, Some(r)))
+        }
+    }
 }
 
 /// The meshes of `scenes`, each distinct `[mesh]` section built (generated and fitted) once:
@@ -745,6 +835,74 @@ pub(crate) fn shared_meshes(
     Ok(out)
 }
 
+/// How the demo renders a compressed state: the tumour model, the reference configuration's
+/// inverse map (mirror copies included), the tumour inclusion and the pixel size \[m\].
+struct ViewSetup<'r> {
+    model: TumourModel,
+    reference_map: &'r InverseMap<'r>,
+    inclusion: [Inclusion; 1],
+    pixel: f64,
+}
+
+impl ViewSetup<'_> {
+    /// Stage 2 of `state` ([`render_as`]).
+    fn render<'a>(&self, state: &'a DemoState) -> Result<ModelView<'a>, WorkflowError> {
+        render_as(
+            self.model,
+            state,
+            self.reference_map,
+            &self.inclusion,
+            self.pixel,
+        )
+    }
+}
+
+/// What [`solve_overlapped`] gives: the CC state, the ML view (its state is the first of the
+/// others), and the pictures of the reference and the other states.
+struct Overlapped<'a> {
+    cc: SolvedState,
+    ml: ModelView<'a>,
+    pictures: Vec<DemoPicture>,
+}
+
+/// Stages 1, 2 and 5 overlapped on the current rayon pool. The CC compression (`jobs[0]`, the
+/// longest solve: 19 Newton iterations at level 1) runs on one branch; the other solves the
+/// remaining states (ML first) into `others`, renders the ML mammogram, writes those states
+/// into `dir` and draws the reference's and their pictures while CC is still solving. Each
+/// piece is the computation it is alone, so the result does not depend on the overlap. A
+/// failed CC solve is the error before any other.
+fn solve_overlapped<'a>(
+    opts: &DemoOptions,
+    mut jobs: Vec<DemoJob>,
+    setup: &ViewSetup<'_>,
+    dir: &Path,
+    others: &'a OnceLock<Vec<SolvedState>>,
+    progress: &dyn Progress,
+) -> Result<Overlapped<'a>, WorkflowError> {
+    let cc = jobs.remove(0);
+    let (cc, rest) = rayon::join(
+        || solve_demo_state(opts, cc, progress),
+        || -> Result<_, WorkflowError> {
+            let solved = jobs
+                .into_par_iter()
+                .map(|job| solve_demo_state(opts, job, progress))
+                .collect::<Result<Vec<_>, _>>()?;
+            let solved = others.get_or_init(|| solved);
+            let states: Vec<&DemoState> = solved.iter().map(|(s, _)| s).collect();
+            let ml = setup.render(states[0])?;
+            for s in &states {
+                write_state(dir, s)?;
+            }
+            let pictures =
+                draw_state_pictures(dir, Some(states[0]), &states, opts.tumour, opts.tumour_size)?;
+            Ok((ml, pictures))
+        },
+    );
+    let cc = cc?;
+    let (ml, pictures) = rest?;
+    Ok(Overlapped { cc, ml, pictures })
+}
+
 /// Run the demonstration: every stage, with the outputs written into `opts.out` atomically.
 pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, WorkflowError> {
     let t0 = Instant::now();
@@ -752,24 +910,29 @@ pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, 
     let staging = Staging::new(&opts.out, opts.force)?;
     let dir = staging.dir.clone();
     let tumour = Vector3::from(opts.tumour);
+    let jobs = demo_jobs(opts)?;
+    let reference_mesh = jobs[0].2.clone();
+    let reference = mirrored(Configuration::reference(&reference_mesh))?;
+    let setup = ViewSetup {
+        model: opts.tumour_model,
+        reference_map: &InverseMap::new(reference.clone())?,
+        inclusion: [tumour_inclusion(tumour, opts.tumour_size)],
+        pixel: opts.pixel,
+    };
+    let others = OnceLock::new();
+    let early = solve_overlapped(opts, jobs, &setup, &dir, &others, progress)?;
+    let (cc, cc_region) = early.cc;
+    write_state(&dir, &cc)?;
+    let views = vec![setup.render(&cc)?, early.ml];
+    let located = locate_rendered(views, &reference, tumour, opts.tumour_size, Some(&dir))?;
+    let pictures = with_cc_pictures(&dir, early.pictures, &cc, &located, opts)?;
+    let mut solved = vec![(cc, cc_region)];
+    solved.extend(others.into_inner().unwrap_or_default());
     let (mut solved, regions): (Vec<DemoState>, Vec<Option<TumourRegionSummary>>) =
-        solve_demo_states(opts, progress)?.into_iter().unzip();
+        solved.into_iter().unzip();
     let region = regions.into_iter().flatten().last();
-    for s in &solved {
-        write_state(&dir, s)?;
-    }
-    let compressed: Vec<&DemoState> = solved.iter().take(2).collect();
-    let located = locate_tumour_as(
-        opts.tumour_model,
-        &compressed,
-        tumour,
-        opts.tumour_size,
-        opts.pixel,
-        Some(&dir),
-    )?;
     let loc = located.localisation.clone();
     track_forward(&mut solved, opts.tumour, loc.estimate)?;
-    let pictures = draw_pictures(&dir, &solved, &located, opts.tumour, opts.tumour_size)?;
     let summary = DemoSummary {
         phantom: opts.phantom,
         tumour_size: opts.tumour_size,
@@ -788,6 +951,26 @@ pub fn demo(opts: &DemoOptions, progress: &dyn Progress) -> Result<DemoSummary, 
     )?;
     staging.commit()?;
     Ok(summary)
+}
+
+/// The demo's pictures in [`draw_pictures`]' order: `early` (the reference's, then ML's,
+/// prone's and supine's) with CC's after the reference, and the candidate sets last; CC's
+/// and the candidates' drawn concurrently.
+fn with_cc_pictures(
+    dir: &Path,
+    mut early: Vec<DemoPicture>,
+    cc: &DemoState,
+    located: &Localised,
+    opts: &DemoOptions,
+) -> Result<Vec<DemoPicture>, WorkflowError> {
+    let (cc_picture, candidates) = rayon::join(
+        || draw_state_pictures(dir, None, &[cc], opts.tumour, opts.tumour_size),
+        || draw_candidates_picture(dir, cc, located),
+    );
+    let at = early.len().min(1);
+    early.splice(at..at, cc_picture?);
+    early.push(candidates?);
+    Ok(early)
 }
 
 #[cfg(test)]

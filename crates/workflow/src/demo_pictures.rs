@@ -52,28 +52,47 @@ pub fn draw_pictures(
     tumour: [f64; 3],
     size: f64,
 ) -> Result<Vec<DemoPicture>, WorkflowError> {
+    let Some(first) = states.first() else {
+        return Ok(Vec::new());
+    };
+    let states: Vec<&DemoState> = states.iter().collect();
+    let mut pictures = draw_state_pictures(dir, Some(first), &states, tumour, size)?;
+    pictures.push(draw_candidates_picture(dir, first, located)?);
+    Ok(pictures)
+}
+
+/// The pictures of [`draw_pictures`] that need no localisation: with `reference`, the
+/// reference breast (its problem undeformed, no plates), then each of `states`; drawn
+/// concurrently, returned in this order.
+pub fn draw_state_pictures(
+    dir: &Path,
+    reference: Option<&DemoState>,
+    states: &[&DemoState],
+    tumour: [f64; 3],
+    size: f64,
+) -> Result<Vec<DemoPicture>, WorkflowError> {
     let [w, h] = DEMO_PICTURE_SIZE;
     let base = RenderRequest::new()
         .size(w, h)
         .supersampling(DEMO_SUPERSAMPLING)
         .tumour(tumour)
         .tumour_size(size);
-    let Some(first) = states.first() else {
-        return Ok(Vec::new());
-    };
-    let zero = State::zero(&first.prepared.problem, first.state.pressure.len());
-    let reference = StateScene {
-        prepared: &first.prepared,
-        state: &zero,
-        source: Path::new("<reference>"),
-    };
-    let request = base
-        .clone()
-        .view(ViewDirection::Oblique)
-        .field(SkinField::None)
-        .plates(false)
-        .caption("reference: tumour red");
-    let mut jobs = vec![(reference, request, "reference")];
+    let zero = reference.map(|r| State::zero(&r.prepared.problem, r.state.pressure.len()));
+    let mut jobs = Vec::new();
+    if let (Some(r), Some(zero)) = (reference, &zero) {
+        let scene = StateScene {
+            prepared: &r.prepared,
+            state: zero,
+            source: Path::new("<reference>"),
+        };
+        let request = base
+            .clone()
+            .view(ViewDirection::Oblique)
+            .field(SkinField::None)
+            .plates(false)
+            .caption("reference: tumour red");
+        jobs.push((scene, request, "reference"));
+    }
     for s in states {
         let kind = s.preset.short_name();
         let scene = StateScene {
@@ -85,12 +104,9 @@ pub fn draw_pictures(
         jobs.push((scene, base.clone().caption(caption), kind));
     }
     // independent drawings into separate files: drawn concurrently, kept in this order
-    let mut pictures = jobs
-        .par_iter()
+    jobs.par_iter()
         .map(|(scene, request, name)| draw(scene, request, dir, name))
-        .collect::<Result<Vec<_>, _>>()?;
-    pictures.push(candidates(dir, first, located)?);
-    Ok(pictures)
+        .collect()
 }
 
 fn draw(
@@ -108,8 +124,9 @@ fn draw(
 }
 
 /// The candidate sets of the two views (red, blue) and their intersection (green, on top) in
-/// the translucent reference breast, with the estimate (black) and the truth (red).
-fn candidates(
+/// the translucent reference breast (`state`'s mesh), with the estimate (black) and the truth
+/// (red), into `dir/picture-candidates.png`.
+pub fn draw_candidates_picture(
     dir: &Path,
     state: &DemoState,
     located: &Localised,

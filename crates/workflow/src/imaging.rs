@@ -10,7 +10,9 @@ use mamma_mechanics::Problem;
 use mamma_scene::{
     MaterialEntry, MaterialInterface, MirrorCopies, RegionEntry, RegionSelector, Scene, TissueClass,
 };
-use mamma_tracking::{AttenuationMap, Configuration, DetectorSpec, Inclusion, Shape, View};
+use mamma_tracking::{
+    AttenuationMap, Configuration, DetectorSpec, Inclusion, Mammogram, Shape, View,
+};
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -293,4 +295,19 @@ pub fn region_baseline(
         m.attenuation = Some(mu);
     }
     Ok(base.attenuation_map(problem)?)
+}
+
+/// The baseline of a contrast ROI from `image`, a region render of `problem` with `scene`'s
+/// attenuation map: the same rays with `material` attenuating as the default tissue. Bit for
+/// bit the render with [`region_baseline`]'s map and no inclusions, at the cost of a sum
+/// ([`Mammogram::reweighted`]: the per-tissue path lengths do not depend on the attenuations).
+pub fn baseline_of(
+    image: &Mammogram,
+    scene: &Scene,
+    problem: &Problem,
+    material: &str,
+) -> Result<Mammogram, WorkflowError> {
+    let base = region_baseline(scene, problem, material)?;
+    let mu: Vec<f64> = (0..base.n_tissues()).map(|t| base.mu(t)).collect();
+    Ok(image.reweighted(&mu)?)
 }

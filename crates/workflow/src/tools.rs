@@ -2,7 +2,7 @@
 //! `mamma demo`): `mammogram`, `track`, `locate`, `compare`, as functions.
 
 use crate::error::WorkflowError;
-use crate::imaging::{StateView, ViewKind, region_baseline, tumour};
+use crate::imaging::{StateView, ViewKind, baseline_of, tumour};
 use crate::track::{mirrored, track};
 use mamma_hermite::faces::SKIN;
 use mamma_io::SavedState;
@@ -197,11 +197,10 @@ fn contrast_roi(
             ),
         });
     }
-    let base = region_baseline(scene, problem, material)?;
     let opts = RenderOptions::default();
     let (det, view) = (&sv.detector, &sv.view);
     let image = view.render_regions(det, reference, &map, &[], &opts)?;
-    let baseline = view.render_regions(det, reference, &base, &[], &opts)?;
+    let baseline = baseline_of(&image, scene, problem, material)?;
     Ok(detect_roi_contrast(
         &image,
         &baseline,
