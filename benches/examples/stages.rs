@@ -120,7 +120,9 @@ fn scene_text(path: &PathBuf, sets: &[String]) -> String {
     for s in sets {
         let (key, value) = s.split_once('=').expect("KEY=VALUE");
         let (table, field) = key.split_once('.').expect("TABLE.KEY");
-        let v: toml::Table = format!("v = {value}").parse().expect("a TOML value");
+        let v: toml::Table = format!("v = {value}").parse().unwrap_or_else(|e| {
+            panic!("--set {s}: the value is not TOML (quote strings: --set 'solver.newton=\"full\"'): {e}")
+        });
         let t = doc
             .entry(table)
             .or_insert(toml::Value::Table(Default::default()));

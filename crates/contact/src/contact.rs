@@ -1325,6 +1325,10 @@ impl Contribution for ContactSet {
         Ok(true)
     }
 
+    fn path_dependent(&self) -> bool {
+        self.frictional()
+    }
+
     fn end_step(&mut self, ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
         // friction history: positions, tangential tractions and slip of the accepted state
         if self.frictional() {

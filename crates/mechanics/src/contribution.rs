@@ -124,6 +124,13 @@ pub trait Contribution: std::any::Any + Send + Sync {
     /// The step was rejected (cut back): forget what `begin_step` / `augment` changed.
     fn reject_step(&mut self) {}
 
+    /// Whether this contribution carries history from one accepted load step to the next
+    /// (frictional slip), so that the answer depends on the path and every step must converge
+    /// to the full tolerance (`SolverSettings::step_tolerance` is then not used). Default false.
+    fn path_dependent(&self) -> bool {
+        false
+    }
+
     /// Whether this contribution's tangent is symmetric. A non-symmetric one (frictional slip with
     /// its consistent linearisation) makes the solver assemble both triangles and factorise with
     /// sparse LU instead of LDL^T. Default true.

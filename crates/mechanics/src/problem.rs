@@ -341,6 +341,18 @@ pub struct SolverSettings {
     /// `stall_tolerance` times the scales. Default 1e-6 (0 disables).
     #[serde(default = "default_stall")]
     pub stall_tolerance: f64,
+    /// Relative residual tolerance of the load steps before the final load, in place of
+    /// `tolerance` (same scales), when no contribution carries history between steps
+    /// ([`crate::Contribution::path_dependent`]: frictional contact does). Such steps only lead
+    /// the way to the final load (frictionless contact augments there only), so their
+    /// equilibrium need only be close enough to predict the next step; the final load and the
+    /// must-points (their states are outputs) still converge to `tolerance`. A looser step
+    /// also takes fewer iterations, so the step grows sooner: where the equilibrium is not
+    /// unique (a compression that can fold) the path, and with it the answer, can change
+    /// (docs/performance.md, "Loose intermediate steps and the overlapped demo"). Default none:
+    /// `tolerance` at every step.
+    #[serde(default)]
+    pub step_tolerance: Option<f64>,
     /// Newton iterations per load step before a cut-back. Default 25.
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
@@ -404,6 +416,7 @@ impl Default for SolverSettings {
         Self {
             tolerance: default_tolerance(),
             stall_tolerance: default_stall(),
+            step_tolerance: None,
             max_iterations: default_max_iterations(),
             line_search: true,
             tangent: TangentKind::Analytic,
@@ -483,6 +496,11 @@ impl SolverSettings {
                 self.stall_tolerance.to_string(),
                 "must be in [0, 1)",
             ));
+        }
+        if let Some(t) = self.step_tolerance
+            && !(t.is_finite() && t > 0.0 && t < 1.0)
+        {
+            return Err(bad("step_tolerance", t.to_string(), "must be in (0, 1)"));
         }
         if self.max_iterations == 0 {
             return Err(bad("max_iterations", "0".into(), "must be at least 1"));

@@ -250,12 +250,22 @@ impl NewtonState {
     }
 }
 
+/// Load factors closer than this are the same load (the final load 1, a must-point).
+const LOAD_FACTOR_TIE: f64 = 1e-12;
+
+/// Whether `lam` is one of the `must_points`.
+fn at_must_point(lam: f64, must_points: &[f64]) -> bool {
+    must_points
+        .iter()
+        .any(|&m| (m - lam).abs() < LOAD_FACTOR_TIE)
+}
+
 /// The next load factor from `lam` with increment `dlam`: capped at 1 and at the first
 /// must-point beyond `lam`.
 fn next_load_factor(lam: f64, dlam: f64, must_points: &[f64]) -> f64 {
     let mut next = (lam + dlam).min(1.0);
     for &m in must_points {
-        if m > lam + 1e-12 && m < next {
+        if m > lam + LOAD_FACTOR_TIE && m < next {
             next = m;
         }
     }
@@ -691,8 +701,22 @@ impl<'p> Solver<'p> {
         (a / self.force_scale).powi(2) + (b / self.volume_scale).powi(2)
     }
 
-    fn converged(&self, r: &[f64]) -> bool {
-        let tol = self.problem.settings.tolerance;
+    /// The relative residual tolerance of the load step towards `lambda`: the settings'
+    /// `step_tolerance` before the final load and off the must-points when no contribution is
+    /// path dependent ([`Contribution::path_dependent`]), `tolerance` otherwise.
+    pub fn step_tolerance(&self, lambda: f64) -> f64 {
+        let s = &self.problem.settings;
+        let intermediate = lambda < 1.0 - LOAD_FACTOR_TIE && !at_must_point(lambda, &s.must_points);
+        match s.step_tolerance {
+            Some(t) if intermediate && !self.contributions.iter().any(|c| c.path_dependent()) => t,
+            _ => s.tolerance,
+        }
+    }
+
+    /// Whether the residual `r` of the step towards `lambda` meets its tolerance
+    /// ([`Solver::step_tolerance`]).
+    fn converged(&self, r: &[f64], lambda: f64) -> bool {
+        let tol = self.step_tolerance(lambda);
         let (a, b) = self.norms(r);
         a <= tol * self.force_scale && b <= tol * self.volume_scale
     }
@@ -961,7 +985,7 @@ impl<'p> Solver<'p> {
             last_residual: None,
             checkpoints: Vec::new(),
         };
-        while run.lam < 1.0 - 1e-12 {
+        while run.lam < 1.0 - LOAD_FACTOR_TIE {
             let lam_new = next_load_factor(run.lam, run.dlam, &settings.must_points);
             if let Err(error) = self.attempt_step(&mut run, lam_new, observer) {
                 report_time(&mut run.report, t0);
@@ -1072,11 +1096,7 @@ impl<'p> Solver<'p> {
         observer(&SolverEvent::StepConverged(&sr));
         run.report.steps.push(sr);
         run.last_residual = Some(residual);
-        if settings
-            .must_points
-            .iter()
-            .any(|&m| (m - run.lam).abs() < 1e-12)
-        {
+        if at_must_point(run.lam, &settings.must_points) {
             run.checkpoints.push(self.state_of(&run.z, run.lam));
         }
         run.dlam = grown_step(run.dlam, run.dlam0, its, settings);
@@ -1325,7 +1345,7 @@ impl<'p> Solver<'p> {
         lambda: f64,
         report: &mut SolveReport,
     ) -> Result<bool, MechanicsError> {
-        if self.converged(&ns.current) {
+        if self.converged(&ns.current, lambda) {
             return Ok(true);
         }
         let settings = &self.problem.settings;

@@ -1,6 +1,6 @@
-//! Load stepping: the extrapolating predictor and must-points reach the solution of the default
-//! stepping; invalid stepping settings are typed errors; the METIS ordering needs fewer flops
-//! than AMD on the level-3 phantom.
+//! Load stepping: the extrapolating predictor, must-points and a looser tolerance of the
+//! intermediate steps reach the solution of the default stepping; invalid stepping settings are
+//! typed errors; the METIS ordering needs fewer flops than AMD on the level-3 phantom.
 use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
 use mamma_mechanics::*;
 
@@ -51,6 +51,96 @@ fn must_points_are_landed_on_and_returned() {
     assert!((marked.report.largest_step - 0.4).abs() < 1e-12);
 }
 
+/// The largest residual of the last iteration of each accepted step, over the force scale.
+fn last_residuals(s: &Solution) -> Vec<f64> {
+    s.report
+        .steps
+        .iter()
+        .map(|st| {
+            s.report
+                .iterations
+                .iter()
+                .rfind(|it| it.step == st.step && it.load_factor == st.load_factor)
+                .map_or(f64::NAN, |it| it.residual_displacement)
+        })
+        .collect()
+}
+
+/// `step_tolerance` loosens the steps before the final load only: fewer Newton iterations, the
+/// final load (and a must-point) converged to `tolerance`, the same answer.
+#[test]
+fn a_loose_step_tolerance_reaches_the_same_final_state_in_fewer_iterations() {
+    let tight = solve(SolverSettings {
+        load_steps: 4,
+        must_points: vec![0.5],
+        ..Default::default()
+    });
+    let loose = solve(SolverSettings {
+        load_steps: 4,
+        must_points: vec![0.5],
+        step_tolerance: Some(1e-4),
+        ..Default::default()
+    });
+    let (a, b) = (&tight.report, &loose.report);
+    println!(
+        "tight {} iterations {:?}, loose {} iterations {:?}",
+        a.newton_iterations,
+        last_residuals(&tight),
+        b.newton_iterations,
+        last_residuals(&loose)
+    );
+    assert!(b.newton_iterations < a.newton_iterations);
+    let d = field_distance(&tight.state, &loose.state);
+    assert!(d < 1e-10, "final states {d:.2e} m apart");
+    let d = field_distance(&tight.checkpoints[0], &loose.checkpoints[0]);
+    assert!(d < 1e-10, "must-point states {d:.2e} m apart");
+    // the final and the must-point residuals meet `tolerance`, some other step only the looser one
+    let r = last_residuals(&loose);
+    let tight_r = last_residuals(&tight);
+    let full = *tight_r.iter().fold(&0.0, |m, r| if r > m { r } else { m });
+    for (st, r) in b.steps.iter().zip(&r) {
+        if st.load_factor == 1.0 || st.load_factor == 0.5 {
+            assert!(*r <= full * 10.0, "step at {}: {r:.2e}", st.load_factor);
+        }
+    }
+    assert!(r.iter().any(|r| *r > 10.0 * full), "{r:?}");
+}
+
+/// A contribution with history between steps (as frictional contact) keeps `tolerance` at
+/// every step, whatever `step_tolerance` says.
+#[test]
+fn a_path_dependent_contribution_keeps_the_full_tolerance_at_every_step() {
+    struct History;
+    impl Contribution for History {
+        fn name(&self) -> String {
+            "history".into()
+        }
+        fn assemble(
+            &self,
+            _ctx: &ContributionContext<'_>,
+            _sink: &mut ElementSink,
+        ) -> Result<f64, MechanicsError> {
+            Ok(0.0)
+        }
+        fn path_dependent(&self) -> bool {
+            true
+        }
+    }
+    let settings = SolverSettings {
+        step_tolerance: Some(1e-4),
+        must_points: vec![0.5],
+        ..Default::default()
+    };
+    let p = common::gravity_phantom(1, 9.81, Incompressibility::Mixed, settings);
+    let tol = p.settings.tolerance;
+    let plain = Solver::new(&p, vec![]).unwrap();
+    assert_eq!(plain.step_tolerance(0.25), 1e-4);
+    assert_eq!(plain.step_tolerance(0.5), tol);
+    assert_eq!(plain.step_tolerance(1.0), tol);
+    let with_history = Solver::new(&p, vec![Box::new(History)]).unwrap();
+    assert_eq!(with_history.step_tolerance(0.25), tol);
+}
+
 #[test]
 fn invalid_stepping_settings_are_typed_errors() {
     for (settings, field) in [
@@ -67,6 +157,13 @@ fn invalid_stepping_settings_are_typed_errors() {
                 ..Default::default()
             },
             "must_points",
+        ),
+        (
+            SolverSettings {
+                step_tolerance: Some(1.0),
+                ..Default::default()
+            },
+            "step_tolerance",
         ),
     ] {
         let mesh = PhantomSpec::level(PhantomPart::Quarter, 1)
