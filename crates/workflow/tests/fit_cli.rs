@@ -17,9 +17,9 @@ use std::path::{Path, PathBuf};
 /// The template phantom's semi-axes and the sampled ellipsoid's (5 % wider, 5 % flatter) \[m\].
 const TEMPLATE_AXES: [f64; 3] = [0.040, 0.120, 0.080];
 const SHAPE_AXES: [f64; 3] = [0.042, 0.120, 0.076];
-/// The level-1 quarter phantom fits an ellipsoid to about 0.05 mm (docs/mesh.md, "The fitted
-/// phantom"); an affine image of it slightly worse. A bound with margin, far below the 2-4 mm
-/// the template starts at.
+/// The level-1 quarter phantom (102 elements since stop 29) fits the sampled ellipsoid to
+/// 0.011 mm RMS by the fit's own distances (this test, 2026-12-24). The bound leaves margin for
+/// the independent `compare` and is far below the 1.6 mm the template starts at.
 const FIT_RMS_BOUND_M: f64 = 0.2e-3;
 
 fn scratch(name: &str) -> tempfile::TempDir {
