@@ -247,7 +247,8 @@ pub struct AttenuationMap {
     clipping: RegionClipping,
 }
 
-fn check_mu(mu: f64) -> Result<f64> {
+/// `mu` if it is a valid attenuation coefficient (finite, >= 0) \[1/m\].
+pub(crate) fn check_mu(mu: f64) -> Result<f64> {
     if mu.is_finite() && mu >= 0.0 {
         Ok(mu)
     } else {

@@ -725,13 +725,7 @@ impl Mammogram {
             });
         }
         for &m in mu {
-            if !(m.is_finite() && m >= 0.0) {
-                return Err(TrackingError::InvalidParameter {
-                    name: "tissue mu",
-                    value: m,
-                    reason: "must be finite and >= 0",
-                });
-            }
+            crate::attenuation::check_mu(m)?;
         }
         let paths = &self.tissue_paths;
         let attenuation = (0..self.tissue_path.len())

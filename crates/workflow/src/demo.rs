@@ -23,9 +23,9 @@
 //!    tumour marked, and the candidate sets in the reference breast (`crate::render`).
 //!
 //! [`demo`] runs them all (the CC solve, the longest, overlapped with the other states' solves,
-//! the ML mammogram and the pictures that need no localisation) and writes `report.md` (with the images), `summary.json`, the
-//! mammograms (PNG + JSON sidecars), a picture of the candidate sets, the 3D pictures
-//! (`picture-*.png`), a state file and a VTU file per state.
+//! the ML mammogram and the pictures that need no localisation) and writes `report.md` (with
+//! the images), `summary.json`, the mammograms (PNG + JSON sidecars), a picture of the
+//! candidate sets, the 3D pictures (`picture-*.png`), a state file and a VTU file per state.
 
 pub use crate::demo_pictures::{
     DemoPicture, draw_candidates_picture, draw_pictures, draw_state_pictures,
