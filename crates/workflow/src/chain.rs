@@ -24,7 +24,7 @@
 
 use crate::demo::{
     DemoOptions, DemoState, LocalisationSummary, Localised, RenderedView, StateSummary,
-    draw_pictures, localise_views, render_view, scene_path, shared_meshes, solve_scene_state,
+    draw_pictures, localise_views, phantom_jobs, render_view, scene_path, solve_scene_state,
     solve_scene_state_on, track_forward, validate, write_candidates, write_mammograms, write_state,
 };
 use crate::error::WorkflowError;
@@ -35,7 +35,7 @@ use crate::track::mirrored;
 use crate::unload::{REFERENCE_MESH_FILE, UnloadSummary, require_loaded, unload_and_check};
 use mamma_hermite::{Mesh, write_mesh_file};
 use mamma_io::{Staging, write_json_atomic};
-use mamma_scene::{MeshSection, Preset, Scene};
+use mamma_scene::{MeshSection, Preset};
 use mamma_tracking::{Configuration, InverseMap, View, map_point};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -368,19 +368,13 @@ pub fn demo_from_prone(
     let t0 = Instant::now();
     validate(opts)?;
     let body = unload_imaged(scene)?;
-    let scenes: Vec<Scene> = COMPRESSIONS
-        .iter()
-        .map(|p| p.phantom(opts.phantom, opts.level))
-        .collect();
-    let meshes = shared_meshes(&COMPRESSIONS, &scenes)?;
-    check_same_topology(&meshes[0], &body.imaged, opts.level)?;
+    let jobs = phantom_jobs(&COMPRESSIONS, opts)?;
+    check_same_topology(&jobs[0].2, &body.imaged, opts.level)?;
     let staging = Staging::new(&opts.out, opts.force)?;
     let dir = staging.dir.clone();
-    let truth: Vec<DemoState> = COMPRESSIONS
-        .iter()
-        .zip(scenes)
-        .zip(meshes)
-        .map(|((&p, scene), mesh)| solve_scene_state_on(p, scene, mesh, &scene_path(p), progress))
+    let truth: Vec<DemoState> = jobs
+        .into_iter()
+        .map(|(p, scene, mesh)| solve_scene_state_on(p, scene, mesh, &scene_path(p), progress))
         .collect::<Result<_, _>>()?;
     let known = demo_truth(&truth, &body, opts, &dir)?;
     let imaged = body.imaged.geometry();

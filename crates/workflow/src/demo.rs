@@ -786,13 +786,23 @@ pub(crate) type DemoJob = (Preset, Scene, Mesh);
 /// The demo's states ([`Preset::PHANTOM_STATES`], in that order) at its semi-axes and level,
 /// each distinct mesh built once ([`shared_meshes`]).
 fn demo_jobs(opts: &DemoOptions) -> Result<Vec<DemoJob>, WorkflowError> {
-    let scenes: Vec<Scene> = Preset::PHANTOM_STATES
+    phantom_jobs(&Preset::PHANTOM_STATES, opts)
+}
+
+/// `presets` at the demo's semi-axes and level, in that order, each distinct mesh built once
+/// ([`shared_meshes`]).
+pub(crate) fn phantom_jobs(
+    presets: &[Preset],
+    opts: &DemoOptions,
+) -> Result<Vec<DemoJob>, WorkflowError> {
+    let scenes: Vec<Scene> = presets
         .iter()
         .map(|p| p.phantom(opts.phantom, opts.level))
         .collect();
-    let meshes = shared_meshes(&Preset::PHANTOM_STATES, &scenes)?;
-    Ok(Preset::PHANTOM_STATES
-        .into_iter()
+    let meshes = shared_meshes(presets, &scenes)?;
+    Ok(presets
+        .iter()
+        .copied()
         .zip(scenes)
         .zip(meshes)
         .map(|((p, s), m)| (p, s, m))
