@@ -20,6 +20,21 @@ pub enum MechanicsError {
         /// The determinant found.
         det_f: f64,
     },
+    /// An accepted load step's state folds between the Gauss points: det F <= 0 on the fold
+    /// check's lattice ([`crate::FoldCheck`]).
+    #[error(
+        "the step to load factor {load_factor} folds element {element} at xi = {xi:?}: det F = {det_f:e}"
+    )]
+    FoldedStep {
+        /// Load factor of the step.
+        load_factor: f64,
+        /// Element index.
+        element: usize,
+        /// Element coordinates of the smallest det F.
+        xi: [f64; 3],
+        /// The determinant found.
+        det_f: f64,
+    },
     /// The constitutive law failed at a Gauss point.
     #[error("material failure in element {element} at Gauss point {gauss_point}: {source}")]
     Material {
@@ -134,6 +149,7 @@ impl MechanicsError {
         matches!(
             self,
             MechanicsError::InvertedElement { .. }
+                | MechanicsError::FoldedStep { .. }
                 | MechanicsError::Material { .. }
                 | MechanicsError::Diverged { .. }
                 | MechanicsError::LinearSolver(_)

@@ -39,7 +39,7 @@ pub use dofs::{DofLayout, Unknown};
 pub use error::{MechanicsError, ProblemField};
 pub use linsolve::LinearSolverError;
 pub use problem::{
-    BodyForce, BoundaryCondition, Gravity, Incompressibility, MIN_HERMITE_QUADRATURE,
+    BodyForce, BoundaryCondition, FoldCheck, Gravity, Incompressibility, MIN_HERMITE_QUADRATURE,
     MIN_LAGRANGE_QUADRATURE, NewtonKind, NonSymmetricSolver, Ordering, Predictor, Problem,
     ProblemBuilder, SolverSettings, TangentKind, Traction,
 };

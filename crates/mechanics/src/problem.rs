@@ -276,6 +276,27 @@ pub enum Predictor {
     Extrapolate,
 }
 
+/// Which accepted load steps are checked for a fold between the Gauss points
+/// ([`crate::State::smallest_det_f`] on the [`crate::FOLD_CHECK_POINTS`] lattice) before the
+/// solver moves on. A step whose state has det F <= 0 somewhere on that lattice is rejected with
+/// [`crate::MechanicsError::FoldedStep`] and cut back, like a step that inverts an element at a
+/// Gauss point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FoldCheck {
+    /// No check at acceptance (the summary still reports the final state's smallest det F).
+    Off,
+    /// The steps accepted at a loosened tolerance (`step_tolerance`), whose larger growth can
+    /// jump to a folded branch that the fully converged path avoids. A scene without
+    /// `step_tolerance` is not affected.
+    #[default]
+    LooseSteps,
+    /// Every accepted step, the final load included: a solve that can only reach the load
+    /// folded then ends with the step too small, the fold as its cause, instead of a folded
+    /// answer with a warning.
+    EveryStep,
+}
+
 /// Fill-reducing ordering of the factorisation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -346,13 +367,20 @@ pub struct SolverSettings {
     /// ([`crate::Contribution::path_dependent`]: frictional contact does). Such steps only lead
     /// the way to the final load (frictionless contact augments there only), so their
     /// equilibrium need only be close enough to predict the next step; the final load and the
-    /// must-points (their states are outputs) still converge to `tolerance`. A looser step
-    /// also takes fewer iterations, so the step grows sooner: where the equilibrium is not
-    /// unique (a compression that can fold) the path, and with it the answer, can change
-    /// (docs/performance.md, "Loose intermediate steps and the overlapped demo"). Default none:
-    /// `tolerance` at every step.
+    /// must-points (their states are outputs) still converge to `tolerance`. The step growth
+    /// counts the iterations a loose step would still have needed to reach `tolerance`
+    /// ([`crate::solver::quadratic_iterations_to`]), so the path is that of `tolerance` unless a
+    /// step that fails there converges at the loose tolerance; where the equilibrium is not
+    /// unique (a compression that can fold) the path, and with it the answer, can then change:
+    /// the default [`FoldCheck::LooseSteps`] cuts back a loose step that folds between the Gauss
+    /// points (docs/performance.md, "A fold check on loose steps"). Default none: `tolerance`
+    /// at every step.
     #[serde(default)]
     pub step_tolerance: Option<f64>,
+    /// Which accepted steps are checked for a fold between the Gauss points and cut back if
+    /// folded. Default the loosely converged steps only ([`FoldCheck::LooseSteps`]).
+    #[serde(default)]
+    pub fold_check: FoldCheck,
     /// Newton iterations per load step before a cut-back. Default 25.
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
@@ -417,6 +445,7 @@ impl Default for SolverSettings {
             tolerance: default_tolerance(),
             stall_tolerance: default_stall(),
             step_tolerance: None,
+            fold_check: FoldCheck::default(),
             max_iterations: default_max_iterations(),
             line_search: true,
             tangent: TangentKind::Analytic,

@@ -24,8 +24,8 @@ use crate::contribution::{AugmentationPass, Contribution, ContributionContext};
 use crate::dofs::{CONSTRAINED, DofLayout, PressureLayout};
 use crate::krylov::{GmresOptions, solve_preconditioned, symmetric_part_into};
 use crate::linsolve::{LdltSolver, SymmetricMatrix, norm};
-use crate::problem::{NewtonKind, NonSymmetricSolver, Predictor, Problem};
-use crate::state::State;
+use crate::problem::{FoldCheck, NewtonKind, NonSymmetricSolver, Predictor, Problem};
+use crate::state::{FOLD_CHECK_POINTS, State};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -713,6 +713,52 @@ impl<'p> Solver<'p> {
         }
     }
 
+    /// The Newton iterations a step accepted at the loose `step_tolerance` would still have
+    /// needed to reach `tolerance`, so that the step size grows with the step's difficulty, not
+    /// with the tolerance it stopped at: with quadratic convergence from the relative residual
+    /// `r < 1`, `ceil(log2(ln tol / ln r))` (1 from `r = 1e-5` to `tol = 1e-10`, 2 from `1e-4`);
+    /// 0 for a step converged to `tolerance`.
+    fn iterations_to_full_tolerance(&self, residual: &Option<Vec<f64>>, lambda: f64) -> usize {
+        let tol = self.problem.settings.tolerance;
+        let Some(r) = residual
+            .as_ref()
+            .filter(|_| self.step_tolerance(lambda) != tol)
+        else {
+            return 0;
+        };
+        let (a, b) = self.norms(r);
+        quadratic_iterations_to(tol, (a / self.force_scale).max(b / self.volume_scale))
+    }
+
+    /// Whether the converged step towards `lambda` is checked for a fold between the Gauss
+    /// points ([`crate::SolverSettings::fold_check`]).
+    pub fn checks_fold(&self, lambda: f64) -> bool {
+        let s = &self.problem.settings;
+        match s.fold_check {
+            FoldCheck::Off => false,
+            FoldCheck::LooseSteps => self.step_tolerance(lambda) != s.tolerance,
+            FoldCheck::EveryStep => true,
+        }
+    }
+
+    /// Reject the converged state `z` of the step towards `lambda` if the fold check applies
+    /// to it and finds det F <= 0 on the [`FOLD_CHECK_POINTS`] lattice.
+    fn check_fold(&self, z: &[f64], lambda: f64) -> Result<(), MechanicsError> {
+        if !self.checks_fold(lambda) {
+            return Ok(());
+        }
+        let state = self.state_of(z, lambda);
+        match state.smallest_det_f(self.problem, FOLD_CHECK_POINTS) {
+            Some(s) if s.det_f <= 0.0 => Err(MechanicsError::FoldedStep {
+                load_factor: lambda,
+                element: s.element,
+                xi: s.xi,
+                det_f: s.det_f,
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// Whether the residual `r` of the step towards `lambda` meets its tolerance
     /// ([`Solver::step_tolerance`]).
     fn converged(&self, r: &[f64], lambda: f64) -> bool {
@@ -1049,7 +1095,9 @@ impl<'p> Solver<'p> {
             })
             .and_then(|_| {
                 let begin = self.step_start(run, lam_new)?;
-                self.solve_step(run, &z_old, lam_new, begin, observer)
+                let solved = self.solve_step(run, &z_old, lam_new, begin, observer)?;
+                self.check_fold(&run.z, lam_new)?;
+                Ok(solved)
             });
         match outcome {
             Ok((its, augs, residual)) => {
@@ -1099,7 +1147,8 @@ impl<'p> Solver<'p> {
         if at_must_point(run.lam, &settings.must_points) {
             run.checkpoints.push(self.state_of(&run.z, run.lam));
         }
-        run.dlam = grown_step(run.dlam, run.dlam0, its, settings);
+        let its = its + self.iterations_to_full_tolerance(&run.last_residual, lam_new);
+        run.dlam = grown_step(run.dlam, run.dlam0, its, &self.problem.settings);
     }
 
     /// A failed step: unrecoverable errors and interrupts end the solve; otherwise the step is
@@ -1534,9 +1583,34 @@ pub fn grown_step(dlam: f64, dlam0: f64, its: usize, settings: &crate::SolverSet
     dlam
 }
 
+/// Newton iterations from the relative residual `rel` to `tol` if each squares it:
+/// `ceil(log2(ln tol / ln rel))`, 0 at or below `tol`, at least 1 above it (1 when `rel >= 1`,
+/// where no such estimate holds).
+pub fn quadratic_iterations_to(tol: f64, rel: f64) -> usize {
+    if rel <= tol {
+        return 0;
+    }
+    if !(rel < 1.0) {
+        return 1;
+    }
+    (tol.ln() / rel.ln()).log2().ceil().max(1.0) as usize
+}
+
 #[cfg(test)]
 mod tests {
-    use super::grown_step;
+    use super::{grown_step, quadratic_iterations_to};
+
+    #[test]
+    fn the_iterations_left_to_the_full_tolerance_follow_quadratic_convergence() {
+        assert_eq!(quadratic_iterations_to(1e-10, 1e-11), 0);
+        assert_eq!(quadratic_iterations_to(1e-10, 1e-5), 1);
+        assert_eq!(quadratic_iterations_to(1e-10, 1e-4), 2);
+        assert_eq!(quadratic_iterations_to(1e-10, 2e-6), 1);
+        assert_eq!(quadratic_iterations_to(1e-10, 1e-2), 3);
+        assert_eq!(quadratic_iterations_to(1e-10, 0.5), 6);
+        assert_eq!(quadratic_iterations_to(1e-10, 3.0), 1);
+        assert_eq!(quadratic_iterations_to(1e-10, f64::NAN), 1);
+    }
     use crate::SolverSettings;
 
     #[test]

@@ -141,6 +141,36 @@ fn a_path_dependent_contribution_keeps_the_full_tolerance_at_every_step() {
     assert_eq!(with_history.step_tolerance(0.25), tol);
 }
 
+/// Which accepted steps the fold check applies to: none with `Off`, the loosely converged ones
+/// with the default `LooseSteps` (so a scene without `step_tolerance` is not checked), all with
+/// `EveryStep`. (Its effect is pinned on the 60 % CC compression, `mamma-workflow`
+/// `tests/fold_warning.rs`.)
+#[test]
+fn the_fold_check_applies_to_the_steps_its_setting_names() {
+    let solver_with = |step_tolerance, fold_check| {
+        let settings = SolverSettings {
+            step_tolerance,
+            fold_check,
+            must_points: vec![0.5],
+            ..Default::default()
+        };
+        common::gravity_phantom(1, 9.81, Incompressibility::Mixed, settings)
+    };
+    let checked = |p: &Problem| {
+        let s = Solver::new(p, vec![]).unwrap();
+        [0.25, 0.5, 1.0].map(|lambda| s.checks_fold(lambda))
+    };
+    assert_eq!(SolverSettings::default().fold_check, FoldCheck::LooseSteps);
+    let loose = solver_with(Some(1e-4), FoldCheck::LooseSteps);
+    assert_eq!(checked(&loose), [true, false, false]);
+    let tight = solver_with(None, FoldCheck::LooseSteps);
+    assert_eq!(checked(&tight), [false, false, false]);
+    let every = solver_with(None, FoldCheck::EveryStep);
+    assert_eq!(checked(&every), [true, true, true]);
+    let off = solver_with(Some(1e-4), FoldCheck::Off);
+    assert_eq!(checked(&off), [false, false, false]);
+}
+
 #[test]
 fn invalid_stepping_settings_are_typed_errors() {
     for (settings, field) in [

@@ -269,14 +269,10 @@ fn candidates(s: &Solved, view: &str, pixel: f64) -> (CandidateSet, String) {
             &opts,
         )
         .unwrap();
-    let base = v
-        .render_regions(
-            &det,
-            &ref_map,
-            &attenuation(mesh, MU_GLANDULAR_20KEV),
-            &[],
-            &opts,
-        )
+    // the baseline: the tumour attenuating as gland, from the same rays' per-tissue paths
+    // (bit for bit a second render, `Mammogram::reweighted`)
+    let base = img
+        .reweighted(&[MU_FAT_20KEV, MU_GLANDULAR_20KEV, MU_GLANDULAR_20KEV])
         .unwrap();
     let render_s = t.elapsed().as_secs_f64();
     let peak = img
@@ -291,7 +287,7 @@ fn candidates(s: &Solved, view: &str, pixel: f64) -> (CandidateSet, String) {
     let npix = roi.pixels(&det).unwrap().len();
     let set = CandidateSet::from_roi(&v, &reference, &det, &roi, 0.5e-3).unwrap();
     let note = format!(
-        "{view}: {} x {} pixels, peak contrast {peak:.4} (A {:.3}), ROI {npix} pixels, two renders {render_s:.1} s",
+        "{view}: {} x {} pixels, peak contrast {peak:.4} (A {:.3}), ROI {npix} pixels, render {render_s:.1} s",
         det.extent[0],
         det.extent[1],
         img.attenuation.iter().cloned().fold(0.0, f64::max)

@@ -59,3 +59,52 @@ fn mirror_planes_remove_the_cc_fold_on_core_332() {
     assert!(s.det_f > 0.0, "{s:?}");
     assert!(fold_warning(&s).is_none());
 }
+
+/// The CC compression taken to 60 % (the plate to z = 32 mm) with loose intermediate steps
+/// (`step_tolerance = 1e-4`): without the fold check the step to 2/3, which fails at the full
+/// tolerance and is cut back, converges at the loose one onto a branch that folds at the
+/// chest-wall edge (det F = -0.86 at the end, measured 2026-12-24). The default fold check
+/// (`fold_check = "loose-steps"`) rejects that step, cuts it back, and the solve ends on the
+/// unfolded answer of the fully converged path (the scene as shipped, `tolerance` at every step).
+fn cc_at_60_percent(name: &str, solver_edit: &str) -> Summary {
+    common::solve_edited_example("phantom-cc.toml", &format!("fold-check-{name}"), |text| {
+        let plate = "to = [0.020, 0.060, 0.050]";
+        assert!(text.contains(plate), "the plate's end");
+        let solver = "\npredictor = \"extrapolate\"\n";
+        assert!(text.contains(solver), "the scene's solver section");
+        text.replace(plate, "to = [0.020, 0.060, 0.032]")
+            .replace(solver, &format!("{solver}{solver_edit}"))
+    })
+}
+
+#[test]
+fn a_loose_step_that_folds_is_cut_back_onto_the_unfolded_path() {
+    let checked = cc_at_60_percent("loose", "step_tolerance = 1e-4\n");
+    let unchecked = cc_at_60_percent("off", "step_tolerance = 1e-4\nfold_check = \"off\"\n");
+    let tight = cc_at_60_percent("tight", "");
+    let det = |s: &Summary| s.smallest_det_f.expect("checked").det_f;
+    let force = |s: &Summary| s.plates[0].normal_force;
+    for (name, s) in [
+        ("checked", &checked),
+        ("unchecked", &unchecked),
+        ("tight", &tight),
+    ] {
+        println!(
+            "{name}: {} its, {} cut-backs, det F {:.3}, {:.9} N",
+            s.newton_iterations,
+            s.cutbacks,
+            det(s),
+            force(s)
+        );
+    }
+    assert!(det(&unchecked) <= 0.0, "the unchecked loose path folds");
+    assert!(det(&checked) > 0.0 && det(&tight) > 0.0);
+    assert!(
+        checked.cutbacks > unchecked.cutbacks,
+        "the folded step is cut back"
+    );
+    assert!(
+        (force(&checked) / force(&tight) - 1.0).abs() < 1e-6,
+        "the fully converged path's answer"
+    );
+}

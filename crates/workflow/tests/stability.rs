@@ -87,6 +87,7 @@ impl Outcome {
 fn variant(e: &MechanicsError) -> &'static str {
     match e {
         MechanicsError::InvertedElement { .. } => "InvertedElement",
+        MechanicsError::FoldedStep { .. } => "FoldedStep",
         MechanicsError::Material { .. } => "Material",
         MechanicsError::Diverged { .. } => "Diverged",
         MechanicsError::StepTooSmall { .. } => "StepTooSmall",
