@@ -369,12 +369,13 @@ pub struct SolverSettings {
     /// equilibrium need only be close enough to predict the next step; the final load and the
     /// must-points (their states are outputs) still converge to `tolerance`. The step growth
     /// counts the iterations a loose step would still have needed to reach `tolerance`
-    /// ([`crate::solver::quadratic_iterations_to`]), so the path is that of `tolerance` unless a
-    /// step that fails there converges at the loose tolerance; where the equilibrium is not
-    /// unique (a compression that can fold) the path, and with it the answer, can then change:
+    /// ([`crate::solver::quadratic_iterations_to`]), so the step sizes are those of
+    /// `tolerance`. Where the equilibrium is not unique (a compression that can fold) the
+    /// residual left in a step's start state can still change the path, and with it the answer:
     /// the default [`FoldCheck::LooseSteps`] cuts back a loose step that folds between the Gauss
-    /// points (docs/performance.md, "A fold check on loose steps"). Default none: `tolerance`
-    /// at every step.
+    /// points, but on CC 50 % the loose path fails where the default converges
+    /// (docs/performance.md, "A fold check on loose steps"). Default none: `tolerance` at every
+    /// step.
     #[serde(default)]
     pub step_tolerance: Option<f64>,
     /// Which accepted steps are checked for a fold between the Gauss points and cut back if
