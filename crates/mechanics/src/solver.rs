@@ -718,25 +718,29 @@ impl<'p> Solver<'p> {
     /// with the tolerance it stopped at: with quadratic convergence from the relative residual
     /// `r < 1`, `ceil(log2(ln tol / ln r))` (1 from `r = 1e-5` to `tol = 1e-10`, 2 from `1e-4`);
     /// 0 for a step converged to `tolerance`.
-    fn iterations_to_full_tolerance(&self, residual: &Option<Vec<f64>>, lambda: f64) -> usize {
-        let tol = self.problem.settings.tolerance;
-        let Some(r) = residual
-            .as_ref()
-            .filter(|_| self.step_tolerance(lambda) != tol)
-        else {
+    fn iterations_to_full_tolerance(&self, residual: &[f64], lambda: f64) -> usize {
+        if !self.loose_at(lambda) {
             return 0;
-        };
-        let (a, b) = self.norms(r);
-        quadratic_iterations_to(tol, (a / self.force_scale).max(b / self.volume_scale))
+        }
+        let (a, b) = self.norms(residual);
+        quadratic_iterations_to(
+            self.problem.settings.tolerance,
+            (a / self.force_scale).max(b / self.volume_scale),
+        )
+    }
+
+    /// Whether the step towards `lambda` converges to a looser tolerance than `tolerance`
+    /// ([`Solver::step_tolerance`]).
+    fn loose_at(&self, lambda: f64) -> bool {
+        self.step_tolerance(lambda) != self.problem.settings.tolerance
     }
 
     /// Whether the converged step towards `lambda` is checked for a fold between the Gauss
     /// points ([`crate::SolverSettings::fold_check`]).
     pub fn checks_fold(&self, lambda: f64) -> bool {
-        let s = &self.problem.settings;
-        match s.fold_check {
+        match self.problem.settings.fold_check {
             FoldCheck::Off => false,
-            FoldCheck::LooseSteps => self.step_tolerance(lambda) != s.tolerance,
+            FoldCheck::LooseSteps => self.loose_at(lambda),
             FoldCheck::EveryStep => true,
         }
     }
@@ -1143,12 +1147,12 @@ impl<'p> Solver<'p> {
         };
         observer(&SolverEvent::StepConverged(&sr));
         run.report.steps.push(sr);
+        let extra = self.iterations_to_full_tolerance(&residual, lam_new);
         run.last_residual = Some(residual);
         if at_must_point(run.lam, &settings.must_points) {
             run.checkpoints.push(self.state_of(&run.z, run.lam));
         }
-        let its = its + self.iterations_to_full_tolerance(&run.last_residual, lam_new);
-        run.dlam = grown_step(run.dlam, run.dlam0, its, &self.problem.settings);
+        run.dlam = grown_step(run.dlam, run.dlam0, its + extra, settings);
     }
 
     /// A failed step: unrecoverable errors and interrupts end the solve; otherwise the step is
@@ -1599,6 +1603,7 @@ pub fn quadratic_iterations_to(tol: f64, rel: f64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::{grown_step, quadratic_iterations_to};
+    use crate::SolverSettings;
 
     #[test]
     fn the_iterations_left_to_the_full_tolerance_follow_quadratic_convergence() {
@@ -1611,7 +1616,6 @@ mod tests {
         assert_eq!(quadratic_iterations_to(1e-10, 3.0), 1);
         assert_eq!(quadratic_iterations_to(1e-10, f64::NAN), 1);
     }
-    use crate::SolverSettings;
 
     #[test]
     fn fast_steps_grow_by_one_and_a_half_up_to_max_step() {
