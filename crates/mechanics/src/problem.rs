@@ -286,9 +286,9 @@ pub enum Predictor {
 pub enum FoldCheck {
     /// No check at acceptance (the summary still reports the final state's smallest det F).
     Off,
-    /// The steps accepted at a loosened tolerance (`step_tolerance`), whose larger growth can
-    /// jump to a folded branch that the fully converged path avoids. A scene without
-    /// `step_tolerance` is not affected.
+    /// The steps accepted at a loosened tolerance (`step_tolerance`): the residual they leave
+    /// in the next step's start state can lead it onto a folded branch that the fully converged
+    /// path avoids. A scene without `step_tolerance` is not affected.
     #[default]
     LooseSteps,
     /// Every accepted step, the final load included: a solve that can only reach the load

@@ -61,8 +61,8 @@ fn mirror_planes_remove_the_cc_fold_on_core_332() {
 }
 
 /// The CC compression taken to 60 % (the plate to z = 32 mm) with loose intermediate steps
-/// (`step_tolerance = 1e-4`): without the fold check the step to 2/3, which fails at the full
-/// tolerance and is cut back, converges at the loose one onto a branch that folds at the
+/// (`step_tolerance = 1e-4`): without the fold check the step to 2/3, which the fully converged
+/// path cuts back, converges from the loose state at 1/3 onto a branch that folds at the
 /// chest-wall edge (det F = -0.86 at the end, measured 2026-12-24). The default fold check
 /// (`fold_check = "loose-steps"`) rejects that step, cuts it back, and the solve ends on the
 /// unfolded answer of the fully converged path (the scene as shipped, `tolerance` at every step).
