@@ -5,9 +5,15 @@
 //! matters for Hermite meshes: a derivative dof enters the element with its scale factor (an
 //! element length), a cross derivative with its square, so unscaled columns differ by orders of
 //! magnitude.
+//!
+//! The factorisation and the solve are sequential (`Par::Seq`, passed explicitly rather than
+//! faer's process-wide default, which follows the ambient rayon pool): a mesh generated, fitted
+//! or moved is then bitwise the same for any thread count.
 
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{LltRef, factorize_symbolic_cholesky};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::{Conj, Mat, Par, Side};
 
 /// Why a constrained solve failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -79,14 +85,8 @@ pub(crate) fn solve_constrained(
         .collect();
     let a = SparseColMat::<usize, f64>::try_new_from_triplets(nf, nf, &entries)
         .map_err(|_| SolveFailure::NotPositiveDefinite)?;
-    let llt = a
-        .sp_cholesky(Side::Lower)
-        .map_err(|_| SolveFailure::NotPositiveDefinite)?;
     let mut x = Mat::<f64>::from_fn(nf, b.len(), |i, c| b[c][i] * scale[i]);
-    {
-        use faer::linalg::solvers::Solve;
-        llt.solve_in_place(x.as_mut());
-    }
+    cholesky_solve_in_place(a.as_ref(), x.as_mut()).ok_or(SolveFailure::NotPositiveDefinite)?;
     for (c, o) in out.iter_mut().enumerate() {
         for (k, &i) in free.iter().enumerate() {
             let v = x[(k, c)] * scale[k];
@@ -97,6 +97,49 @@ pub(crate) fn solve_constrained(
         }
     }
     Ok(out)
+}
+
+/// `x = A^-1 x` for the symmetric positive definite `a` (both triangles stored; the lower one
+/// is read): faer's sparse Cholesky with its AMD ordering, sequential. `None` when `a` is not
+/// numerically positive definite or a workspace cannot be allocated.
+fn cholesky_solve_in_place(
+    a: faer::sparse::SparseColMatRef<'_, usize, f64>,
+    mut x: faer::MatMut<'_, f64>,
+) -> Option<()> {
+    let par = Par::Seq;
+    let symbolic = factorize_symbolic_cholesky(
+        a.symbolic(),
+        Side::Lower,
+        Default::default(),
+        Default::default(),
+    )
+    .ok()?;
+    let mut values = Vec::new();
+    values.try_reserve_exact(symbolic.len_val()).ok()?;
+    values.resize(symbolic.len_val(), 0.0);
+    let mut factor_mem =
+        MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
+            .ok()?;
+    symbolic
+        .factorize_numeric_llt(
+            &mut values,
+            a,
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut factor_mem),
+            Default::default(),
+        )
+        .ok()?;
+    let mut solve_mem =
+        MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(x.ncols(), par)).ok()?;
+    LltRef::new(&symbolic, &values).solve_in_place_with_conj(
+        Conj::No,
+        x.as_mut(),
+        par,
+        MemStack::new(&mut solve_mem),
+    );
+    Some(())
 }
 
 #[cfg(test)]

@@ -629,6 +629,7 @@ impl LdltSolver {
 /// diagonal scaling, faer's sparse LU (COLAMD ordering, partial pivoting) with the symbolic
 /// analysis reused, and iterative refinement. About 7-10x slower than LDL^T with 5x its memory
 /// on large u-p systems (crate notes), so it is used only when a contribution is non-symmetric.
+/// Sequential (`Par::Seq`, passed to faer explicitly): the same answer for any thread count.
 pub struct LuSolver {
     n: usize,
     col_ptr: Vec<usize>,
@@ -637,8 +638,9 @@ pub struct LuSolver {
     src: Vec<(usize, bool)>,
     values: Vec<f64>,
     scale: Vec<f64>,
-    symbolic: faer::sparse::linalg::solvers::SymbolicLu<usize>,
-    lu: Option<faer::sparse::linalg::solvers::Lu<usize, f64>>,
+    symbolic: faer::sparse::linalg::lu::SymbolicLu<usize>,
+    /// The numeric factors, once [`LuSolver::factorize`] has succeeded.
+    lu: Option<faer::sparse::linalg::lu::NumericLu<usize, f64>>,
 }
 
 impl std::fmt::Debug for LuSolver {
@@ -677,12 +679,10 @@ impl LuSolver {
             col_ptr[j + 1] += col_ptr[j];
         }
         let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic =
-            faer::sparse::linalg::solvers::SymbolicLu::try_new(sym).map_err(|source| {
-                LinearSolverError::Faer {
-                    stage: SolverStage::SymbolicLu,
-                    source,
-                }
+        let symbolic = faer::sparse::linalg::lu::factorize_symbolic_lu(sym, Default::default())
+            .map_err(|source| LinearSolverError::Faer {
+                stage: SolverStage::SymbolicLu,
+                source,
             })?;
         let nnz = row_idx.len();
         Ok(Self {
@@ -730,10 +730,23 @@ impl LuSolver {
             &self.row_idx,
         );
         let mat = SparseColMatRef::new(sym, &self.values);
-        faer::set_global_parallelism(Par::Seq);
-        let lu =
-            faer::sparse::linalg::solvers::Lu::try_new_with_symbolic(self.symbolic.clone(), mat)
-                .map_err(|e| lu_error(e, SolverStage::NumericLu))?;
+        let mut lu = self.lu.take().unwrap_or_default();
+        let mut mem = MemBuffer::try_new(
+            self.symbolic
+                .factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
+        )
+        .map_err(|_| MechanicsError::OutOfMemory {
+            what: "LU workspace",
+        })?;
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut lu,
+                mat,
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| lu_error(e, SolverStage::NumericLu))?;
         self.lu = Some(lu);
         Ok(())
     }
@@ -753,10 +766,14 @@ impl LuSolver {
         b: &mut [f64],
         max_refinement: usize,
     ) -> Result<SolveInfo, MechanicsError> {
-        use faer::linalg::solvers::Solve;
-        let Some(lu) = self.lu.as_ref() else {
+        let Some(numeric) = self.lu.as_ref() else {
             return Err(LinearSolverError::NotFactored.into());
         };
+        let lu = faer::sparse::linalg::lu::LuRef::new_unchecked(&self.symbolic, numeric);
+        let mut mem = MemBuffer::try_new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
+            .map_err(|_| MechanicsError::OutOfMemory {
+                what: "LU solve workspace",
+            })?;
         let mut info = SolveInfo::default();
         let n = self.n;
         scaled_refined_solve(
@@ -765,7 +782,14 @@ impl LuSolver {
             max_refinement,
             &mut info,
             |x, y| self.mul(x, y),
-            |x| lu.solve_in_place(MatMut::from_column_major_slice_mut(x, n, 1)),
+            |x| {
+                lu.solve_in_place_with_conj(
+                    Conj::No,
+                    MatMut::from_column_major_slice_mut(x, n, 1),
+                    Par::Seq,
+                    MemStack::new(&mut mem),
+                )
+            },
         )?;
         Ok(info)
     }
