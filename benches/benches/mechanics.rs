@@ -12,8 +12,9 @@
 //! * `assembly/<tangent|residual>-<n>t/L<level>`: one `Assembler::assemble(problem, z, 1, tangent,
 //!   None, &[])` inside a rayon pool of `n` = 1 or 2 threads; `assembly/tangent-converged-2t/L1`
 //!   is the same at the converged prone state, to check that the state does not matter;
-//!   `assembly/fold-check/L<level>`: `State::smallest_det_f` with `FOLD_CHECK_POINTS` (5^3 points
-//!   per element, serial) at the same state, the check of each step accepted at a loose tolerance.
+//!   `assembly/fold-check-<n>t/L<level>`: `State::smallest_det_f` with `FOLD_CHECK_POINTS` (5^3
+//!   points per element, elements in parallel) at the same state in a pool of `n` threads, the
+//!   check of each step accepted at a loose tolerance.
 //! * `ldlt/ordering/L<level>`: `solver::node_block_ordering` (the default ordering: METIS
 //!   nested dissection of the node graph);
 //!   `ldlt/analyse/L<level>`: `LdltSolver::analyse` with it (symbolic factorisation, workspaces);
@@ -150,12 +151,19 @@ fn assembly(c: &mut Criterion) {
                 });
             }
         }
-        // the fold check of an accepted loose step (`SolverSettings::fold_check`), serial
+        // the fold check of an accepted loose step (`SolverSettings::fold_check`)
         let state = Solver::new(p, vec![]).expect("solver").state_of(&lv.z, 1.0);
-        g.bench_function(
-            BenchmarkId::new("fold-check", format!("L{}", lv.level)),
-            |b| b.iter(|| black_box(&state).smallest_det_f(p, FOLD_CHECK_POINTS)),
-        );
+        for threads in [1, 2] {
+            let pool = pool(threads);
+            g.bench_function(
+                BenchmarkId::new(format!("fold-check-{threads}t"), format!("L{}", lv.level)),
+                |b| {
+                    pool.install(|| {
+                        b.iter(|| black_box(&state).smallest_det_f(p, FOLD_CHECK_POINTS))
+                    })
+                },
+            );
+        }
         if lv.level == 1 {
             // the same assembly at the converged prone state
             let mut solver = Solver::new(p, vec![]).expect("solver");

@@ -133,31 +133,27 @@ impl State {
     /// summaries). None for a mesh without elements. A point where the reference Jacobian is not
     /// positive (a degenerate corner of the mesh itself) is skipped.
     pub fn smallest_det_f(&self, problem: &Problem, n: usize) -> Option<SmallestDetF> {
+        use rayon::prelude::*;
         let mesh = &problem.mesh;
         let x = self.geometry(problem);
-        let n = n.max(2);
-        let t = |i: usize| i as f64 / (n - 1) as f64;
-        let mut smallest: Option<SmallestDetF> = None;
-        for element in 0..mesh.n_elements() {
-            for (i, j, k) in
-                (0..n).flat_map(|i| (0..n).flat_map(move |j| (0..n).map(move |k| (i, j, k))))
-            {
-                let xi = [t(i), t(j), t(k)];
-                let det0 = mesh.point_and_jacobian(element, xi).1.determinant();
-                if det0.is_nan() || det0 <= 0.0 {
-                    continue;
-                }
-                let det_f = mesh.eval_with_jacobian(&x, element, xi).1.determinant() / det0;
-                if smallest.is_none_or(|s| det_f < s.det_f) {
-                    smallest = Some(SmallestDetF {
-                        element,
-                        xi,
-                        reference: [0.0; 3],
-                        det_f,
-                    });
-                }
-            }
-        }
+        let lattice = FoldLattice::new(mesh, n.max(2));
+        // per element in parallel, then in element order: the first smallest point in (element,
+        // lattice) order, as a sequential scan would find it, for any thread count
+        let per_element: Vec<Option<SmallestDetF>> = (0..mesh.n_elements())
+            .into_par_iter()
+            .map(|element| lattice.smallest_in(mesh, &x, element))
+            .collect();
+        let smallest =
+            per_element
+                .into_iter()
+                .flatten()
+                .fold(None, |best: Option<SmallestDetF>, s| {
+                    if best.is_none_or(|b| smaller(s.det_f, b.det_f)) {
+                        Some(s)
+                    } else {
+                        best
+                    }
+                });
         smallest.map(|s| {
             let x = mesh.point(s.element, s.xi);
             SmallestDetF {
@@ -204,4 +200,87 @@ impl State {
         }
         Ok(v / v0)
     }
+}
+
+/// `a` ranks below `b` in the fold check: smaller, or NaN (a non-finite state is reported, not
+/// skipped) where `b` is not.
+fn smaller(a: f64, b: f64) -> bool {
+    a < b || (a.is_nan() && !b.is_nan())
+}
+
+/// The fold check's `n x n x n` lattice of equally spaced points `xi in [0, 1]^3` with the
+/// element basis's gradients tabulated once for all elements.
+struct FoldLattice {
+    points: Vec<[f64; 3]>,
+    /// `gradients[p * nf + f]`: `dN_f/dxi` at point `p`.
+    gradients: Vec<[f64; 3]>,
+    nf: usize,
+}
+
+impl FoldLattice {
+    fn new(mesh: &mamma_hermite::Mesh, n: usize) -> Self {
+        let nf = mesh.n_element_functions();
+        let t = |i: usize| i as f64 / (n - 1) as f64;
+        let points: Vec<[f64; 3]> = (0..n)
+            .flat_map(|i| (0..n).flat_map(move |j| (0..n).map(move |k| [t(i), t(j), t(k)])))
+            .collect();
+        let mut gradients = vec![[0.0; 3]; points.len() * nf];
+        let mut values = vec![0.0; nf];
+        for (p, xi) in points.iter().enumerate() {
+            mesh.basis()
+                .gradients_into(*xi, &mut values, &mut gradients[p * nf..(p + 1) * nf]);
+        }
+        Self {
+            points,
+            gradients,
+            nf,
+        }
+    }
+
+    /// The smallest det F of `element` on the lattice (the first in lattice order on ties),
+    /// skipping points where the reference Jacobian is not positive; `x` is the deformed
+    /// geometry.
+    fn smallest_in(
+        &self,
+        mesh: &mamma_hermite::Mesh,
+        x: &[Vector3<f64>],
+        element: usize,
+    ) -> Option<SmallestDetF> {
+        let nf = self.nf;
+        let mut reference = [Vector3::zeros(); mamma_hermite::MAX_FUNCTIONS];
+        let mut deformed = [Vector3::zeros(); mamma_hermite::MAX_FUNCTIONS];
+        mesh.gather_into(element, mesh.geometry(), &mut reference[..nf]);
+        mesh.gather_into(element, x, &mut deformed[..nf]);
+        let mut smallest: Option<SmallestDetF> = None;
+        for (p, xi) in self.points.iter().enumerate() {
+            let g = &self.gradients[p * nf..(p + 1) * nf];
+            let det0 = jacobian(&reference[..nf], g).determinant();
+            if det0.is_nan() || det0 <= 0.0 {
+                continue;
+            }
+            let det_f = jacobian(&deformed[..nf], g).determinant() / det0;
+            if smallest.is_none_or(|s| smaller(det_f, s.det_f)) {
+                smallest = Some(SmallestDetF {
+                    element,
+                    xi: *xi,
+                    reference: [0.0; 3],
+                    det_f,
+                });
+            }
+        }
+        smallest
+    }
+}
+
+/// `dx/dxi` (columns `d/dxi_a`) of the element coefficients `c` with the basis gradients `g`,
+/// summed in the order of [`mamma_hermite::Mesh::eval_with_jacobian`].
+fn jacobian(c: &[Vector3<f64>], g: &[[f64; 3]]) -> Matrix3<f64> {
+    let mut j = Matrix3::zeros();
+    for (cf, gf) in c.iter().zip(g) {
+        for a in 0..3 {
+            let mut col = j.column_mut(a);
+            col += cf * gf[a];
+        }
+    }
+    j
 }

@@ -60,3 +60,59 @@ fn a_fold_at_a_corner_between_the_gauss_points_is_found() {
         assert!(j > 0.0, "det F = {j} at the Gauss point {xi:?}");
     }
 }
+
+/// The tabulated, element-parallel lattice finds the point, and the exact det F, that a direct
+/// scan in (element, lattice) order with `Mesh::eval_with_jacobian` finds, on a seeded random
+/// deformation of the level-1 quarter phantom (102 elements).
+#[test]
+fn the_parallel_fold_check_finds_what_a_sequential_scan_finds() {
+    let problem =
+        common::gravity_phantom(1, 9.81, Incompressibility::Mixed, SolverSettings::default());
+    let mesh = &problem.mesh;
+    let mut state = State::zero(&problem, 0);
+    let mut seed = 0x5eed_u64;
+    let mut uniform = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for (u, x) in state.displacement.iter_mut().zip(mesh.geometry()) {
+        *u = x.map(|c| c * 0.6 * uniform());
+    }
+    let n = FOLD_CHECK_POINTS;
+    let deformed = state.geometry(&problem);
+    let t = |i: usize| i as f64 / (n - 1) as f64;
+    let mut direct: Option<(usize, [f64; 3], f64)> = None;
+    for e in 0..mesh.n_elements() {
+        for i in 0..n {
+            for j in 0..n {
+                for k in 0..n {
+                    let xi = [t(i), t(j), t(k)];
+                    let det0 = mesh.point_and_jacobian(e, xi).1.determinant();
+                    if det0.is_nan() || det0 <= 0.0 {
+                        continue;
+                    }
+                    let det_f = mesh.eval_with_jacobian(&deformed, e, xi).1.determinant() / det0;
+                    if direct.is_none_or(|(_, _, d)| det_f < d) {
+                        direct = Some((e, xi, det_f));
+                    }
+                }
+            }
+        }
+    }
+    let (element, xi, det_f) = direct.expect("elements");
+    let s = state.smallest_det_f(&problem, n).expect("elements");
+    println!("smallest det F {det_f} at element {element}, xi {xi:?}");
+    assert!(
+        det_f < 0.0,
+        "the random deformation should fold somewhere: {det_f}"
+    );
+    assert_eq!((s.element, s.xi), (element, xi));
+    assert_eq!(
+        s.det_f.to_bits(),
+        det_f.to_bits(),
+        "{} against {det_f}",
+        s.det_f
+    );
+}
