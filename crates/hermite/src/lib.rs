@@ -59,7 +59,9 @@ pub use generate::{
 };
 pub use gmsh::{gmsh_from_text, read_gmsh};
 pub use labels::LabelVolume;
-pub use mesh::{BoundaryFace, DofInfo, ElementKind, InteriorFace, JacobianReport, Mesh};
+pub use mesh::{
+    BoundaryFace, DofInfo, ElementKind, InteriorFace, JacobianReport, Mesh, jacobian_from,
+};
 pub use meshfile::{
     LengthUnit, MESH_FORMAT, MESH_FORMAT_VERSION, mesh_from_json, mesh_to_json, read_mesh_file,
     write_mesh_file,

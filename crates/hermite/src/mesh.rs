@@ -292,15 +292,10 @@ impl Mesh {
         self.gather_into(e, field, &mut c[..nf]);
         self.basis().gradients_into(xi, &mut v[..nf], &mut g[..nf]);
         let mut x = Vector3::zeros();
-        let mut j = Matrix3::zeros();
         for f in 0..nf {
             x += c[f] * v[f];
-            for a in 0..3 {
-                let mut col = j.column_mut(a);
-                col += c[f] * g[f][a];
-            }
         }
-        (x, j)
+        (x, jacobian_from(&c[..nf], &g[..nf]))
     }
 
     /// The 8 mixed `xi`-derivatives of a vector field at `xi` in element `e`, indexed by the
@@ -573,6 +568,21 @@ pub(crate) fn bernstein_net(c: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
         t = out;
     }
     t.to_vec()
+}
+
+/// `dx/dxi` (columns `d/dxi_a`) of a field from its element coefficients `c` (as
+/// [`Mesh::gather_into`] gives them) and the basis gradients `g` at one point (`g[f] =
+/// dN_f/dxi`, as `ElementBasis::gradients_into` gives them), summed in function order. This
+/// is what [`Mesh::eval_with_jacobian`] computes, for callers that tabulate the gradients.
+pub fn jacobian_from(c: &[Vector3<f64>], g: &[[f64; 3]]) -> Matrix3<f64> {
+    let mut j = Matrix3::zeros();
+    for (cf, gf) in c.iter().zip(g) {
+        for a in 0..3 {
+            let mut col = j.column_mut(a);
+            col += cf * gf[a];
+        }
+    }
+    j
 }
 
 #[cfg(test)]

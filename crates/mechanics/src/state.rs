@@ -254,11 +254,11 @@ impl FoldLattice {
         let mut smallest: Option<SmallestDetF> = None;
         for (p, xi) in self.points.iter().enumerate() {
             let g = &self.gradients[p * nf..(p + 1) * nf];
-            let det0 = jacobian(&reference[..nf], g).determinant();
+            let det0 = mamma_hermite::jacobian_from(&reference[..nf], g).determinant();
             if det0.is_nan() || det0 <= 0.0 {
                 continue;
             }
-            let det_f = jacobian(&deformed[..nf], g).determinant() / det0;
+            let det_f = mamma_hermite::jacobian_from(&deformed[..nf], g).determinant() / det0;
             if smallest.is_none_or(|s| smaller(det_f, s.det_f)) {
                 smallest = Some(SmallestDetF {
                     element,
@@ -270,17 +270,4 @@ impl FoldLattice {
         }
         smallest
     }
-}
-
-/// `dx/dxi` (columns `d/dxi_a`) of the element coefficients `c` with the basis gradients `g`,
-/// summed in the order of [`mamma_hermite::Mesh::eval_with_jacobian`].
-fn jacobian(c: &[Vector3<f64>], g: &[[f64; 3]]) -> Matrix3<f64> {
-    let mut j = Matrix3::zeros();
-    for (cf, gf) in c.iter().zip(g) {
-        for a in 0..3 {
-            let mut col = j.column_mut(a);
-            col += cf * gf[a];
-        }
-    }
-    j
 }

@@ -4,6 +4,8 @@ use mamma_hermite::{BoxSpec, ElementKind};
 use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 use nalgebra::Matrix3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 mod common;
 
@@ -70,15 +72,9 @@ fn the_parallel_fold_check_finds_what_a_sequential_scan_finds() {
         common::gravity_phantom(1, 9.81, Incompressibility::Mixed, SolverSettings::default());
     let mesh = &problem.mesh;
     let mut state = State::zero(&problem, 0);
-    let mut seed = 0x5eed_u64;
-    let mut uniform = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
     for (u, x) in state.displacement.iter_mut().zip(mesh.geometry()) {
-        *u = x.map(|c| c * 0.6 * uniform());
+        *u = x.map(|c| c * 0.3 * rng.random_range(-1.0..1.0));
     }
     let n = FOLD_CHECK_POINTS;
     let deformed = state.geometry(&problem);
