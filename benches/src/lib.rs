@@ -283,7 +283,7 @@ pub fn solve_and_cache<'p>(
 /// The demo scene `kind` at `level` prepared for the setup solves: parallel factorisation.
 pub fn demo_prepared_for_setup(kind: &str, level: usize) -> (Prepared, String, PathBuf) {
     let (mut prepared, text, path) = demo_prepared(kind, level);
-    prepared.problem.settings.parallel_factorization = true;
+    prepared.problem.settings.parallel_factorization = mamma_mechanics::FactorParallelism::On;
     (prepared, text, path)
 }
 

@@ -294,6 +294,38 @@ pub fn symbolic_statistics(
     Ok(FactorStatistics::of(&symbolic))
 }
 
+/// faer's parallelism for `threads` (0: the ambient rayon pool's size): sequential for one
+/// thread, so that a one-thread pool gives the sequential answer bit for bit.
+fn par_of(threads: usize) -> Par {
+    let threads = if threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        threads
+    };
+    if threads <= 1 {
+        Par::Seq
+    } else {
+        Par::rayon(threads)
+    }
+}
+
+/// The numeric factorisation's and the solve's scratch memory for `par`.
+fn workspaces(
+    symbolic: &SymbolicCholesky<usize>,
+    par: Par,
+) -> Result<(MemBuffer, MemBuffer), MechanicsError> {
+    let req =
+        symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Spec::<LdltParams, f64>::default());
+    let factor_mem = MemBuffer::try_new(req).map_err(|_| MechanicsError::OutOfMemory {
+        what: "LDLT workspace",
+    })?;
+    let sreq = symbolic.solve_in_place_scratch::<f64>(1, par);
+    let solve_mem = MemBuffer::try_new(sreq).map_err(|_| MechanicsError::OutOfMemory {
+        what: "LDLT solve workspace",
+    })?;
+    Ok((factor_mem, solve_mem))
+}
+
 /// An ordering and its inverse, checked to be a permutation of `0..n`.
 fn permutation_pair(
     ordering: &[usize],
@@ -376,20 +408,8 @@ impl LdltSolver {
             stage: SolverStage::SymbolicCholesky,
             source,
         })?;
-        let par = if threads == 1 {
-            Par::Seq
-        } else {
-            Par::rayon(threads)
-        };
-        let req =
-            symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Spec::<LdltParams, f64>::default());
-        let factor_mem = MemBuffer::try_new(req).map_err(|_| MechanicsError::OutOfMemory {
-            what: "LDLT workspace",
-        })?;
-        let sreq = symbolic.solve_in_place_scratch::<f64>(1, par);
-        let solve_mem = MemBuffer::try_new(sreq).map_err(|_| MechanicsError::OutOfMemory {
-            what: "LDLT solve workspace",
-        })?;
+        let par = par_of(threads);
+        let (factor_mem, solve_mem) = workspaces(&symbolic, par)?;
         let mut l_values = Vec::new();
         l_values
             .try_reserve_exact(symbolic.len_val())
@@ -409,6 +429,22 @@ impl LdltSolver {
             regularised_rows: Vec::new(),
             factored: false,
         })
+    }
+
+    /// Run the numeric factorisations and solves on `threads` (0: the ambient rayon pool, 1:
+    /// sequential) from now on, e.g. once [`Self::statistics`] has shown the factor's size.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), MechanicsError> {
+        let par = par_of(threads);
+        let (factor_mem, solve_mem) = workspaces(&self.symbolic, par)?;
+        self.par = par;
+        self.factor_mem = factor_mem;
+        self.solve_mem = solve_mem;
+        Ok(())
+    }
+
+    /// Threads the numeric factorisation and the solves run on (1: sequential).
+    pub fn threads(&self) -> usize {
+        self.par.degree()
     }
 
     /// The row of the matrix eliminated at step `k` of the factorisation (faer's ordering,

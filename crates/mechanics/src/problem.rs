@@ -245,6 +245,74 @@ pub enum NewtonKind {
     Modified,
 }
 
+/// Flops of one numeric factorisation from which [`FactorParallelism::Auto`] factorises in
+/// parallel: 10 GFLOP, between the level-1 phantom (1.9 GFLOP, where the second thread gains
+/// nothing measurable) and level 2 (104 GFLOP, 1.9x on 2 threads; docs/performance.md,
+/// "Ordering").
+pub const PARALLEL_FACTOR_FLOPS: f64 = 1e10;
+
+/// Whether the sparse factorisation runs on the thread pool ([`SolverSettings`]'s
+/// `parallel_factorization`). Scene syntax: `true` ([`Self::On`]), `false` ([`Self::Off`]) or
+/// `"auto"`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FactorParallelism {
+    /// Sequential: the same answer, bit for bit, on any thread count.
+    Off,
+    /// On the solver's threads at any size.
+    On,
+    /// On the solver's threads when one factorisation needs at least
+    /// [`PARALLEL_FACTOR_FLOPS`] (known after the symbolic analysis, before any numeric work),
+    /// else sequential. A deterministic choice: it depends on the mesh and the ordering only.
+    #[default]
+    Auto,
+}
+
+impl FactorParallelism {
+    /// Whether a factorisation of `flops` runs in parallel.
+    pub fn parallel_for(self, flops: f64) -> bool {
+        match self {
+            Self::Off => false,
+            Self::On => true,
+            Self::Auto => flops >= PARALLEL_FACTOR_FLOPS,
+        }
+    }
+}
+
+/// The scene spelling of [`FactorParallelism`]: a bool, or the word `"auto"`.
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum FactorParallelismRepr {
+    Flag(bool),
+    Word(FactorParallelismWord),
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum FactorParallelismWord {
+    Auto,
+}
+
+impl Serialize for FactorParallelism {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Self::Off => FactorParallelismRepr::Flag(false),
+            Self::On => FactorParallelismRepr::Flag(true),
+            Self::Auto => FactorParallelismRepr::Word(FactorParallelismWord::Auto),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for FactorParallelism {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(match FactorParallelismRepr::deserialize(d)? {
+            FactorParallelismRepr::Flag(false) => Self::Off,
+            FactorParallelismRepr::Flag(true) => Self::On,
+            FactorParallelismRepr::Word(FactorParallelismWord::Auto) => Self::Auto,
+        })
+    }
+}
+
 /// How a non-symmetric tangent (the consistent linearisation of frictional slip) is solved.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -428,12 +496,16 @@ pub struct SolverSettings {
     /// (docs/performance.md).
     #[serde(default)]
     pub ordering: Ordering,
-    /// Run the sparse factorisation on the thread pool too. Faster on large meshes, but faer's
-    /// parallel supernodal updates do not sum in a fixed order, so results then differ between
-    /// thread counts in the last bits (and Newton may stop one round-off step apart). Off by
-    /// default: assembly is always deterministic, and so is the whole solve unless this is set.
+    /// Whether the sparse factorisation (and its triangular solves) run on the thread pool too.
+    /// faer's parallel supernodal updates do not sum in a fixed order, so a parallel
+    /// factorisation makes the last bits depend on the thread count (about 1e-14 relative in the
+    /// plate force at level 2), while a given thread count still repeats bit for bit. Default
+    /// [`FactorParallelism::Auto`]: parallel from [`PARALLEL_FACTOR_FLOPS`] up (the level-2
+    /// phantom, 104 GFLOP: 1.9x faster factorisation, 1.25-1.5x faster runs on 2 threads),
+    /// sequential below (level 1: no gain; bitwise the same on any thread count). In a scene:
+    /// `true`, `false` or `"auto"`.
     #[serde(default)]
-    pub parallel_factorization: bool,
+    pub parallel_factorization: FactorParallelism,
     /// How a non-symmetric tangent (frictional slip) is solved. Default GMRES preconditioned by
     /// the symmetric part's `LDL^T` (docs/contact.md, "The non-symmetric tangent").
     #[serde(default)]
@@ -460,7 +532,7 @@ impl Default for SolverSettings {
             threads: 0,
             ordering: Ordering::default(),
             newton: NewtonKind::default(),
-            parallel_factorization: false,
+            parallel_factorization: FactorParallelism::default(),
             nonsymmetric: NonSymmetricSolver::default(),
         }
     }

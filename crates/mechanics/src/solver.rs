@@ -163,6 +163,10 @@ pub struct StageStatistics {
     pub factor_flops: f64,
     /// Supernodes of the factor (0 for a simplicial factorisation).
     pub supernodes: usize,
+    /// Threads of the numeric factorisation and its solves: 1 when sequential (as
+    /// [`crate::SolverSettings::parallel_factorization`] chose for this factor's flops), 0
+    /// before any factorisation.
+    pub factor_threads: usize,
     /// Non-symmetric (frictional) solves by GMRES preconditioned with the symmetric part's
     /// `LDL^T` ([`crate::NonSymmetricSolver::SymmetricPartGmres`]).
     pub gmres_solves: usize,
@@ -834,15 +838,18 @@ impl<'p> Solver<'p> {
             let ordering = node_block_ordering(self.problem, l)?;
             timing.stages.ordering_s += t.elapsed().as_secs_f64();
             let ta = Instant::now();
-            let threads = if self.problem.settings.parallel_factorization {
-                self.assembler.threads()
-            } else {
-                1
-            };
-            let solver =
-                LdltSolver::analyse(&self.assembler.matrix, signs, Some(ordering), threads)?;
-            timing.stages.analysis_s += ta.elapsed().as_secs_f64();
+            let mut solver = LdltSolver::analyse(&self.assembler.matrix, signs, Some(ordering), 1)?;
             let stats = solver.statistics();
+            if self
+                .problem
+                .settings
+                .parallel_factorization
+                .parallel_for(stats.flops)
+            {
+                solver.set_threads(self.assembler.threads())?;
+            }
+            timing.stages.factor_threads = solver.threads();
+            timing.stages.analysis_s += ta.elapsed().as_secs_f64();
             timing.factor_entries = stats.entries;
             timing.stages.factor_flops = stats.flops;
             timing.stages.supernodes = stats.supernodes;
