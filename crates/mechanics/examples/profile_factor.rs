@@ -63,7 +63,7 @@ fn main() {
                 [f64::NAN; 4]
             };
             println!(
-                "level {level} {ordering:?}: {} nodes, {} free unknowns, nnz(A) lower {}, nnz(L) {} ({:.2}x), {} supernodes, {:.3} GFLOP ({:.2}x AMD), ordering {:.4} s, numeric 1 thread {:.3} s, 2 threads {:.3} s; solution differences: 2 threads twice {:.1e}, 1 vs 2 threads {:.1e}",
+                "level {level} {ordering:?}: {} nodes, {} free unknowns, nnz(A) lower {}, nnz(L) {} ({:.2}x), {} supernodes, {:.3} GFLOP ({:.2}x AMD), ordering {:.4} s, numeric 1 thread {:.3} s, 2 threads {:.3} s; relative solution differences: 2 threads twice {:.1e}, 1 vs 2 threads {:.1e}",
                 p.mesh.n_nodes(),
                 a.layout.n_free,
                 a.matrix.nnz(),
@@ -83,7 +83,8 @@ fn main() {
 }
 
 /// Best-of-3 numeric factorisation times with 1 and 2 threads, and the largest differences of
-/// the solutions of one right-hand side: two 2-thread factorisations, and 1 against 2 threads.
+/// the solutions of one right-hand side, relative to the solution's largest entry: two 2-thread
+/// factorisations, and 1 against 2 threads.
 fn numeric_factorisations(a: &assembly::Assembler, ord: &[usize]) -> [f64; 4] {
     let mut signs = vec![1i8; a.layout.n_free];
     for (k, &f) in a.layout.free_index.iter().enumerate() {
@@ -113,11 +114,14 @@ fn numeric_factorisations(a: &assembly::Assembler, ord: &[usize]) -> [f64; 4] {
             (best, x)
         })
     };
+    // relative to the solution's largest entry (the `sin` right-hand side's solution is large)
     let max_diff = |x: &[f64], y: &[f64]| {
+        let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         x.iter()
             .zip(y)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max)
+            / scale
     };
     let (t1, x1) = run(1);
     let (t2, x2) = run(2);

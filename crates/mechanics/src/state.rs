@@ -143,17 +143,7 @@ impl State {
             .into_par_iter()
             .map(|element| lattice.smallest_in(mesh, &x, element))
             .collect();
-        let smallest =
-            per_element
-                .into_iter()
-                .flatten()
-                .fold(None, |best: Option<SmallestDetF>, s| {
-                    if best.is_none_or(|b| smaller(s.det_f, b.det_f)) {
-                        Some(s)
-                    } else {
-                        best
-                    }
-                });
+        let smallest = per_element.into_iter().flatten().fold(None, keep_smaller);
         smallest.map(|s| {
             let x = mesh.point(s.element, s.xi);
             SmallestDetF {
@@ -202,10 +192,19 @@ impl State {
     }
 }
 
-/// `a` ranks below `b` in the fold check: smaller, or NaN (a non-finite state is reported, not
-/// skipped) where `b` is not.
-fn smaller(a: f64, b: f64) -> bool {
-    a < b || (a.is_nan() && !b.is_nan())
+/// The fold check's running minimum: `candidate` replaces `best` when its det F ranks lower,
+/// i.e. is smaller, or NaN (a non-finite state is reported, not skipped) where `best`'s is not;
+/// on ties the earlier point stays.
+fn keep_smaller(best: Option<SmallestDetF>, candidate: SmallestDetF) -> Option<SmallestDetF> {
+    let (a, b) = match best {
+        None => return Some(candidate),
+        Some(b) => (candidate.det_f, b.det_f),
+    };
+    if a < b || (a.is_nan() && !b.is_nan()) {
+        Some(candidate)
+    } else {
+        best
+    }
 }
 
 /// The fold check's `n x n x n` lattice of equally spaced points `xi in [0, 1]^3` with the
@@ -259,14 +258,13 @@ impl FoldLattice {
                 continue;
             }
             let det_f = mamma_hermite::jacobian_from(&deformed[..nf], g).determinant() / det0;
-            if smallest.is_none_or(|s| smaller(det_f, s.det_f)) {
-                smallest = Some(SmallestDetF {
-                    element,
-                    xi: *xi,
-                    reference: [0.0; 3],
-                    det_f,
-                });
-            }
+            let candidate = SmallestDetF {
+                element,
+                xi: *xi,
+                reference: [0.0; 3],
+                det_f,
+            };
+            smallest = keep_smaller(smallest, candidate);
         }
         smallest
     }
