@@ -246,9 +246,10 @@ pub enum NewtonKind {
 }
 
 /// Flops of one numeric factorisation from which [`FactorParallelism::Auto`] factorises in
-/// parallel: 10 GFLOP, between the level-1 phantom (1.9 GFLOP, where the second thread gains
-/// nothing measurable) and level 2 (104 GFLOP, 1.9x on 2 threads; docs/performance.md,
-/// "Ordering").
+/// parallel: 10 GFLOP, between the level-1 phantom (1.9 GFLOP: a second thread saves about
+/// 25 ms per factorisation, within the noise of a whole run, and staying sequential keeps the
+/// example scenes bitwise the same on any thread count) and level 2 (105 GFLOP: 4.5 s -> 2.7 s
+/// on 2 threads; docs/performance.md, "Ordering").
 pub const PARALLEL_FACTOR_FLOPS: f64 = 1e10;
 
 /// Whether the sparse factorisation runs on the thread pool ([`SolverSettings`]'s
@@ -501,9 +502,9 @@ pub struct SolverSettings {
     /// factorisation makes the last bits depend on the thread count (about 1e-14 relative in the
     /// plate force at level 2), while a given thread count still repeats bit for bit. Default
     /// [`FactorParallelism::Auto`]: parallel from [`PARALLEL_FACTOR_FLOPS`] up (the level-2
-    /// phantom, 104 GFLOP: 1.9x faster factorisation, 1.25-1.5x faster runs on 2 threads),
-    /// sequential below (level 1: no gain; bitwise the same on any thread count). In a scene:
-    /// `true`, `false` or `"auto"`.
+    /// phantom, 105 GFLOP: 1.6x faster factorisation, 1.5-1.6x faster runs on 2 threads),
+    /// sequential below (level 1: bitwise the same on any thread count). In a scene: `true`,
+    /// `false` or `"auto"`.
     #[serde(default)]
     pub parallel_factorization: FactorParallelism,
     /// How a non-symmetric tangent (frictional slip) is solved. Default GMRES preconditioned by
