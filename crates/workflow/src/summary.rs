@@ -270,7 +270,7 @@ pub fn summarise(
     warnings.extend(smallest_det_f.and_then(|s| fold_warning(&s)));
     let mats: Vec<[f64; 3]> = prepared.scene.points.iter().map(|p| p.material).collect();
     let tracked = track(mesh, &x, &mats)?;
-    let points = prepared
+    let points: Vec<PointSummary> = prepared
         .scene
         .points
         .iter()
@@ -281,6 +281,12 @@ pub fn summarise(
             deformed: d.map(|v| [v.x, v.y, v.z]),
         })
         .collect();
+    warnings.extend(
+        points
+            .iter()
+            .filter(|p| p.deformed.is_none())
+            .map(|p| outside_point_warning(&p.name, p.material)),
+    );
     Ok(Summary {
         status: RunStatus::Converged,
         error: None,
@@ -315,6 +321,18 @@ pub fn summarise(
         accuracy: None,
         regions: region_volumes(problem, state)?,
     })
+}
+
+/// The warning for a scene point (`[[points]]`) outside the reference body: it is not tracked
+/// (`deformed` is null in summary.json), which usually means a position in mm instead of m, or
+/// one beyond the fitted skin.
+pub fn outside_point_warning(name: &str, material: [f64; 3]) -> String {
+    format!(
+        "point `{name}`: its material position ({:.3}, {:.3}, {:.3}) mm is outside the body, so it is not tracked (`deformed` is null); [[points]] positions are in metres in the undeformed geometry",
+        material[0] * 1e3,
+        material[1] * 1e3,
+        material[2] * 1e3
+    )
 }
 
 /// The warning for a state that folds: det F <= 0 at a point of the fold check's lattice.
