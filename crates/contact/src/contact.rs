@@ -35,11 +35,12 @@ use crate::points::{
     mortar_rule, trace_degree,
 };
 use mamma_hermite::{BoundaryFace, LocalFace, MAX_FUNCTIONS};
+use mamma_mechanics::fixed_point::{Acceleration, MAX_ANDERSON_DEPTH, Mixer};
 use mamma_mechanics::{
     AugmentationPass, Contribution, ContributionContext, ContributionReport, ElementSink,
     MechanicsError, ObstacleReport, Problem, UncoveredPenetration,
 };
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Vector;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy};
@@ -76,6 +77,10 @@ const DEFAULT_INTERLEAVE_BELOW: f64 = 1e-4;
 const INTERLEAVE_PROGRESS: f64 = 100.0;
 /// Points that switched between stick and slip at least this many times in one step chatter.
 const CHATTER_SWITCHES: u32 = 4;
+
+/// The reason given for an Anderson depth out of range.
+const ANDERSON_DEPTH_RANGE: &str = "an Anderson depth must be between 1 and 20";
+const _: () = assert!(MAX_ANDERSON_DEPTH == 20);
 
 fn default_factor() -> f64 {
     DEFAULT_PENALTY_FACTOR
@@ -179,6 +184,19 @@ pub struct ContactSettings {
     /// Default `DEFAULT_INTERLEAVE_BELOW`.
     #[serde(default = "default_interleave")]
     pub interleave_below: f64,
+    /// How the multiplier update of a pass after a converged Newton solve is accelerated: a
+    /// fixed point `lambda <- t(lambda)` whose slow modes (a soft stick contracts by about
+    /// `k / (k + eps_T)` per pass) Anderson mixing over the last passes of the step removes.
+    /// The updates interleaved with Newton stay plain (their Newton state is not converged, and
+    /// mixing them cost iterations, measured). The fixed point, so the converged result, is the
+    /// same. Default `{ kind = "anderson", depth = 5 }`; `{ kind = "none" }` is the plain Uzawa
+    /// update, `{ kind = "aitken" }` a scalar relaxation (docs/contact.md).
+    #[serde(default, skip_serializing_if = "is_default_acceleration")]
+    pub acceleration: Acceleration,
+}
+
+fn is_default_acceleration(a: &Acceleration) -> bool {
+    *a == Acceleration::default()
 }
 
 impl Default for ContactSettings {
@@ -198,6 +216,7 @@ impl Default for ContactSettings {
             symmetric_friction: false,
             penalty_growth: default_growth(),
             interleave_below: default_interleave(),
+            acceleration: Acceleration::default(),
         }
     }
 }
@@ -235,6 +254,9 @@ impl ContactSettings {
         }
         if self.subdivisions == 0 || self.subdivisions > 8 {
             return bad("subdivisions", "must be between 1 and 8");
+        }
+        if !self.acceleration.is_valid() {
+            return bad("acceleration", ANDERSON_DEPTH_RANGE);
         }
         Ok(())
     }
@@ -405,6 +427,9 @@ pub struct ContactSet {
     state: Vec<Vec<PointState>>,
     saved: Vec<Vec<PointState>>,
     stats: AugmentationStats,
+    /// Accelerates the multiplier update of the passes after a converged Newton solve; reset
+    /// when the law changes (a new or retried step, a softened or raised penalty).
+    mixer: Mixer,
 }
 
 impl std::fmt::Debug for ContactSet {
@@ -534,6 +559,7 @@ impl ContactSet {
             saved: state.clone(),
             state,
             stats: AugmentationStats::default(),
+            mixer: Mixer::new(settings.acceleration),
         };
         // plates that start touching: shift to the closest surface point of the check grid
         for (p, spec) in plates.iter_mut().zip(specs) {
@@ -1140,6 +1166,38 @@ impl ContactSet {
         (updated, error, chattering)
     }
 
+    /// The multipliers of the next pass from those of the current one (`self.state`) and of the
+    /// plain update `lambda <- t` (`updated`), mixed by `self.mixer` over the normal and
+    /// tangential multipliers of every point and plate. A point left open by the plain update
+    /// keeps zero multipliers, and a normal multiplier stays `>= 0`.
+    fn accelerated(&mut self, mut updated: Vec<Vec<PointState>>) -> Vec<Vec<PointState>> {
+        if self.mixer.acceleration() == Acceleration::None {
+            return updated;
+        }
+        let flat = |st: &[Vec<PointState>]| {
+            DVector::from_iterator(
+                st.iter().map(|v| 4 * v.len()).sum(),
+                st.iter()
+                    .flatten()
+                    .flat_map(|s| [s.lambda_n, s.lambda_t.x, s.lambda_t.y, s.lambda_t.z]),
+            )
+        };
+        let x = flat(&self.state);
+        let r = flat(&updated) - &x;
+        let next = self.mixer.next(x, r);
+        for (s, m) in updated
+            .iter_mut()
+            .flatten()
+            .zip(next.as_slice().chunks_exact(4))
+        {
+            if s.status != PointStatus::Open {
+                s.lambda_n = m[0].max(0.0);
+                s.lambda_t = Vector3::new(m[1], m[2], m[3]);
+            }
+        }
+        updated
+    }
+
     /// Whether the multipliers are augmented at load factor `lambda`: at every step with
     /// friction or `augment_every_step`, otherwise at the last one only (a frictionless end
     /// state does not depend on the path).
@@ -1157,6 +1215,7 @@ impl ContactSet {
         self.eps.tangential *= f / self.stick_factor;
         self.stick_factor = f;
         self.stats.stick_softenings += 1;
+        self.mixer.reset();
         true
     }
 
@@ -1247,6 +1306,7 @@ impl Contribution for ContactSet {
         self.interleaved_at = f64::INFINITY;
         self.eps = self.initial_penalties();
         self.newton_residuals.clear();
+        self.mixer.reset();
         if self.frictional() {
             self.set_positions(ctx, false);
         }
@@ -1313,11 +1373,12 @@ impl Contribution for ContactSet {
             self.eps.normal *= GROWTH_PER_STALL;
             self.eps.tangential *= GROWTH_PER_STALL;
             self.stats.penalty_raises += 1;
+            self.mixer.reset();
         } else if error <= self.tolerance || stalled || exhausted {
             self.met = error <= self.tolerance;
             return Ok(false);
         }
-        self.state = updated;
+        self.state = self.accelerated(updated);
         self.newton_residuals.clear();
         self.stats.passes += 1;
         // the restarted Newton may interleave again from its first small residual
@@ -1368,6 +1429,7 @@ impl Contribution for ContactSet {
         self.soften_stick();
         self.eps = self.initial_penalties();
         self.newton_residuals.clear();
+        self.mixer.reset();
     }
 
     fn last_augmentation(&self) -> Option<AugmentationPass> {

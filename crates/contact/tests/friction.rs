@@ -30,7 +30,7 @@ fn compress_with(mu: f64, nonsymmetric: NonSymmetricSolver) -> Outcome {
 }
 
 /// The block at `mu` on `n x n x n` Hermite elements, with the stick penalty settings
-/// (`tangential_*`) of `stick`.
+/// (`tangential_*`) and the multiplier acceleration of `stick`.
 fn compress_stick(
     mu: f64,
     nonsymmetric: NonSymmetricSolver,
@@ -81,6 +81,7 @@ fn compress_stick(
         ],
         tangential_ratio: stick.tangential_ratio,
         tangential_min: stick.tangential_min,
+        acceleration: stick.acceleration,
         ..Default::default()
     };
     let c = ContactSet::new(
@@ -255,4 +256,38 @@ fn the_one_element_frictional_block_converges_in_its_eight_steps() {
     );
     assert_eq!(one.report.cutbacks, 0);
     assert_eq!(one.report.steps.len(), 8);
+}
+
+/// Anderson mixing of the multiplier passes (the default) against the plain Uzawa update, on
+/// the single-element block at mu = 0.3 with a soft stick (`eps_T = 1e-3 eps_N`, whose plain
+/// passes contract slowly, about `k / (k + eps_T)` each): the same fixed point, so the same
+/// force to the constraint tolerance, in fewer Newton iterations.
+#[test]
+fn anderson_mixed_passes_reach_the_plain_force_in_fewer_iterations() {
+    let soft = |acceleration| ContactSettings {
+        tangential_ratio: 1e-3,
+        tangential_min: 1e-3,
+        acceleration,
+        ..Default::default()
+    };
+    let run = |a| compress_stick(0.3, NonSymmetricSolver::default(), soft(a), 1);
+    let plain = run(Acceleration::None);
+    let mixed = run(Acceleration::default());
+    let rel = (mixed.force - plain.force).abs() / plain.force;
+    println!(
+        "soft stick, 1 x 1 x 1: plain {:.9} N in {} iterations ({} cut-backs), Anderson {:.9} N in {} ({} cut-backs), difference {rel:.2e}",
+        plain.force,
+        plain.report.newton_iterations,
+        plain.report.cutbacks,
+        mixed.force,
+        mixed.report.newton_iterations,
+        mixed.report.cutbacks
+    );
+    assert!(rel < 1e-4, "{rel:.3e}");
+    assert!(
+        mixed.report.newton_iterations < plain.report.newton_iterations,
+        "Anderson {} against plain {} iterations",
+        mixed.report.newton_iterations,
+        plain.report.newton_iterations
+    );
 }

@@ -22,6 +22,7 @@ pub mod assembly;
 pub mod contribution;
 pub mod dofs;
 pub mod error;
+pub mod fixed_point;
 pub mod kernel;
 pub mod krylov;
 pub mod linsolve;

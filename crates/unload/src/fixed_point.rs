@@ -12,8 +12,10 @@ use crate::{
     FixedPointIteration, LoadedBody, Method, UnloadError, UnloadFailure, UnloadReport, Unloaded,
 };
 use mamma_hermite::{Mesh, MeshError};
+use mamma_mechanics::fixed_point::Mixer;
+pub use mamma_mechanics::fixed_point::{Acceleration, DEFAULT_ANDERSON_DEPTH};
 use mamma_mechanics::{MechanicsError, Solver};
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DVector, Vector3};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -22,35 +24,6 @@ pub const DEFAULT_TOLERANCE_M: f64 = 1e-9;
 
 /// Times an update that inverts a reference element is halved before giving up.
 const MAX_DAMPING_HALVINGS: usize = 6;
-
-/// How the fixed-point update is accelerated.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Acceleration {
-    /// The plain update `X_{k+1} = X_k + r_k`, `r_k = x* - x(X_k)` (Sellier).
-    None,
-    /// Aitken's dynamic relaxation `X_{k+1} = X_k + omega_k r_k`,
-    /// `omega_k = -omega_{k-1} r_{k-1} . (r_k - r_{k-1}) / |r_k - r_{k-1}|^2`.
-    Aitken,
-    /// Anderson (type II) mixing over the last `depth` residual differences: with
-    /// `dR = [r_{i+1} - r_i]`, `dX = [X_{i+1} - X_i]`, `gamma = argmin |r_k - dR gamma|`,
-    /// `X_{k+1} = X_k + r_k - (dX + dR) gamma` (a multisecant quasi-Newton update).
-    Anderson {
-        /// Number of previous iterates used (1 to 20).
-        depth: usize,
-    },
-}
-
-/// Default Anderson depth: 5 previous iterates.
-pub const DEFAULT_ANDERSON_DEPTH: usize = 5;
-
-impl Default for Acceleration {
-    fn default() -> Self {
-        Acceleration::Anderson {
-            depth: DEFAULT_ANDERSON_DEPTH,
-        }
-    }
-}
 
 /// The fixed-point unloader: settings with defaults, set by the builder methods.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -73,94 +46,6 @@ impl Default for FixedPoint {
             acceleration: Acceleration::default(),
         }
     }
-}
-
-/// The update rule with its memory.
-struct Mixer {
-    acceleration: Acceleration,
-    omega: f64,
-    xs: Vec<DVector<f64>>,
-    rs: Vec<DVector<f64>>,
-}
-
-impl Mixer {
-    fn new(acceleration: Acceleration) -> Self {
-        Self {
-            acceleration,
-            omega: 1.0,
-            xs: Vec::new(),
-            rs: Vec::new(),
-        }
-    }
-
-    fn reset(&mut self) {
-        self.xs.clear();
-        self.rs.clear();
-        self.omega = 1.0;
-    }
-
-    /// The next iterate from the current one and its residual.
-    fn next(&mut self, x: DVector<f64>, r: DVector<f64>) -> DVector<f64> {
-        let out = match self.acceleration {
-            Acceleration::None => &x + &r,
-            Acceleration::Aitken => {
-                if let Some(r_old) = self.rs.last() {
-                    let dr = &r - r_old;
-                    let den = dr.norm_squared();
-                    if den > 0.0 {
-                        self.omega = -self.omega * r_old.dot(&dr) / den;
-                    }
-                }
-                &x + &r * self.omega
-            }
-            Acceleration::Anderson { depth } => anderson(&self.xs, &self.rs, &x, &r, depth),
-        };
-        self.xs.push(x);
-        self.rs.push(r);
-        let keep = match self.acceleration {
-            Acceleration::Anderson { depth } => depth + 1,
-            _ => 1,
-        };
-        if self.xs.len() > keep {
-            self.xs.remove(0);
-            self.rs.remove(0);
-        }
-        out
-    }
-}
-
-/// One Anderson (type II) step from the stored iterates.
-fn anderson(
-    xs: &[DVector<f64>],
-    rs: &[DVector<f64>],
-    x: &DVector<f64>,
-    r: &DVector<f64>,
-    depth: usize,
-) -> DVector<f64> {
-    let m = xs.len().min(depth);
-    if m == 0 {
-        return x + r;
-    }
-    let start = xs.len() - m;
-    let n = x.len();
-    let mut dr = DMatrix::zeros(n, m);
-    let mut dx = DMatrix::zeros(n, m);
-    for j in 0..m {
-        let (x0, r0) = (&xs[start + j], &rs[start + j]);
-        let (x1, r1) = if start + j + 1 < xs.len() {
-            (&xs[start + j + 1], &rs[start + j + 1])
-        } else {
-            (x, r)
-        };
-        dr.set_column(j, &(r1 - r0));
-        dx.set_column(j, &(x1 - x0));
-    }
-    let svd = dr.clone().svd(true, true);
-    let gamma = match svd.solve(r, 1e-12 * svd.singular_values.max()) {
-        Ok(g) => g,
-        Err(_) => return x + r,
-    };
-    x + r - (dx + dr) * gamma
 }
 
 fn flatten(v: &[Vector3<f64>]) -> DVector<f64> {
@@ -212,7 +97,7 @@ impl FixedPoint {
             });
         }
         if let Acceleration::Anderson { depth } = self.acceleration
-            && !(1..=20).contains(&depth)
+            && !self.acceleration.is_valid()
         {
             return Err(UnloadError::InvalidParameter {
                 name: "acceleration.depth",
@@ -261,7 +146,7 @@ impl FixedPoint {
                 iteration: k,
                 distance,
                 forward_iterations: its,
-                relaxation: mixer.omega,
+                relaxation: mixer.omega(),
             });
             if distance <= self.tolerance {
                 report.wall_time_s = t0.elapsed().as_secs_f64();
