@@ -28,6 +28,83 @@ impl RunStatus {
     }
 }
 
+/// What a summary warning is about (`summary.json` `warnings[].kind`): match on this, not on
+/// the message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WarningKind {
+    /// A plate whose penetration tolerance was not met (the augmentation stalled).
+    PenetrationTolerance,
+    /// Boundary faces that are not contact surfaces pass through a plate.
+    UncoveredFaces,
+    /// An element folds: det F <= 0 on the fold check's lattice (`smallest_det_f`).
+    Fold,
+    /// A `[[points]]` point outside the reference body: it is not tracked.
+    PointOutside,
+    /// Load steps accepted on stagnation of the residual.
+    Stagnation,
+    /// The tangent was singular and pivots were regularised.
+    SingularTangent,
+    /// A warning read from a summary written before warnings had a kind (a plain string).
+    Unclassified,
+}
+
+/// One entry of `summary.json` `warnings`: its kind, what it names (the plate, point or
+/// element; `null` when it names nothing), and the message printed to stderr.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Warning {
+    /// What it is about.
+    pub kind: WarningKind,
+    /// What it names: the plate or point name, the element number, or the unknown or node of a
+    /// singular tangent.
+    pub subject: Option<String>,
+    /// The message, with the figures and the usual cause.
+    pub message: String,
+}
+
+impl Warning {
+    /// A warning of `kind` about `subject`.
+    pub fn new(kind: WarningKind, subject: Option<String>, message: String) -> Self {
+        Self {
+            kind,
+            subject,
+            message,
+        }
+    }
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// A warning as written now (`{ kind, subject, message }`) or by an older summary (a string).
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum WarningRecord {
+    Typed {
+        kind: WarningKind,
+        #[serde(default)]
+        subject: Option<String>,
+        message: String,
+    },
+    Text(String),
+}
+
+impl<'de> Deserialize<'de> for Warning {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(match WarningRecord::deserialize(d)? {
+            WarningRecord::Typed {
+                kind,
+                subject,
+                message,
+            } => Warning::new(kind, subject, message),
+            WarningRecord::Text(message) => Warning::new(WarningKind::Unclassified, None, message),
+        })
+    }
+}
+
 /// The kind of a Dirichlet condition.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -192,7 +269,7 @@ pub struct Summary {
     /// was not met (the augmentation stalled on the discretisation's contradictory part, see
     /// docs/contact.md; refine the mesh), load steps accepted on stagnation of the residual.
     #[serde(default)]
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
     /// The smallest volume ratio det F of the state on the fold check's lattice
     /// (`mamma_mechanics::FOLD_CHECK_POINTS`^3 points per element, corners and edges included),
     /// with its element and xi. At or below 0 the mesh folds there between the solve's Gauss
@@ -246,11 +323,15 @@ pub fn summarise(
     let mut warnings = Vec::new();
     for report in solver.reports_at(state) {
         for u in report.uncovered {
-            warnings.push(format!(
-                "plate {}: {} boundary face(s) that are not contact surfaces pass through it (up to {:.3} mm): add their face set to the plate's `surfaces`",
-                u.obstacle,
-                u.faces,
-                u.depth * 1e3
+            warnings.push(Warning::new(
+                WarningKind::UncoveredFaces,
+                Some(u.obstacle.clone()),
+                format!(
+                    "plate {}: {} boundary face(s) that are not contact surfaces pass through it (up to {:.3} mm): add their face set to the plate's `surfaces`",
+                    u.obstacle,
+                    u.faces,
+                    u.depth * 1e3
+                ),
             ));
         }
         plates.extend(report.obstacles.into_iter().map(|r| PlateSummary {
@@ -305,9 +386,13 @@ pub fn summarise(
             .iter()
             .filter(|p| !p.tolerance_met)
             .map(|p| {
-                format!(
-                    "plate {}: the penetration tolerance is not met (largest penetration {:.3e} m); the augmentation stalled, refine the contact surface",
-                    p.name, p.max_penetration
+                Warning::new(
+                    WarningKind::PenetrationTolerance,
+                    Some(p.name.clone()),
+                    format!(
+                        "plate {}: the penetration tolerance is not met (largest penetration {:.3e} m); the augmentation stalled, refine the contact surface",
+                        p.name, p.max_penetration
+                    ),
                 )
             })
             .chain(warnings)
@@ -326,19 +411,23 @@ pub fn summarise(
 /// The warning for a scene point (`[[points]]`) outside the reference body: it is not tracked
 /// (`deformed` is null in summary.json), which usually means a position in mm instead of m, or
 /// one beyond the fitted skin.
-pub fn outside_point_warning(name: &str, material: [f64; 3]) -> String {
-    format!(
-        "point `{name}`: its material position ({:.3}, {:.3}, {:.3}) mm is outside the body, so it is not tracked (`deformed` is null); [[points]] positions are in metres in the undeformed geometry",
-        material[0] * 1e3,
-        material[1] * 1e3,
-        material[2] * 1e3
+pub fn outside_point_warning(name: &str, material: [f64; 3]) -> Warning {
+    Warning::new(
+        WarningKind::PointOutside,
+        Some(name.to_string()),
+        format!(
+            "point `{name}`: its material position ({:.3}, {:.3}, {:.3}) mm is outside the body, so it is not tracked (`deformed` is null); [[points]] positions are in metres in the undeformed geometry",
+            material[0] * 1e3,
+            material[1] * 1e3,
+            material[2] * 1e3
+        ),
     )
 }
 
 /// The warning for a state that folds: det F <= 0 at a point of the fold check's lattice.
-pub fn fold_warning(s: &mamma_mechanics::SmallestDetF) -> Option<String> {
+pub fn fold_warning(s: &mamma_mechanics::SmallestDetF) -> Option<Warning> {
     (s.det_f.is_nan() || s.det_f <= 0.0).then(|| {
-        format!(
+        let message = format!(
             "element {} folds: det F = {:.3e} at xi ({:.2}, {:.2}, {:.2}), reference position ({:.1}, {:.1}, {:.1}) mm, between the Gauss points where the solve checks it; the result there is not physical: refine the mesh where it folds, or use mirror planes if it is at a symmetry plane (docs/mesh.md, \"A fold between the Gauss points\")",
             s.element,
             s.det_f,
@@ -348,7 +437,8 @@ pub fn fold_warning(s: &mamma_mechanics::SmallestDetF) -> Option<String> {
             s.reference[0] * 1e3,
             s.reference[1] * 1e3,
             s.reference[2] * 1e3
-        )
+        );
+        Warning::new(WarningKind::Fold, Some(s.element.to_string()), message)
     })
 }
 
@@ -363,9 +453,13 @@ pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveRe
     summary.wall_time_s = wall;
     summary.iterations = report.iterations.clone();
     if report.stagnated_steps > 0 {
-        summary.warnings.push(format!(
-            "{} load step(s) accepted on stagnation: the residual stopped decreasing below the stall tolerance but above the tolerance",
-            report.stagnated_steps
+        summary.warnings.push(Warning::new(
+            WarningKind::Stagnation,
+            None,
+            format!(
+                "{} load step(s) accepted on stagnation: the residual stopped decreasing below the stall tolerance but above the tolerance",
+                report.stagnated_steps
+            ),
         ));
     }
     if let Some(w) = singular_tangent_warning(report) {
@@ -374,15 +468,24 @@ pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveRe
 }
 
 /// The warning for a solve whose tangent was singular: where, and what usually causes it.
-pub fn singular_tangent_warning(report: &mamma_mechanics::SolveReport) -> Option<String> {
+pub fn singular_tangent_warning(report: &mamma_mechanics::SolveReport) -> Option<Warning> {
     let s = report.singular_tangent?;
     let at = match (s.unknown, s.node) {
         (Some(u), _) => format!(" at {u}"),
         (None, Some(n)) => format!(" near node {n}"),
         (None, None) => String::new(),
     };
-    Some(format!(
-        "the tangent was singular{at} (Newton iteration {}, {} pivot(s) regularised): part of the body is free to move there (under-constrained: a piece held by no support or plate) or an element is degenerate",
-        s.newton_iteration, s.regularised_pivots
+    let subject = match (s.unknown, s.node) {
+        (Some(u), _) => Some(u.to_string()),
+        (None, Some(n)) => Some(format!("node {n}")),
+        (None, None) => None,
+    };
+    Some(Warning::new(
+        WarningKind::SingularTangent,
+        subject,
+        format!(
+            "the tangent was singular{at} (Newton iteration {}, {} pivot(s) regularised): part of the body is free to move there (under-constrained: a piece held by no support or plate) or an element is degenerate",
+            s.newton_iteration, s.regularised_pivots
+        ),
     ))
 }

@@ -6,7 +6,7 @@
 //! planes (`type = "mirror"`). The fold depends on the load path: the scene's three steps of
 //! stop 29 do not fold on `[3, 3, 2]` (det F 0.58). docs/mesh.md, "A fold between the Gauss
 //! points".
-use mamma_workflow::summary::{Summary, fold_warning};
+use mamma_workflow::summary::{Summary, WarningKind, fold_warning};
 
 mod common;
 
@@ -39,6 +39,8 @@ fn the_cc_fold_on_core_332_is_reported_and_the_default_mesh_does_not_fold() {
     println!("core [3, 3, 2]: {s:?}; warnings {:?}", folded.warnings);
     assert!(s.det_f <= 0.0, "{s:?}");
     let warning = fold_warning(&s).expect("a fold warns");
+    assert_eq!(warning.kind, WarningKind::Fold);
+    assert_eq!(warning.subject, Some(s.element.to_string()));
     assert!(folded.warnings.contains(&warning), "{:?}", folded.warnings);
 
     let default = solved("level1", None, false);
