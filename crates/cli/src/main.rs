@@ -435,6 +435,9 @@ fn run(scene: &Path, opts: &RunOptions, json: bool, bars: &Bars) -> Result<(), C
 /// `mamma demo`: one line with the localisation.
 fn run_demo(opts: &DemoOptions, bars: &Bars) -> Result<(), CliError> {
     let s = demo(opts, bars)?;
+    for state in &s.states {
+        print::named_warnings(&state.name, &state.warnings);
+    }
     let l = &s.localisation;
     let mm = |v: &[f64; 3]| format!("({:.2}, {:.2}, {:.2})", v[0] * 1e3, v[1] * 1e3, v[2] * 1e3);
     say!(

@@ -180,6 +180,13 @@ pub fn warnings(s: &Summary) {
     }
 }
 
+/// The warnings of one demo state (`name`), on stderr.
+pub fn named_warnings(name: &str, warnings: &[mamma_workflow::summary::Warning]) {
+    for w in warnings {
+        eprintln!("mamma: warning: {name}: {w}");
+    }
+}
+
 /// A value as pretty JSON on stdout.
 pub fn json<T: serde::Serialize>(value: &T) {
     say!(

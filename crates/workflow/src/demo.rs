@@ -41,7 +41,7 @@ use crate::output::state_grid;
 use crate::progress::Progress;
 use crate::report::report;
 use crate::run::solve_prepared;
-use crate::summary::{PlateSummary, PointSummary};
+use crate::summary::{PlateSummary, PointSummary, Warning, outside_warning};
 use crate::track::{mirrored, track};
 use mamma_hermite::Mesh;
 use mamma_io::vtu::{SampledMesh, write_vtu};
@@ -148,6 +148,10 @@ pub struct StateSummary {
     pub plates: Vec<PlateSummary>,
     /// Tracked points (the scene's, then the tumour truth and estimate).
     pub points: Vec<PointSummary>,
+    /// The state's warnings, as in `mamma run`'s summary.json, and a tumour point outside the
+    /// body.
+    #[serde(default)]
+    pub warnings: Vec<Warning>,
 }
 
 /// The tumour region of the demo's scenes.
@@ -315,6 +319,7 @@ pub fn solve_scene_state_on(
         volume_ratio: s.volume_ratio,
         plates: s.plates,
         points: s.points,
+        warnings: s.warnings,
     };
     let x = state.geometry(&prepared.problem);
     Ok(DemoState {
@@ -659,7 +664,8 @@ pub(crate) fn write_candidates(
 }
 
 /// Stage 4: the true and the localised tumour tracked into every state (appended to each
-/// state's points as `tumour (truth)` and `tumour (estimate)`).
+/// state's points as `tumour (truth)` and `tumour (estimate)`); one outside the body is not
+/// tracked and warns (`WarningKind::PointOutside`).
 pub fn track_forward(
     states: &mut [DemoState],
     truth: [f64; 3],
@@ -671,6 +677,13 @@ pub fn track_forward(
             ("tumour (truth)", truth, t[0]),
             ("tumour (estimate)", estimate, t[1]),
         ] {
+            if d.is_none() {
+                s.summary.warnings.push(outside_warning(
+                    name,
+                    material,
+                    "the localised region lies outside the phantom",
+                ));
+            }
             s.summary.points.push(PointSummary {
                 name: name.into(),
                 material,

@@ -412,11 +412,21 @@ pub fn summarise(
 /// (`deformed` is null in summary.json), which usually means a position in mm instead of m, or
 /// one beyond the fitted skin.
 pub fn outside_point_warning(name: &str, material: [f64; 3]) -> Warning {
+    outside_warning(
+        name,
+        material,
+        "[[points]] positions are in metres in the undeformed geometry",
+    )
+}
+
+/// The warning for a point `name` at `material` \[m\] outside the reference body, with the
+/// usual cause (`cause`).
+pub(crate) fn outside_warning(name: &str, material: [f64; 3], cause: &str) -> Warning {
     Warning::new(
         WarningKind::PointOutside,
         Some(name.to_string()),
         format!(
-            "point `{name}`: its material position ({:.3}, {:.3}, {:.3}) mm is outside the body, so it is not tracked (`deformed` is null); [[points]] positions are in metres in the undeformed geometry",
+            "point `{name}`: its material position ({:.3}, {:.3}, {:.3}) mm is outside the body, so it is not tracked (`deformed` is null); {cause}",
             material[0] * 1e3,
             material[1] * 1e3,
             material[2] * 1e3
