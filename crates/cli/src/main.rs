@@ -454,6 +454,9 @@ fn run_demo(opts: &DemoOptions, bars: &Bars) -> Result<(), CliError> {
 /// `mamma demo --from-prone`: the unloading and the errors in the prone and reference frames.
 fn run_prone_demo(opts: &DemoOptions, scene: &Path, bars: &Bars) -> Result<(), CliError> {
     let s = demo_from_prone(opts, scene, bars)?;
+    for state in &s.chain.states {
+        print::named_warnings(&state.name, &state.warnings);
+    }
     let (c, u) = (&s.chain, &s.chain.unload);
     say!(
         "mamma demo --from-prone: unloaded in {} iterations (forward check {:.3e} mm); located tumour: error {:.3} mm in the prone image, {:.3} mm in the reference (self-consistent demo: {:.3} mm; without unloading: {:.3} mm) ({:.1} s)",
