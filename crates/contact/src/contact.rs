@@ -35,7 +35,7 @@ use crate::points::{
     mortar_rule, trace_degree,
 };
 use mamma_hermite::{BoundaryFace, LocalFace, MAX_FUNCTIONS};
-use mamma_mechanics::fixed_point::{Acceleration, MAX_ANDERSON_DEPTH, Mixer};
+use mamma_mechanics::fixed_point::{Acceleration, INVALID_ANDERSON_DEPTH, Mixer};
 use mamma_mechanics::{
     AugmentationPass, Contribution, ContributionContext, ContributionReport, ElementSink,
     MechanicsError, ObstacleReport, Problem, UncoveredPenetration,
@@ -77,10 +77,6 @@ const DEFAULT_INTERLEAVE_BELOW: f64 = 1e-4;
 const INTERLEAVE_PROGRESS: f64 = 100.0;
 /// Points that switched between stick and slip at least this many times in one step chatter.
 const CHATTER_SWITCHES: u32 = 4;
-
-/// The reason given for an Anderson depth out of range.
-const ANDERSON_DEPTH_RANGE: &str = "an Anderson depth must be between 1 and 20";
-const _: () = assert!(MAX_ANDERSON_DEPTH == 20);
 
 fn default_factor() -> f64 {
     DEFAULT_PENALTY_FACTOR
@@ -256,7 +252,7 @@ impl ContactSettings {
             return bad("subdivisions", "must be between 1 and 8");
         }
         if !self.acceleration.is_valid() {
-            return bad("acceleration", ANDERSON_DEPTH_RANGE);
+            return bad("acceleration", INVALID_ANDERSON_DEPTH);
         }
         Ok(())
     }

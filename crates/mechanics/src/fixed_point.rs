@@ -17,6 +17,13 @@ pub const DEFAULT_ANDERSON_DEPTH: usize = 5;
 /// Largest Anderson depth accepted by the settings that expose one.
 pub const MAX_ANDERSON_DEPTH: usize = 20;
 
+/// Why an [`Acceleration`] is invalid (the reason settings errors give).
+pub const INVALID_ANDERSON_DEPTH: &str = "an Anderson depth must be between 1 and 20";
+const _: () = assert!(
+    MAX_ANDERSON_DEPTH == 20,
+    "INVALID_ANDERSON_DEPTH names the range"
+);
+
 /// How a fixed-point update is accelerated.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]

@@ -12,8 +12,8 @@ use crate::{
     FixedPointIteration, LoadedBody, Method, UnloadError, UnloadFailure, UnloadReport, Unloaded,
 };
 use mamma_hermite::{Mesh, MeshError};
-use mamma_mechanics::fixed_point::Mixer;
 pub use mamma_mechanics::fixed_point::{Acceleration, DEFAULT_ANDERSON_DEPTH};
+use mamma_mechanics::fixed_point::{INVALID_ANDERSON_DEPTH, Mixer};
 use mamma_mechanics::{MechanicsError, Solver};
 use nalgebra::{DVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -102,7 +102,7 @@ impl FixedPoint {
             return Err(UnloadError::InvalidParameter {
                 name: "acceleration.depth",
                 value: depth.to_string(),
-                reason: "must be between 1 and 20",
+                reason: INVALID_ANDERSON_DEPTH,
             });
         }
         Ok(())
