@@ -480,15 +480,10 @@ pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveRe
 /// The warning for a solve whose tangent was singular: where, and what usually causes it.
 pub fn singular_tangent_warning(report: &mamma_mechanics::SolveReport) -> Option<Warning> {
     let s = report.singular_tangent?;
-    let at = match (s.unknown, s.node) {
-        (Some(u), _) => format!(" at {u}"),
-        (None, Some(n)) => format!(" near node {n}"),
-        (None, None) => String::new(),
-    };
-    let subject = match (s.unknown, s.node) {
-        (Some(u), _) => Some(u.to_string()),
-        (None, Some(n)) => Some(format!("node {n}")),
-        (None, None) => None,
+    let (at, subject) = match (s.unknown, s.node) {
+        (Some(u), _) => (format!(" at {u}"), Some(u.to_string())),
+        (None, Some(n)) => (format!(" near node {n}"), Some(format!("node {n}"))),
+        (None, None) => (String::new(), None),
     };
     Some(Warning::new(
         WarningKind::SingularTangent,
