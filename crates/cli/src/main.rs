@@ -412,7 +412,7 @@ fn execute(cli: Cli, interrupt: Arc<AtomicBool>) -> Result<(), CliError> {
 fn run(scene: &Path, opts: &RunOptions, json: bool, bars: &Bars) -> Result<(), CliError> {
     match run_scene(scene, opts, bars) {
         Ok(r) if json => {
-            print::warnings(&r.summary);
+            print::warnings(None, &r.summary.warnings);
             print::json(&r.summary);
         }
         Ok(r) => print::run_summary(
@@ -436,7 +436,7 @@ fn run(scene: &Path, opts: &RunOptions, json: bool, bars: &Bars) -> Result<(), C
 fn run_demo(opts: &DemoOptions, bars: &Bars) -> Result<(), CliError> {
     let s = demo(opts, bars)?;
     for state in &s.states {
-        print::named_warnings(&state.name, &state.warnings);
+        print::warnings(Some(&state.name), &state.warnings);
     }
     let l = &s.localisation;
     let mm = |v: &[f64; 3]| format!("({:.2}, {:.2}, {:.2})", v[0] * 1e3, v[1] * 1e3, v[2] * 1e3);
@@ -455,7 +455,7 @@ fn run_demo(opts: &DemoOptions, bars: &Bars) -> Result<(), CliError> {
 fn run_prone_demo(opts: &DemoOptions, scene: &Path, bars: &Bars) -> Result<(), CliError> {
     let s = demo_from_prone(opts, scene, bars)?;
     for state in &s.chain.states {
-        print::named_warnings(&state.name, &state.warnings);
+        print::warnings(Some(&state.name), &state.warnings);
     }
     let (c, u) = (&s.chain, &s.chain.unload);
     say!(

@@ -169,21 +169,16 @@ pub fn run_summary(scene: &str, s: &Summary, out: &str) {
             );
         }
     }
-    warnings(s);
+    warnings(None, &s.warnings);
     say!("results in {out}");
 }
 
-/// The summary's warnings, on stderr.
-pub fn warnings(s: &Summary) {
-    for w in &s.warnings {
-        eprintln!("mamma: warning: {w}");
-    }
-}
-
-/// The warnings of one demo state (`name`), on stderr.
-pub fn named_warnings(name: &str, warnings: &[mamma_workflow::summary::Warning]) {
+/// Warnings on stderr, each after `mamma: warning: ` and the state's name when given (the demo's
+/// states: `ml: ...`).
+pub fn warnings(state: Option<&str>, warnings: &[mamma_workflow::summary::Warning]) {
+    let prefix = state.map_or(String::new(), |name| format!("{name}: "));
     for w in warnings {
-        eprintln!("mamma: warning: {name}: {w}");
+        eprintln!("mamma: warning: {prefix}{w}");
     }
 }
 
