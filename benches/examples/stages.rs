@@ -70,6 +70,7 @@ fn main() {
         "free_unknowns": r.free_unknowns,
         "steps": r.steps.len(),
         "step_iterations": r.steps.iter().map(|s| (s.load_factor, s.iterations, s.augmentations)).collect::<Vec<_>>(),
+        "step_unstable_directions": r.steps.iter().map(|s| s.unstable_directions).collect::<Vec<_>>(),
         "largest_step": r.largest_step,
         "newton_iterations": r.newton_iterations,
         "cutbacks": r.cutbacks,

@@ -50,6 +50,6 @@ pub use regions::{
 };
 pub use solver::{
     IterationReport, SingularTangent, Solution, SolveFailure, SolveReport, Solver, SolverEvent,
-    StageStatistics, StepReport,
+    StageStatistics, StepReport, UnstableStep,
 };
 pub use state::{FOLD_CHECK_POINTS, PointValues, SmallestDetF, State};

@@ -490,6 +490,31 @@ impl LdltSolver {
         }
     }
 
+    /// Unstable directions of the last factorisation: its negative pivots beyond the rows marked
+    /// negative at analysis (the pressures), `None` before a factorisation, when a pivot was
+    /// regularised (the inertia is then not the matrix's) or when fewer pivots are negative than
+    /// rows are marked.
+    ///
+    /// By Sylvester's law of inertia the pivots of `LDL^T` have the signs of the eigenvalues of
+    /// the (scaled, congruent) matrix. For the saddle point `K = [A B^T; B -C]` with `m`
+    /// pressures and `C` positive definite, the Haynsworth inertia additivity over the Schur
+    /// complement of `-C` gives `n_-(K) = m + n_-(A + B^T C^-1 B)`; with `C = 0` and `B` of full
+    /// rank, `n_-(K) = m + n_-(Z^T A Z)`, `Z` a basis of `ker B` (Gould 1985). Either way the count
+    /// is the number of negative eigenvalues of the stiffness on the incompressible (or
+    /// condensed) motions: 0 at a stable equilibrium, positive past a buckling or fold point.
+    /// Without marked rows it is the number of negative eigenvalues of the matrix.
+    pub fn unstable_directions(&self) -> Option<usize> {
+        if !self.factored || !self.regularised_rows.is_empty() {
+            return None;
+        }
+        let marked = self
+            .signs
+            .as_ref()
+            .map_or(0, |s| s.iter().filter(|&&v| v < 0).count());
+        let negative = self.pivots().iter().filter(|&&d| d < 0.0).count();
+        negative.checked_sub(marked)
+    }
+
     /// Number of stored entries of the factor.
     pub fn factor_len(&self) -> usize {
         self.l_values.len()

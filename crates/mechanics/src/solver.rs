@@ -77,6 +77,14 @@ pub struct StepReport {
     pub iterations: usize,
     /// Augmentation passes of the contributions (contact Uzawa updates).
     pub augmentations: usize,
+    /// Negative eigenvalues of the stiffness on the incompressible motions at the step's last
+    /// `LDL^T` factorisation ([`LdltSolver::unstable_directions`]): 0 at a stable equilibrium,
+    /// positive past a buckling or fold point. The factorisation is of an iterate of the step
+    /// (with modified Newton possibly an early one), not of the converged state. `None` when the
+    /// step factorised no symmetric tangent (friction: LU, or only the symmetric part as a
+    /// preconditioner) or regularised a pivot.
+    #[serde(default)]
+    pub unstable_directions: Option<usize>,
 }
 
 /// The history of a solve.
@@ -114,6 +122,23 @@ pub struct SolveReport {
     /// replaced), and where: `None` when every tangent was nonsingular.
     #[serde(default)]
     pub singular_tangent: Option<SingularTangent>,
+    /// The first accepted step whose tangent had unstable directions
+    /// ([`StepReport::unstable_directions`] > 0): `None` when every step's was stable or unknown.
+    #[serde(default)]
+    pub unstable_step: Option<UnstableStep>,
+}
+
+/// An accepted load step whose last factorised tangent had negative eigenvalues on the
+/// incompressible motions: the equilibrium reached may be unstable (past a buckling or fold
+/// point), so the path may have passed a bifurcation the solver did not follow.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UnstableStep {
+    /// Step number (1-based).
+    pub step: usize,
+    /// Load factor reached.
+    pub load_factor: f64,
+    /// Unstable directions (negative eigenvalues).
+    pub directions: usize,
 }
 
 /// A factorisation with regularised (near-zero) pivots: the tangent was singular, typically
@@ -484,6 +509,9 @@ pub struct Solver<'p> {
     symmetric_part: SymmetricMatrix,
     /// Which factorisation the last `factor_and_solve` left (reused by modified Newton).
     factored: Factored,
+    /// Unstable directions of the last `LDL^T` factorisation of the tangent in this step
+    /// (`None`: none, or not known).
+    unstable_directions: Option<usize>,
     contributions: Vec<Box<dyn Contribution>>,
     force_scale: f64,
     volume_scale: f64,
@@ -520,6 +548,7 @@ impl<'p> Solver<'p> {
             lu: None,
             symmetric_part: SymmetricMatrix::default(),
             factored: Factored::Nothing,
+            unstable_directions: None,
             contributions,
             force_scale,
             volume_scale: v0,
@@ -869,6 +898,11 @@ impl<'p> Solver<'p> {
         let mesh = &self.problem.mesh;
         lin.factorize(matrix)
             .map_err(|e| singular_at(e, layout, mesh))?;
+        self.unstable_directions = if symmetric_part {
+            None
+        } else {
+            lin.unstable_directions()
+        };
         if let (Some(&row), None) = (lin.regularised_rows().first(), &timing.singular_tangent) {
             let unknown = layout.unknown_of_free(mesh, row);
             timing.singular_tangent = Some(SingularTangent {
@@ -915,6 +949,7 @@ impl<'p> Solver<'p> {
         // no unknown to map it to
         lu.factorize(&self.assembler.matrix, upper)?;
         self.factored = Factored::Lu;
+        self.unstable_directions = None;
         timing.stages.factorisations += 1;
         timing.stages.factorisation_s += tf.elapsed().as_secs_f64();
         Ok(())
@@ -1097,6 +1132,7 @@ impl<'p> Solver<'p> {
             step: run.step + 1,
             load_factor: lam_new,
         });
+        self.unstable_directions = None;
         let outcome = self
             .ctx_call(&z_old, lam_new, |cs, ctx| {
                 for c in cs.iter_mut() {
@@ -1151,7 +1187,16 @@ impl<'p> Solver<'p> {
             load_factor: run.lam,
             iterations: its,
             augmentations: augs,
+            unstable_directions: self.unstable_directions,
         };
+        if let (Some(directions @ 1..), None) = (sr.unstable_directions, &run.report.unstable_step)
+        {
+            run.report.unstable_step = Some(UnstableStep {
+                step: sr.step,
+                load_factor: sr.load_factor,
+                directions,
+            });
+        }
         observer(&SolverEvent::StepConverged(&sr));
         run.report.steps.push(sr);
         let extra = self.iterations_to_full_tolerance(&residual, lam_new);

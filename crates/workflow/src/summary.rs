@@ -45,6 +45,9 @@ pub enum WarningKind {
     Stagnation,
     /// The tangent was singular and pivots were regularised.
     SingularTangent,
+    /// An accepted step's tangent had negative eigenvalues on the incompressible motions
+    /// (`StepReport::unstable_directions`): the equilibrium may be unstable.
+    UnstableEquilibrium,
     /// A warning read from a summary written before warnings had a kind (a plain string).
     Unclassified,
 }
@@ -472,9 +475,25 @@ pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveRe
             ),
         ));
     }
-    if let Some(w) = singular_tangent_warning(report) {
-        summary.warnings.push(w);
-    }
+    summary.warnings.extend(
+        singular_tangent_warning(report)
+            .into_iter()
+            .chain(unstable_step_warning(report)),
+    );
+}
+
+/// The warning for a solve with a step whose tangent had unstable directions: which step, how
+/// many, and what to check.
+pub fn unstable_step_warning(report: &mamma_mechanics::SolveReport) -> Option<Warning> {
+    let u = report.unstable_step?;
+    Some(Warning::new(
+        WarningKind::UnstableEquilibrium,
+        Some(format!("step {}", u.step)),
+        format!(
+            "the equilibrium of load step {} (load factor {:.4}) may be unstable: its tangent had {} negative eigenvalue(s) on the incompressible motions, so the path may have passed a buckling or fold point without following it (check smallest_det_f; refine the load steps, or perturb the geometry to follow the buckled branch)",
+            u.step, u.load_factor, u.directions
+        ),
+    ))
 }
 
 /// The warning for a solve whose tangent was singular: where, and what usually causes it.

@@ -34,7 +34,14 @@ fn a_point_outside_the_body_warns_and_one_inside_does_not() {
         "{:?}",
         summary.warnings
     );
-    assert_eq!(summary.warnings.len(), 1, "{:?}", summary.warnings);
+    // the only warning about points is the one outside (the mixed Hermite block's equilibrium
+    // also warns of its unstable directions: docs/mechanics.md, "Stability of the equilibrium")
+    let about_points = summary
+        .warnings
+        .iter()
+        .filter(|w| w.kind != WarningKind::UnstableEquilibrium)
+        .count();
+    assert_eq!(about_points, 1, "{:?}", summary.warnings);
 }
 
 /// summary.json `warnings` entries are `{ kind, subject, message }`; a summary written before

@@ -62,6 +62,9 @@ struct Outcome {
     last_history: Vec<(f64, f64)>,
     /// The fold check of the returned state (smallest det F on the summaries' lattice).
     smallest_det_f: Option<SmallestDetF>,
+    /// Unstable directions of each accepted step's last factorised tangent
+    /// (`StepReport::unstable_directions`).
+    unstable: Vec<Option<usize>>,
 }
 
 impl Outcome {
@@ -141,6 +144,7 @@ fn solve(
         notes: String::new(),
         last_history: Vec::new(),
         smallest_det_f: None,
+        unstable: Vec::new(),
     };
     let result = catch_unwind(AssertUnwindSafe(|| {
         let mut solver = match Solver::new(p, contributions) {
@@ -166,6 +170,7 @@ fn solve(
             }
         };
         out.steps = report.steps.len();
+        out.unstable = report.steps.iter().map(|s| s.unstable_directions).collect();
         out.cutbacks = report.cutbacks;
         out.newton = report.newton_iterations;
         out.stagnated = report.stagnated_steps;
@@ -899,13 +904,13 @@ fn table(rows: &[Outcome]) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
-        "| group | case | result | unknowns | steps | cut-backs | Newton its | wall [s] | last converged lambda | smallest det F | observations |"
+        "| group | case | result | unknowns | steps | cut-backs | Newton its | wall [s] | last converged lambda | smallest det F | unstable directions per step | observations |"
     );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for o in rows {
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} | {} |",
             o.group,
             o.case,
             o.status(),
@@ -925,10 +930,26 @@ fn table(rows: &[Outcome]) -> String {
                 Some(d) => format!("{:.3}", d.det_f),
                 None => "-".into(),
             },
+            unstable_column(&o.unstable),
             o.notes.replace('|', "/")
         );
     }
     t
+}
+
+/// The unstable directions of each accepted step, `-` where not known (a non-symmetric or
+/// singular tangent), bold when any is positive.
+fn unstable_column(steps: &[Option<usize>]) -> String {
+    let list = steps
+        .iter()
+        .map(|u| u.map_or("-".to_string(), |n| n.to_string()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if steps.iter().any(|u| u.is_some_and(|n| n > 0)) {
+        format!("**{list}**")
+    } else {
+        list
+    }
 }
 
 fn failures(rows: &[Outcome]) -> String {
