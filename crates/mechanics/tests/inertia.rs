@@ -119,6 +119,18 @@ fn dense_of(a: &SymmetricMatrix) -> DMatrix<f64> {
     k
 }
 
+/// The rows of the free displacement and of the free pressure unknowns in the solver's
+/// numbering.
+fn free_rows(l: &DofLayout) -> (Vec<usize>, Vec<usize>) {
+    let (mut urows, mut prows) = (vec![], vec![]);
+    for (i, &f) in l.free_index.iter().enumerate() {
+        if f != CONSTRAINED {
+            if i < l.n_u { &mut urows } else { &mut prows }.push(f as usize);
+        }
+    }
+    (urows, prows)
+}
+
 /// The analytic block's tangent at its last factorisation, eigen-decomposed densely.
 fn block_check(n: usize, kind: ElementKind) -> (Option<usize>, usize) {
     let problem = block_problem(n, kind, Incompressibility::Mixed);
@@ -126,21 +138,16 @@ fn block_check(n: usize, kind: ElementKind) -> (Option<usize>, usize) {
     let sol = solver.solve(&mut |_| {}).unwrap();
     let reported = sol.report.steps.last().unwrap().unstable_directions;
     let k = dense_of(&solver.assembler().matrix);
-    let l = &solver.assembler().layout;
-    let pressures = (l.n_u..l.free_index.len())
-        .filter(|&i| l.free_index[i] != CONSTRAINED)
-        .count();
-    let eig = SymmetricEigen::new(k.clone());
-    let mut ev: Vec<f64> = eig.eigenvalues.iter().copied().collect();
+    let pressures = free_rows(&solver.assembler().layout).1.len();
+    let mut ev: Vec<f64> = SymmetricEigen::new(k).eigenvalues.iter().copied().collect();
     ev.sort_by(f64::total_cmp);
+    let negative = ev.iter().filter(|&&l| l < 0.0).count();
     println!(
-        "{n:?} {kind:?}: reported {reported:?}, dense {} negative of {} ({} pressures); lowest {:?}",
-        negative_eigenvalues(&k),
-        k.nrows(),
-        pressures,
+        "{n:?} {kind:?}: reported {reported:?}, dense {negative} negative of {} ({pressures} pressures); lowest {:?}",
+        ev.len(),
         &ev[..ev.len().min(pressures + 4)]
     );
-    (reported, negative_eigenvalues(&k) - pressures)
+    (reported, negative - pressures)
 }
 
 #[test]
@@ -155,18 +162,15 @@ fn the_block_tangent_inertia_matches_a_dense_eigensolve() {
     }
 }
 
-/// The analytic block solved with `inc` on `n` Hermite elements per direction: the problem,
+/// The analytic block solved with `inc` on `n` Hermite elements per direction:
 /// the unstable directions per step and the plate reaction.
-fn solved_block(n: usize, inc: Incompressibility) -> (Problem, Vec<Option<usize>>, f64) {
+fn solved_block(n: usize, inc: Incompressibility) -> (Vec<Option<usize>>, f64) {
     let problem = block_problem(n, ElementKind::Hermite, inc);
-    let (steps, force) = {
-        let mut solver = Solver::new(&problem, vec![]).unwrap();
-        let sol = solver.solve(&mut |_| {}).unwrap();
-        let fx = solver.reactions(&sol.residual)[3][0];
-        let steps = sol.report.steps.iter().map(|s| s.unstable_directions);
-        (steps.collect(), fx)
-    };
-    (problem, steps, force)
+    let mut solver = Solver::new(&problem, vec![]).unwrap();
+    let sol = solver.solve(&mut |_| {}).unwrap();
+    let force = solver.reactions(&sol.residual)[3][0];
+    let steps = sol.report.steps.iter().map(|s| s.unstable_directions);
+    (steps.collect(), force)
 }
 
 #[test]
@@ -174,9 +178,9 @@ fn the_mixed_hermite_block_is_a_saddle_and_a_bulk_penalty_makes_it_a_minimum() {
     // docs/mechanics.md, "Stability of the equilibrium": the same exact answer, but the pure
     // mixed form has negative directions at the last step (2 at n = 1, 6 at n = 2)
     for (n, expected) in [(1, 2), (2, 6)] {
-        let (_, mixed, f_mixed) = solved_block(n, Incompressibility::Mixed);
+        let (mixed, f_mixed) = solved_block(n, Incompressibility::Mixed);
         let stabilised = Incompressibility::StabilisedMixed { kappa_over_mu: 1.0 };
-        let (_, stable, f_stable) = solved_block(n, stabilised);
+        let (stable, f_stable) = solved_block(n, stabilised);
         assert_eq!(mixed.last(), Some(&Some(expected)), "n = {n}: {mixed:?}");
         assert!(stable.iter().all(|&u| u == Some(0)), "n = {n}: {stable:?}");
         assert!(
@@ -188,17 +192,12 @@ fn the_mixed_hermite_block_is_a_saddle_and_a_bulk_penalty_makes_it_a_minimum() {
 
 #[test]
 fn the_negative_modes_of_the_mixed_hermite_block_lie_on_its_free_y_face() {
-    let (problem, _, _) = solved_block(1, Incompressibility::Mixed);
+    let problem = block_problem(1, ElementKind::Hermite, Incompressibility::Mixed);
     let mut solver = Solver::new(&problem, vec![]).unwrap();
     solver.solve(&mut |_| {}).unwrap();
     let k = dense_of(&solver.assembler().matrix);
     let l = &solver.assembler().layout;
-    let (mut urows, mut prows) = (vec![], vec![]);
-    for (i, &f) in l.free_index.iter().enumerate() {
-        if f != CONSTRAINED {
-            if i < l.n_u { &mut urows } else { &mut prows }.push(f as usize);
-        }
-    }
+    let (urows, prows) = free_rows(l);
     let (nu, m) = (urows.len(), prows.len());
     // the displacement rows scaled to a unit diagonal, so that the modes compare across the
     // node values and the derivatives
@@ -214,13 +213,8 @@ fn the_negative_modes_of_the_mixed_hermite_block_lie_on_its_free_y_face() {
         .filter(|&i| reduced.eigenvalues[i] < 0.0)
         .collect();
     assert_eq!(negative.len(), 2, "{:?}", reduced.eigenvalues);
-    let y_max = problem
-        .mesh
-        .node_positions()
-        .iter()
-        .map(|x| x.y)
-        .fold(f64::MIN, f64::max);
     let positions = problem.mesh.node_positions();
+    let y_max = positions.iter().map(|x| x.y).fold(f64::MIN, f64::max);
     for &mode in &negative {
         let v = &z * reduced.eigenvectors.column(mode);
         let on_face: f64 = (0..nu)
