@@ -35,6 +35,20 @@ pub enum MechanicsError {
         /// The determinant found.
         det_f: f64,
     },
+    /// A converged load step whose tangent has more unstable directions than the last accepted
+    /// step's ([`crate::SolverSettings::stability_cutbacks`]): rejected and retried smaller so
+    /// that the path can follow the stable branch.
+    #[error(
+        "the step to load factor {load_factor} gained unstable directions ({before} -> {after})"
+    )]
+    StabilityLost {
+        /// Load factor of the step.
+        load_factor: f64,
+        /// Unstable directions at the last accepted step.
+        before: usize,
+        /// Unstable directions at the step's last factorisation.
+        after: usize,
+    },
     /// The constitutive law failed at a Gauss point.
     #[error("material failure in element {element} at Gauss point {gauss_point}: {source}")]
     Material {
@@ -150,6 +164,7 @@ impl MechanicsError {
             self,
             MechanicsError::InvertedElement { .. }
                 | MechanicsError::FoldedStep { .. }
+                | MechanicsError::StabilityLost { .. }
                 | MechanicsError::Material { .. }
                 | MechanicsError::Diverged { .. }
                 | MechanicsError::LinearSolver(_)

@@ -40,10 +40,10 @@ pub use dofs::{DofLayout, Unknown};
 pub use error::{MechanicsError, ProblemField};
 pub use linsolve::LinearSolverError;
 pub use problem::{
-    BodyForce, BoundaryCondition, FactorParallelism, FoldCheck, Gravity, Incompressibility,
-    MIN_HERMITE_QUADRATURE, MIN_LAGRANGE_QUADRATURE, NewtonKind, NonSymmetricSolver, Ordering,
-    PARALLEL_FACTOR_FLOPS, Predictor, Problem, ProblemBuilder, SolverSettings, TangentKind,
-    Traction,
+    BodyForce, BoundaryCondition, DEFAULT_STABILITY_CUTBACKS, FactorParallelism, FoldCheck,
+    Gravity, Incompressibility, MIN_HERMITE_QUADRATURE, MIN_LAGRANGE_QUADRATURE, NewtonKind,
+    NonSymmetricSolver, Ordering, PARALLEL_FACTOR_FLOPS, Predictor, Problem, ProblemBuilder,
+    SolverSettings, TangentKind, Traction,
 };
 pub use regions::{
     DEFAULT_MATERIAL, MaterialRegions, NamedMaterial, PointLaw, Region, RegionKind, TissueMap,

@@ -409,6 +409,18 @@ fn default_true() -> bool {
 fn default_steps() -> usize {
     4
 }
+/// The default of [`SolverSettings::stability_cutbacks`]: off. The guard changes the load path,
+/// and a path that crosses a critical point in small steps can fail where the large step
+/// converged (the block with a stiff inclusion of `crates/workflow/tests/regions.rs`: any
+/// budget ends in `StepTooSmall` at load factor 0.48, the unguarded solve converges), so it is
+/// opt-in; the example phantom compressions set 4, the fewest that take the fitted ptotic
+/// breast between CC plates (`examples/scenes/ptotic-cc.toml`) to its stable equilibrium
+/// (docs/mechanics.md, "Stability of the equilibrium").
+pub const DEFAULT_STABILITY_CUTBACKS: usize = 0;
+
+fn default_stability_cutbacks() -> usize {
+    DEFAULT_STABILITY_CUTBACKS
+}
 fn default_min_step() -> f64 {
     1e-4
 }
@@ -442,15 +454,29 @@ pub struct SolverSettings {
     /// `tolerance`. Where the equilibrium is not unique (a compression that can fold) the
     /// residual left in a step's start state can still change the path, and with it the answer:
     /// the default [`FoldCheck::LooseSteps`] cuts back a loose step that folds between the Gauss
-    /// points, but on CC 50 % the loose path fails where the default converges
-    /// (docs/performance.md, "A fold check on loose steps"). Default none: `tolerance` at every
-    /// step.
+    /// points, and the default [`SolverSettings::stability_cutbacks`] one that gains unstable
+    /// directions when enabled (without it the loose CC 50 % path fails where the tight one
+    /// converges: docs/performance.md, "A fold check on loose steps"). Default none:
+    /// `tolerance` at every step; the example compressions set 1e-4 with the guard.
     #[serde(default)]
     pub step_tolerance: Option<f64>,
     /// Which accepted steps are checked for a fold between the Gauss points and cut back if
     /// folded. Default the loosely converged steps only ([`FoldCheck::LooseSteps`]).
     #[serde(default)]
     pub fold_check: FoldCheck,
+    /// Cut-backs a solve may spend on gains of unstable directions. A converged step whose
+    /// tangent has more unstable directions ([`crate::solver::StepReport::unstable_directions`])
+    /// than the last accepted step's is rejected with [`crate::MechanicsError::StabilityLost`]
+    /// and retried at half the increment while this budget lasts: the path then crosses the
+    /// bifurcation in small steps, which lets Newton follow the stable branch where the large
+    /// step jumped past it onto an unstable one. Once the budget is spent, or where the halved
+    /// step would fall below `min_step`, a gain is accepted (a path that is unstable by itself,
+    /// a genuine limit point), so the guard costs at most this many converged steps per solve.
+    /// It never rejects a step for good, but the smaller steps it asks for can meet a critical
+    /// point that the large step jumped over, where Newton may fail. Steps with no known count (frictional contact) are not checked. 0 disables.
+    /// Default [`DEFAULT_STABILITY_CUTBACKS`].
+    #[serde(default = "default_stability_cutbacks")]
+    pub stability_cutbacks: usize,
     /// Newton iterations per load step before a cut-back. Default 25.
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
@@ -520,6 +546,7 @@ impl Default for SolverSettings {
             stall_tolerance: default_stall(),
             step_tolerance: None,
             fold_check: FoldCheck::default(),
+            stability_cutbacks: default_stability_cutbacks(),
             max_iterations: default_max_iterations(),
             line_search: true,
             tangent: TangentKind::Analytic,

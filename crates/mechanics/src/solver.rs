@@ -238,6 +238,11 @@ struct StepRun {
     step: usize,
     last_residual: Option<Vec<f64>>,
     checkpoints: Vec<State>,
+    /// Unstable directions at the last accepted step (the start state: 0 at zero load, unknown
+    /// for a solve continued from a loaded state).
+    directions: Option<usize>,
+    /// Cut-backs spent on gains of unstable directions.
+    stability_cutbacks: usize,
 }
 
 /// How a step's Newton iteration starts.
@@ -1076,6 +1081,8 @@ impl<'p> Solver<'p> {
             step: 0,
             last_residual: None,
             checkpoints: Vec::new(),
+            directions: (start.load_factor == 0.0).then_some(0),
+            stability_cutbacks: 0,
         };
         while run.lam < 1.0 - LOAD_FACTOR_TIE {
             let lam_new = next_load_factor(run.lam, run.dlam, &settings.must_points);
@@ -1144,6 +1151,7 @@ impl<'p> Solver<'p> {
                 let begin = self.step_start(run, lam_new)?;
                 let solved = self.solve_step(run, &z_old, lam_new, begin, observer)?;
                 self.check_fold(&run.z, lam_new)?;
+                self.check_stability(run, lam_new)?;
                 Ok(solved)
             });
         match outcome {
@@ -1163,6 +1171,28 @@ impl<'p> Solver<'p> {
                 self.cut_back(run, lam_new, e, observer)
             }
         }
+    }
+
+    /// Reject a converged step whose tangent gained unstable directions over the last accepted
+    /// step's, while the solve's budget `stability_cutbacks` lasts and the halved step stays
+    /// above `min_step` ([`SolverSettings::stability_cutbacks`]).
+    fn check_stability(&self, run: &mut StepRun, lam_new: f64) -> Result<(), MechanicsError> {
+        let settings = &self.problem.settings;
+        let (Some(before), Some(after)) = (run.directions, self.unstable_directions) else {
+            return Ok(());
+        };
+        if after <= before
+            || run.stability_cutbacks >= settings.stability_cutbacks
+            || 0.5 * run.dlam < settings.min_step
+        {
+            return Ok(());
+        }
+        run.stability_cutbacks += 1;
+        Err(MechanicsError::StabilityLost {
+            load_factor: lam_new,
+            before,
+            after,
+        })
     }
 
     /// Book-keeping of an accepted step: report, predictor history, checkpoint, next step.
@@ -1189,6 +1219,7 @@ impl<'p> Solver<'p> {
             augmentations: augs,
             unstable_directions: self.unstable_directions,
         };
+        run.directions = sr.unstable_directions;
         if let (Some(directions @ 1..), None) = (sr.unstable_directions, &run.report.unstable_step)
         {
             run.report.unstable_step = Some(UnstableStep {

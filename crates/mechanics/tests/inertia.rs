@@ -94,6 +94,15 @@ fn unstable_directions_count_the_negative_eigenvalues_on_the_constraint() {
 /// The analytic block (37.5 %, symmetry planes, free faces `y_max` and `z_max`) on `n`
 /// elements per direction, neo-Hookean `c1 = 426 Pa`.
 fn block_problem(n: usize, kind: ElementKind, inc: Incompressibility) -> Problem {
+    block_problem_with(n, kind, inc, SolverSettings::default())
+}
+
+fn block_problem_with(
+    n: usize,
+    kind: ElementKind,
+    inc: Incompressibility,
+    settings: SolverSettings,
+) -> Problem {
     let mesh = BoxSpec::seed_block([n; 3]).build(kind).unwrap();
     Problem::new(
         mesh,
@@ -102,7 +111,7 @@ fn block_problem(n: usize, kind: ElementKind, inc: Incompressibility) -> Problem
         common::block_conditions(),
         None,
         vec![],
-        SolverSettings::default(),
+        settings,
     )
     .unwrap()
 }
@@ -230,4 +239,55 @@ fn the_negative_modes_of_the_mixed_hermite_block_lie_on_its_free_y_face() {
         // unit eigenvector: the share of the mode on the y_max face's nodes
         assert!(on_face > 0.9, "mode {mode}: {on_face:.3} on y_max");
     }
+}
+
+/// The guard of `SolverSettings::stability_cutbacks` on a path that is unstable by itself: the
+/// mixed Hermite block gains 2 directions that no step size avoids, so the solve spends its
+/// whole budget of cut-backs (each for `StabilityLost`), then accepts the gain, and the answer
+/// is that of the unguarded solve; the guard never halves below `min_step`.
+#[test]
+fn the_stability_guard_spends_its_budget_on_an_unavoidable_gain_and_keeps_the_answer() {
+    let solve = |cutbacks: usize, load_steps: usize, min_step: f64| {
+        let settings = SolverSettings {
+            stability_cutbacks: cutbacks,
+            load_steps,
+            min_step,
+            ..Default::default()
+        };
+        let problem =
+            block_problem_with(1, ElementKind::Hermite, Incompressibility::Mixed, settings);
+        let mut solver = Solver::new(&problem, vec![]).unwrap();
+        let mut causes = vec![];
+        let sol = solver
+            .solve(&mut |e| {
+                if let SolverEvent::CutBack { cause, .. } = e {
+                    causes.push(matches!(
+                        cause,
+                        MechanicsError::StabilityLost {
+                            before: 0,
+                            after: 2,
+                            ..
+                        }
+                    ));
+                }
+            })
+            .unwrap();
+        let force = solver.reactions(&sol.residual)[3][0];
+        let last = sol.report.steps.last().unwrap().unstable_directions;
+        (sol.report.cutbacks, causes, force, last)
+    };
+    let (none, _, f0, last0) = solve(0, 4, 1e-4);
+    assert_eq!((none, last0), (0, Some(2)));
+    for budget in [1, 3] {
+        let (cutbacks, causes, f, last) = solve(budget, 4, 1e-4);
+        println!("budget {budget}: {cutbacks} cut-backs, force {f} (unguarded {f0})");
+        assert_eq!(cutbacks, budget);
+        assert!(causes.iter().all(|&c| c), "{causes:?}");
+        assert_eq!(last, Some(2));
+        assert!(((f - f0) / f0).abs() < 1e-9, "{f} {f0}");
+    }
+    // one load step: halving it would go below min_step = 0.6, so the gain is accepted
+    let (cutbacks, _, f, last) = solve(3, 1, 0.6);
+    assert_eq!((cutbacks, last), (0, Some(2)));
+    assert!(((f - f0) / f0).abs() < 1e-9, "{f} {f0}");
 }

@@ -20,6 +20,9 @@ fn solved(name: &str, core: Option<&str>, mirror: bool) -> Summary {
                 "the scene's load steps"
             );
             text = text.replace("\nload_steps = 3\n", "\nload_steps = 4\n");
+            // and its tight steps (the scene has set `step_tolerance` and the stability guard
+            // since stop 39; loose steps with the fold check avoid this fold)
+            text = without_loose_steps(text);
         }
         if mirror {
             for plane in ["symmetry_x", "symmetry_z"] {
@@ -30,6 +33,19 @@ fn solved(name: &str, core: Option<&str>, mirror: bool) -> Summary {
         }
         text
     })
+}
+
+/// The scene without its `step_tolerance` and `stability_cutbacks` lines.
+fn without_loose_steps(text: String) -> String {
+    let keys = ["step_tolerance = ", "stability_cutbacks = "];
+    for key in keys {
+        assert!(text.contains(&format!("\n{key}")), "the scene's {key}");
+    }
+    let kept: Vec<&str> = text
+        .lines()
+        .filter(|l| !keys.iter().any(|k| l.starts_with(k)))
+        .collect();
+    kept.join("\n") + "\n"
 }
 
 #[test]
@@ -67,14 +83,17 @@ fn mirror_planes_remove_the_cc_fold_on_core_332() {
 /// path cuts back, converges from the loose state at 1/3 onto a branch that folds at the
 /// chest-wall edge (det F = -0.86 at the end, measured 2026-12-24). The default fold check
 /// (`fold_check = "loose-steps"`) rejects that step, cuts it back, and the solve ends on the
-/// unfolded answer of the fully converged path (the scene as shipped, `tolerance` at every step).
+/// unfolded answer of the fully converged path (`tolerance` at every step, as the scene was
+/// until stop 39). The scene's own `step_tolerance` and stability guard are taken out, so that
+/// the fold check alone is pinned.
 fn cc_at_60_percent(name: &str, solver_edit: &str) -> Summary {
     common::solve_edited_example("phantom-cc.toml", &format!("fold-check-{name}"), |text| {
         let plate = "to = [0.020, 0.060, 0.050]";
         assert!(text.contains(plate), "the plate's end");
         let solver = "\npredictor = \"extrapolate\"\n";
         assert!(text.contains(solver), "the scene's solver section");
-        text.replace(plate, "to = [0.020, 0.060, 0.032]")
+        without_loose_steps(text)
+            .replace(plate, "to = [0.020, 0.060, 0.032]")
             .replace(solver, &format!("{solver}{solver_edit}"))
     })
 }

@@ -91,6 +91,7 @@ fn variant(e: &MechanicsError) -> &'static str {
     match e {
         MechanicsError::InvertedElement { .. } => "InvertedElement",
         MechanicsError::FoldedStep { .. } => "FoldedStep",
+        MechanicsError::StabilityLost { .. } => "StabilityLost",
         MechanicsError::Material { .. } => "Material",
         MechanicsError::Diverged { .. } => "Diverged",
         MechanicsError::StepTooSmall { .. } => "StepTooSmall",
