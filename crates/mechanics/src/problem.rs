@@ -454,10 +454,10 @@ pub struct SolverSettings {
     /// `tolerance`. Where the equilibrium is not unique (a compression that can fold) the
     /// residual left in a step's start state can still change the path, and with it the answer:
     /// the default [`FoldCheck::LooseSteps`] cuts back a loose step that folds between the Gauss
-    /// points, and the default [`SolverSettings::stability_cutbacks`] one that gains unstable
-    /// directions when enabled (without it the loose CC 50 % path fails where the tight one
-    /// converges: docs/performance.md, "A fold check on loose steps"). Default none:
-    /// `tolerance` at every step; the example compressions set 1e-4 with the guard.
+    /// points, and [`SolverSettings::stability_cutbacks`], where set, one that gains unstable
+    /// directions (without it the loose CC 50 % path fails where the tight one converges:
+    /// docs/performance.md, "A fold check on loose steps"). Default none: `tolerance` at every
+    /// step; the example compressions set 1e-4 with the guard.
     #[serde(default)]
     pub step_tolerance: Option<f64>,
     /// Which accepted steps are checked for a fold between the Gauss points and cut back if
@@ -473,8 +473,9 @@ pub struct SolverSettings {
     /// step would fall below `min_step`, a gain is accepted (a path that is unstable by itself,
     /// a genuine limit point), so the guard costs at most this many converged steps per solve.
     /// It never rejects a step for good, but the smaller steps it asks for can meet a critical
-    /// point that the large step jumped over, where Newton may fail. Steps with no known count (frictional contact) are not checked. 0 disables.
-    /// Default [`DEFAULT_STABILITY_CUTBACKS`].
+    /// point that the large step jumped over, where Newton may fail. Steps with no known count
+    /// (frictional contact) are not checked. 0 disables. Default [`DEFAULT_STABILITY_CUTBACKS`]
+    /// (off).
     #[serde(default = "default_stability_cutbacks")]
     pub stability_cutbacks: usize,
     /// Newton iterations per load step before a cut-back. Default 25.

@@ -490,7 +490,7 @@ pub fn unstable_step_warning(report: &mamma_mechanics::SolveReport) -> Option<Wa
         WarningKind::UnstableEquilibrium,
         Some(format!("step {}", u.step)),
         format!(
-            "the equilibrium of load step {} (load factor {:.4}) is not a minimum of the discrete energy: its tangent had {} negative eigenvalue(s) on the motions the incompressibility constraint allows. Either the path passed a buckling or fold point without following it (check smallest_det_f; refine the load steps or raise [solver] stability_cutbacks, which retries such steps smaller) or the mixed discretisation admits a mode the material does not (a bulk penalty removes those: [incompressibility] mode = \"stabilised-mixed\"; docs/mechanics.md, \"Stability of the equilibrium\")",
+            "the equilibrium of load step {} (load factor {:.4}) is not a minimum of the discrete energy: its tangent had {} negative eigenvalue(s) on the motions the incompressibility constraint allows. Either the path passed a buckling or fold point without following it (check smallest_det_f; refine the load steps or set [solver] stability_cutbacks, which retries such steps smaller) or the mixed discretisation admits a mode the material does not (a bulk penalty removes those: [incompressibility] mode = \"stabilised-mixed\"; docs/mechanics.md, \"Stability of the equilibrium\")",
             u.step, u.load_factor, u.directions
         ),
     ))
