@@ -409,13 +409,13 @@ fn default_true() -> bool {
 fn default_steps() -> usize {
     4
 }
-/// The default of [`SolverSettings::stability_cutbacks`]: off. The guard changes the load path,
-/// and a path that crosses a critical point in small steps can fail where the large step
-/// converged (the block with a stiff inclusion of `crates/workflow/tests/regions.rs`: any
-/// budget ends in `StepTooSmall` at load factor 0.48, the unguarded solve converges), so it is
-/// opt-in; the example phantom compressions set 4, the fewest that take the fitted ptotic
-/// breast between CC plates (`examples/scenes/ptotic-cc.toml`) to its stable equilibrium
-/// (docs/mechanics.md, "Stability of the equilibrium").
+/// The default of [`SolverSettings::stability_cutbacks`]: off. The guard changes the load path
+/// and its cost: every mixed Hermite block of the stability sweep gains unstable directions that
+/// no step size avoids (the discrete saddle of docs/mechanics.md, "Stability of the
+/// equilibrium") and would spend the whole budget, 3 -> 6-9 load steps; the clamped slender
+/// columns would move to their buckled branch. So it is opt-in; the example phantom
+/// compressions set 4, the fewest that take the fitted ptotic breast between CC plates
+/// (`examples/scenes/ptotic-cc.toml`) to its stable equilibrium.
 pub const DEFAULT_STABILITY_CUTBACKS: usize = 0;
 
 fn default_stability_cutbacks() -> usize {
@@ -472,10 +472,15 @@ pub struct SolverSettings {
     /// step jumped past it onto an unstable one. Once the budget is spent, or where the halved
     /// step would fall below `min_step`, a gain is accepted (a path that is unstable by itself,
     /// a genuine limit point), so the guard costs at most this many converged steps per solve.
-    /// It never rejects a step for good, but the smaller steps it asks for can meet a critical
-    /// point that the large step jumped over, where Newton may fail. Steps with no known count
-    /// (frictional contact) are not checked. 0 disables. Default [`DEFAULT_STABILITY_CUTBACKS`]
-    /// (off).
+    /// It never rejects a step for good. The smaller steps it asks for can meet a critical point
+    /// that the large step jumped over, where Newton fails: when a step then fails at
+    /// `min_step`, the guard is released and the solve goes on from the last converged state
+    /// with the increment the guard first rejected, unchecked
+    /// ([`crate::solver::SolveReport::stability_guard_released`]; the block with a stiff
+    /// inclusion of `crates/workflow/tests/stability_guard.rs` ends so on a stable equilibrium
+    /// at 38.46 N, where the unguarded solve ends on an unstable one at 40.64 N). Steps with no
+    /// known count (frictional contact) are not checked. 0 disables. Default
+    /// [`DEFAULT_STABILITY_CUTBACKS`] (off).
     #[serde(default = "default_stability_cutbacks")]
     pub stability_cutbacks: usize,
     /// Newton iterations per load step before a cut-back. Default 25.

@@ -126,6 +126,13 @@ pub struct SolveReport {
     /// ([`StepReport::unstable_directions`] > 0): `None` when every step's was stable or unknown.
     #[serde(default)]
     pub unstable_step: Option<UnstableStep>,
+    /// The load factor of the step whose failure released the stability guard
+    /// ([`crate::SolverSettings::stability_cutbacks`]): after the guard had cut back, a step
+    /// failed with its increment at `min_step`, so the solve went on from the last converged
+    /// state with the increment the guard first rejected and no further check (the unguarded
+    /// path). `None` when the guard was never released.
+    #[serde(default)]
+    pub stability_guard_released: Option<f64>,
 }
 
 /// An accepted load step whose last factorised tangent had negative eigenvalues on the
@@ -243,6 +250,11 @@ struct StepRun {
     directions: Option<usize>,
     /// Cut-backs spent on gains of unstable directions.
     stability_cutbacks: usize,
+    /// The increment of the first step the stability guard rejected: the step the solve
+    /// retries with, unguarded, where the guard's smaller steps fail.
+    guard_retry: Option<f64>,
+    /// The guard was released (its smaller steps failed): no further step is checked.
+    guard_released: bool,
 }
 
 /// How a step's Newton iteration starts.
@@ -1083,6 +1095,8 @@ impl<'p> Solver<'p> {
             checkpoints: Vec::new(),
             directions: (start.load_factor == 0.0).then_some(0),
             stability_cutbacks: 0,
+            guard_retry: None,
+            guard_released: false,
         };
         while run.lam < 1.0 - LOAD_FACTOR_TIE {
             let lam_new = next_load_factor(run.lam, run.dlam, &settings.must_points);
@@ -1174,20 +1188,23 @@ impl<'p> Solver<'p> {
     }
 
     /// Reject a converged step whose tangent gained unstable directions over the last accepted
-    /// step's, while the solve's budget `stability_cutbacks` lasts and the halved step stays
-    /// above `min_step` ([`SolverSettings::stability_cutbacks`]).
+    /// step's, while the solve's budget `stability_cutbacks` lasts, the guard has not been
+    /// released and the halved step stays above `min_step`
+    /// ([`SolverSettings::stability_cutbacks`]).
     fn check_stability(&self, run: &mut StepRun, lam_new: f64) -> Result<(), MechanicsError> {
         let settings = &self.problem.settings;
         let (Some(before), Some(after)) = (run.directions, self.unstable_directions) else {
             return Ok(());
         };
         if after <= before
+            || run.guard_released
             || run.stability_cutbacks >= settings.stability_cutbacks
-            || 0.5 * run.dlam < settings.min_step
+            || halved_step(run.dlam, settings.min_step).is_none()
         {
             return Ok(());
         }
         run.stability_cutbacks += 1;
+        run.guard_retry.get_or_insert(lam_new - run.lam);
         Err(MechanicsError::StabilityLost {
             load_factor: lam_new,
             before,
@@ -1263,17 +1280,25 @@ impl<'p> Solver<'p> {
             load_factor: lam_new,
             cause: &e,
         });
-        run.dlam *= 0.5;
         let min_step = self.problem.settings.min_step;
-        if run.dlam < min_step {
-            return Err(MechanicsError::StepTooSmall {
-                min_step,
-                attempted: lam_new,
-                last_converged: run.lam,
-                cause: Box::new(e),
-            });
+        if let Some(half) = halved_step(run.dlam, min_step) {
+            run.dlam = half;
+            return Ok(());
         }
-        Ok(())
+        if let (Some(retry), false) = (run.guard_retry, run.guard_released) {
+            // The guard's smaller steps met a critical point that its first rejected step had
+            // jumped over: go on unguarded with that step.
+            run.guard_released = true;
+            run.report.stability_guard_released = Some(lam_new);
+            run.dlam = retry;
+            return Ok(());
+        }
+        Err(MechanicsError::StepTooSmall {
+            min_step,
+            attempted: lam_new,
+            last_converged: run.lam,
+            cause: Box::new(e),
+        })
     }
 
     /// The start of a step's Newton iteration: the prescribed dofs move to their values at
@@ -1645,6 +1670,13 @@ impl<'p> Solver<'p> {
     pub fn norm(v: &[f64]) -> f64 {
         norm(v)
     }
+}
+
+/// The increment after a cut-back: half of `dlam`, or `None` where that falls below
+/// `min_step` (the solve cannot go on smaller).
+fn halved_step(dlam: f64, min_step: f64) -> Option<f64> {
+    let half = 0.5 * dlam;
+    (half >= min_step).then_some(half)
 }
 
 /// The next load increment after a step that converged in `its` Newton iterations.

@@ -272,6 +272,8 @@ fn the_stability_guard_spends_its_budget_on_an_unavoidable_gain_and_keeps_the_an
                 }
             })
             .unwrap();
+        // every step converges: nothing to release the guard
+        assert_eq!(sol.report.stability_guard_released, None);
         let force = solver.reactions(&sol.residual)[3][0];
         let last = sol.report.steps.last().unwrap().unstable_directions;
         (sol.report.cutbacks, causes, force, last)

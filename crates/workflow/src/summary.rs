@@ -48,6 +48,9 @@ pub enum WarningKind {
     /// An accepted step's tangent had negative eigenvalues on the incompressible motions
     /// (`StepReport::unstable_directions`): the equilibrium may be unstable.
     UnstableEquilibrium,
+    /// The stability guard's smaller steps failed and the solve went on unguarded
+    /// (`SolveReport::stability_guard_released`).
+    StabilityGuardReleased,
     /// A warning read from a summary written before warnings had a kind (a plain string).
     Unclassified,
 }
@@ -478,8 +481,22 @@ pub fn add_solve_report(summary: &mut Summary, report: &mamma_mechanics::SolveRe
     summary.warnings.extend(
         singular_tangent_warning(report)
             .into_iter()
-            .chain(unstable_step_warning(report)),
+            .chain(unstable_step_warning(report))
+            .chain(guard_released_warning(report)),
     );
+}
+
+/// The warning for a solve that released the stability guard: where, and what it means for
+/// the path.
+pub fn guard_released_warning(report: &mamma_mechanics::SolveReport) -> Option<Warning> {
+    let at = report.stability_guard_released?;
+    Some(Warning::new(
+        WarningKind::StabilityGuardReleased,
+        None,
+        format!(
+            "the stability guard's smaller steps failed at load factor {at:.4} (a critical point that the step it first rejected had jumped over), so the solve went on from there without the guard, with that step: the rest of the path is the unguarded one and may end on an unstable equilibrium (see the unstable-equilibrium warning; [solver] stability_cutbacks, docs/mechanics.md, \"Stability of the equilibrium\")"
+        ),
+    ))
 }
 
 /// The warning for a solve with a step whose tangent had unstable directions: which step, how

@@ -14,6 +14,8 @@ use nalgebra::Vector3;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
+mod common;
+
 const CENTRE: [f64; 3] = [0.040, 0.060, 0.080];
 const RADIUS: f64 = 0.025;
 
@@ -114,22 +116,7 @@ fn a_scene_with_regions_writes_its_volumes_and_tissue_arrays() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mamma-workflow-regions");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let text = format!(
-        "{}
-[[materials]]
-name = \"inclusion\"
-law = \"neo-hookean\"
-c1 = 2130.0
-
-[[regions]]
-name = \"inclusion\"
-material = \"inclusion\"
-select = \"sphere\"
-centre = [0.040, 0.060, 0.080]
-radius = 0.040
-",
-        Preset::Block.text()
-    );
+    let text = format!("{}{}", Preset::Block.text(), common::STIFF_INCLUSION);
     let scene = dir.join("block-inclusion.toml");
     std::fs::write(&scene, text).unwrap();
     let opts = RunOptions {

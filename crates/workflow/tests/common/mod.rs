@@ -1,4 +1,5 @@
 //! Shared fixture of the workflow integration tests.
+#![allow(dead_code)] // each test binary uses part of it
 use mamma_workflow::progress::Silent;
 use mamma_workflow::run::{RunOptions, run_scene};
 use mamma_workflow::summary::Summary;
@@ -26,3 +27,20 @@ pub fn solve_edited_example(
         .expect("solves")
         .summary
 }
+
+/// A sphere of 5x stiffer tissue (c1 2130 Pa against the block's 426), 40 mm in radius, at the
+/// centre of the analytic block: the `[[materials]]` and `[[regions]]` tables to append to
+/// `block.toml`.
+pub const STIFF_INCLUSION: &str = "
+[[materials]]
+name = \"inclusion\"
+law = \"neo-hookean\"
+c1 = 2130.0
+
+[[regions]]
+name = \"inclusion\"
+material = \"inclusion\"
+select = \"sphere\"
+centre = [0.040, 0.060, 0.080]
+radius = 0.040
+";
