@@ -341,7 +341,12 @@ pub enum Predictor {
     /// Linear extrapolation in the load factor from the last two converged states,
     /// `z = z_n + (dlam_new / dlam_n) (z_n - z_(n-1))`, prescribed dofs at their new values; no
     /// solve. The first step (one converged state) and a prediction that inverts an element
-    /// fall back to the linearised predictor.
+    /// fall back to the linearised predictor, and so does every step of a problem with a
+    /// path-dependent contribution ([`crate::Contribution::path_dependent`], frictional
+    /// contact): there the extrapolated state starts Newton farther from the step's
+    /// equilibrium than the last converged one (the phantom CC at level 1 with friction 0.1,
+    /// 0.2, 0.3: 104, 73, 44 Newton iterations instead of 139, 95, 124; docs/contact.md,
+    /// "No extrapolating predictor under friction").
     Extrapolate,
 }
 

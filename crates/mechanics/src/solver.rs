@@ -758,9 +758,15 @@ impl<'p> Solver<'p> {
         let s = &self.problem.settings;
         let intermediate = lambda < 1.0 - LOAD_FACTOR_TIE && !at_must_point(lambda, &s.must_points);
         match s.step_tolerance {
-            Some(t) if intermediate && !self.contributions.iter().any(|c| c.path_dependent()) => t,
+            Some(t) if intermediate && !self.path_dependent() => t,
             _ => s.tolerance,
         }
+    }
+
+    /// Whether a contribution carries history between load steps
+    /// ([`Contribution::path_dependent`]: frictional contact).
+    fn path_dependent(&self) -> bool {
+        self.contributions.iter().any(|c| c.path_dependent())
     }
 
     /// The Newton iterations a step accepted at the loose `step_tolerance` would still have
@@ -1302,10 +1308,10 @@ impl<'p> Solver<'p> {
     }
 
     /// The start of a step's Newton iteration: the prescribed dofs move to their values at
-    /// `lam_new`; with [`Predictor::Extrapolate`] and two converged states the free unknowns
-    /// are extrapolated linearly in the load factor (falling back to the linearised predictor
-    /// when the extrapolated state inverts an element), otherwise the linearised (consistent)
-    /// predictor `K_fc du_c` is used.
+    /// `lam_new`; with [`Predictor::Extrapolate`], two converged states and no path-dependent
+    /// contribution the free unknowns are extrapolated linearly in the load factor (falling
+    /// back to the linearised predictor when the extrapolated state inverts an element),
+    /// otherwise the linearised (consistent) predictor `K_fc du_c` is used.
     fn step_start(&mut self, run: &mut StepRun, lam_new: f64) -> Result<Begin, MechanicsError> {
         let z_old = run.z.clone();
         let mut lift = vec![0.0; z_old.len()];
@@ -1316,6 +1322,7 @@ impl<'p> Solver<'p> {
             any_lift |= lift[k] != 0.0;
         }
         if self.problem.settings.predictor == Predictor::Extrapolate
+            && !self.path_dependent()
             && let Some((lam_prev, z_prev)) = &run.previous
             && run.lam - lam_prev > 0.0
         {

@@ -106,26 +106,29 @@ fn a_loose_step_tolerance_reaches_the_same_final_state_in_fewer_iterations() {
     assert!(r.iter().any(|r| *r > 10.0 * full), "{r:?}");
 }
 
+/// A contribution that adds nothing but declares history between steps (as frictional
+/// contact does).
+struct History;
+impl Contribution for History {
+    fn name(&self) -> String {
+        "history".into()
+    }
+    fn assemble(
+        &self,
+        _ctx: &ContributionContext<'_>,
+        _sink: &mut ElementSink,
+    ) -> Result<f64, MechanicsError> {
+        Ok(0.0)
+    }
+    fn path_dependent(&self) -> bool {
+        true
+    }
+}
+
 /// A contribution with history between steps (as frictional contact) keeps `tolerance` at
 /// every step, whatever `step_tolerance` says.
 #[test]
 fn a_path_dependent_contribution_keeps_the_full_tolerance_at_every_step() {
-    struct History;
-    impl Contribution for History {
-        fn name(&self) -> String {
-            "history".into()
-        }
-        fn assemble(
-            &self,
-            _ctx: &ContributionContext<'_>,
-            _sink: &mut ElementSink,
-        ) -> Result<f64, MechanicsError> {
-            Ok(0.0)
-        }
-        fn path_dependent(&self) -> bool {
-            true
-        }
-    }
     let settings = SolverSettings {
         step_tolerance: Some(1e-4),
         must_points: vec![0.5],
@@ -139,6 +142,36 @@ fn a_path_dependent_contribution_keeps_the_full_tolerance_at_every_step() {
     assert_eq!(plain.step_tolerance(1.0), tol);
     let with_history = Solver::new(&p, vec![Box::new(History)]).unwrap();
     assert_eq!(with_history.step_tolerance(0.25), tol);
+}
+
+/// The extrapolating predictor is skipped under a path-dependent contribution (frictional
+/// contact: docs/contact.md, "No extrapolating predictor under friction"): every step then
+/// starts from the last converged state, iteration for iteration the linearised predictor's
+/// solve, while without history the extrapolation changes the iterates.
+#[test]
+fn a_path_dependent_contribution_starts_every_step_from_the_last_converged_state() {
+    let residuals = |predictor, history: bool| {
+        let settings = SolverSettings {
+            predictor,
+            ..Default::default()
+        };
+        let p = common::gravity_phantom(1, 9.81, Incompressibility::Mixed, settings);
+        let contributions: Vec<Box<dyn Contribution>> = if history {
+            vec![Box::new(History)]
+        } else {
+            vec![]
+        };
+        let sol = Solver::new(&p, contributions)
+            .unwrap()
+            .solve(&mut |_| {})
+            .unwrap();
+        let r = sol.report.iterations.iter();
+        r.map(|i| i.residual_displacement).collect::<Vec<f64>>()
+    };
+    let linearised = residuals(Predictor::Linearised, false);
+    assert_ne!(residuals(Predictor::Extrapolate, false), linearised);
+    assert_eq!(residuals(Predictor::Linearised, true), linearised);
+    assert_eq!(residuals(Predictor::Extrapolate, true), linearised);
 }
 
 /// Which accepted steps the fold check applies to: none with `Off`, the loosely converged ones
