@@ -251,10 +251,9 @@ struct StepRun {
     /// Cut-backs spent on gains of unstable directions.
     stability_cutbacks: usize,
     /// The increment of the first step the stability guard rejected: the step the solve
-    /// retries with, unguarded, where the guard's smaller steps fail.
+    /// retries with, unguarded, where the guard's smaller steps fail (once released,
+    /// `report.stability_guard_released` says where, and no further step is checked).
     guard_retry: Option<f64>,
-    /// The guard was released (its smaller steps failed): no further step is checked.
-    guard_released: bool,
 }
 
 /// How a step's Newton iteration starts.
@@ -1102,7 +1101,6 @@ impl<'p> Solver<'p> {
             directions: (start.load_factor == 0.0).then_some(0),
             stability_cutbacks: 0,
             guard_retry: None,
-            guard_released: false,
         };
         while run.lam < 1.0 - LOAD_FACTOR_TIE {
             let lam_new = next_load_factor(run.lam, run.dlam, &settings.must_points);
@@ -1203,7 +1201,7 @@ impl<'p> Solver<'p> {
             return Ok(());
         };
         if after <= before
-            || run.guard_released
+            || run.report.stability_guard_released.is_some()
             || run.stability_cutbacks >= settings.stability_cutbacks
             || halved_step(run.dlam, settings.min_step).is_none()
         {
@@ -1291,10 +1289,9 @@ impl<'p> Solver<'p> {
             run.dlam = half;
             return Ok(());
         }
-        if let (Some(retry), false) = (run.guard_retry, run.guard_released) {
+        if let (Some(retry), None) = (run.guard_retry, run.report.stability_guard_released) {
             // The guard's smaller steps met a critical point that its first rejected step had
             // jumped over: go on unguarded with that step.
-            run.guard_released = true;
             run.report.stability_guard_released = Some(lam_new);
             run.dlam = retry;
             return Ok(());
