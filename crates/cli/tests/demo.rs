@@ -5,9 +5,7 @@
 //!
 //! One demo run (level 1, about 10 s on 2 cores) serves every check.
 
-mod common;
-
-use common::{Scratch, json, mamma, partials, s, vec3};
+use crate::common::{Scratch, json, mamma, partials, s, vec3};
 use mamma_workflow::tools::load_state;
 use nalgebra::Vector3;
 use std::fs;

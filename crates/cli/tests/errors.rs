@@ -1,9 +1,7 @@
 //! Bad input fails cleanly: a non-zero exit code, no panic, nothing written, and a message that
 //! names the file, the line and the field (scene files) or the option (command line).
 
-mod common;
-
-use common::{Scratch, example, mamma, partials, s};
+use crate::common::{Scratch, example, mamma, partials, s};
 use mamma_workflow::{RunOptions, Silent, WorkflowError, run_scene};
 use std::fs;
 

@@ -2,9 +2,7 @@
 //! input, 3 failed solve (tests/stability_cli.rs: the 95 % block), 4 I/O error, 130 interrupted
 //! (tests/stability_cli.rs: SIGINT); and `mamma run --json`.
 
-mod common;
-
-use common::{Scratch, example, mamma, s};
+use crate::common::{Scratch, example, mamma, s};
 
 #[test]
 fn success_is_0_and_json_prints_the_summary() {

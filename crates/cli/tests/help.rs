@@ -1,8 +1,6 @@
 //! `--help` of the binary and of every subcommand: exit code 0, and the units are stated.
 
-mod common;
-
-use common::mamma;
+use crate::common::mamma;
 
 /// Every subcommand of the binary.
 const COMMANDS: [&str; 10] = [

@@ -4,9 +4,7 @@
 //! one on the far face is hidden (and seen through a translucent body); bad input and an
 //! unwritable output give their documented exit codes.
 
-mod common;
-
-use common::{Scratch, example, mamma, s};
+use crate::common::{Scratch, example, mamma, s};
 use image::RgbImage;
 use std::path::Path;
 

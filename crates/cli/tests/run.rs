@@ -7,9 +7,7 @@
 //! x = 80 mm to 50 mm. Exact solution: homogeneous, stretches 0.625 and 1/sqrt(0.625), nominal
 //! stress 2 c1 (0.625 - 0.625^-2), plate force 31.6535 N.
 
-mod common;
-
-use common::{Scratch, example, json, mamma, partials, s, vec3};
+use crate::common::{Scratch, example, json, mamma, partials, s, vec3};
 use mamma_io::vtu::sample_mesh;
 use mamma_scene::Scene;
 use mamma_workflow::{RunOptions, Silent, run_scene};

@@ -1,5 +1,5 @@
 //! Frictionless plate compressing the seed-sized block: the homogeneous solution.
-mod common;
+use crate::common;
 
 use mamma_contact::*;
 use mamma_hermite::{BoxSpec, ElementKind};

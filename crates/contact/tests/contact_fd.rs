@@ -1,7 +1,7 @@
 //! Contact contributions to residual and tangent against finite differences: the residual is the
 //! gradient of the contact energy (frictionless), the tangent the Jacobian of the residual
 //! (frictionless and sticking friction), on a curved Hermite skin pressed into a tilted plate.
-mod common;
+use crate::common;
 
 use mamma_contact::*;
 use mamma_hermite::ElementKind;

@@ -6,7 +6,7 @@
 //! the points in stick do not move relative to the plate, to the tolerance, even with a soft
 //! penalty (factor 10), since the tangential multipliers are augmented. The plate force and slip
 //! converge as the penalty grows (a table, `--nocapture`).
-mod common;
+use crate::common;
 
 use mamma_contact::*;
 use mamma_hermite::{BoxSpec, ElementKind};

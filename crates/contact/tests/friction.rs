@@ -2,7 +2,7 @@
 //! (no symmetry constraint on the contact faces)
 //! bulges instead of sliding: with friction the contact-face points stay put within the stick
 //! tolerance while the mid-plane bulges; with mu = 0 they slide. The plate force rises with mu.
-mod common;
+use crate::common;
 
 use mamma_contact::*;
 use mamma_hermite::{BoxSpec, ElementKind};

@@ -1,7 +1,7 @@
 //! The quarter phantom compressed by a frictionless plate, ML (along x) and CC (along z), 37.5 %,
 //! chest wall sliding, symmetry planes, at the coarse level (the three-level study is in
 //! `docs/contact.md`, from the `phantom_contact` example).
-mod common;
+use crate::common;
 
 use mamma_contact::*;
 use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};

@@ -10,7 +10,7 @@
 //! whole faces or on lines only, so on the coarse CC patch the control-net skin touches the plate
 //! along face edges and lifts off as `s^3` in between, while the Gauss skin dips through the
 //! plate between its points; this test pins both.
-mod common;
+use crate::common;
 
 use mamma_contact::*;
 use mamma_mechanics::*;

@@ -1,7 +1,7 @@
 //! A plate that ends beyond a node the supports hold in place along its normal is a setup error
 //! that names the plate, the node and the overlap; a plate bounded short of the support, or a
 //! support that leaves the plate's direction free, is accepted.
-mod common;
+use crate::common;
 
 use mamma_contact::*;
 use mamma_hermite::{BoxSpec, ElementKind};

@@ -1,6 +1,6 @@
 //! Basis properties: partition of unity, interpolation, derivatives against finite differences,
 //! and exact reproduction of polynomials by the elements.
-mod common;
+use crate::common;
 use mamma_hermite::{
     BoxSpec, ElementBasis, ElementKind, LocalFace, TricubicHermite, TrilinearLagrange,
     VolumeQuadrature,

@@ -1,7 +1,7 @@
 //! C1 continuity across interior faces: the value and the whole physical gradient of a random
 //! field agree on both sides of every smooth face; on crease faces (next to the phantom's
 //! extraordinary nodes) the value agrees.
-mod common;
+use crate::common;
 use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec};
 use rand::Rng;
 

@@ -138,7 +138,7 @@ fn the_fitted_phantom_meets_the_level_1_targets_and_converges() {
 }
 
 /// The full study behind docs/mesh.md: every part, levels 1-4, both geometries and elements
-/// (`cargo test --release -p mamma-hermite --test phantom -- --ignored --nocapture`).
+/// (`cargo test --release -p mamma-hermite --test integration -- --ignored --nocapture phantom::`).
 #[test]
 #[ignore = "the convergence study of docs/mesh.md (minutes)"]
 fn phantom_convergence_study() {

@@ -1,8 +1,7 @@
 //! Projection of points onto face sets: exact feet on analytic faces (planes and bicubic graphs
 //! that the Hermite element represents exactly), the optimality conditions, points outside every
 //! face landing on an edge, and points near element boundaries finding the right face.
-mod common;
-use common::rng;
+use crate::common::rng;
 use mamma_hermite::{
     Block, BoxSpec, Dual8, ElementKind, FaceProjector, ProjectionSettings, face_jet,
     mapped_block_mesh,

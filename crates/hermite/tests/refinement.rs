@@ -1,5 +1,5 @@
 //! Exact h-refinement: the refined mesh evaluates the parent's geometry (and fields) to rounding.
-mod common;
+use crate::common;
 use mamma_hermite::{ElementKind, Mesh, PhantomPart, PhantomSpec, VolumeQuadrature};
 use rand::Rng;
 

@@ -5,7 +5,7 @@ use mamma_hermite::{BoxSpec, ElementKind};
 use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 
-mod common;
+use crate::common;
 
 fn block_problem(
     n: [usize; 3],

@@ -4,7 +4,7 @@
 //! answer then differs only in the last bits.
 use mamma_mechanics::*;
 
-mod common;
+use crate::common;
 
 /// The `[solver]` table of a scene with only this key.
 fn parsed(value: &str) -> Result<SolverSettings, toml::de::Error> {

@@ -6,7 +6,7 @@ use mamma_material::NeoHookean;
 use mamma_mechanics::*;
 use std::time::Instant;
 
-mod common;
+use crate::common;
 
 fn gravity(tangent: TangentKind) -> Problem {
     common::gravity_phantom(

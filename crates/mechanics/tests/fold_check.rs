@@ -7,7 +7,7 @@ use nalgebra::Matrix3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-mod common;
+use crate::common;
 
 fn one_element_block() -> Problem {
     let mesh = BoxSpec::seed_block([1, 1, 1])

@@ -7,7 +7,7 @@ use mamma_mechanics::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
-mod common;
+use crate::common;
 
 /// 80 x 120 x 160 mm in `n^3` hexahedra; physical surfaces 1..6 = x_min, x_max, y_min, y_max,
 /// z_min, z_max on surface entities 1..6; the hexahedra on volume entity 1. Nodes are tagged

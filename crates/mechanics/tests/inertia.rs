@@ -9,7 +9,7 @@ use mamma_mechanics::*;
 use nalgebra::{DMatrix, SymmetricEigen};
 use rand::{Rng, SeedableRng};
 
-mod common;
+use crate::common;
 
 /// The lower triangle of a dense symmetric matrix, every entry stored.
 fn sparse_of(k: &DMatrix<f64>) -> SymmetricMatrix {

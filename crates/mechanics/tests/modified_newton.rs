@@ -5,7 +5,7 @@ use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
 use mamma_mechanics::*;
 use std::time::Instant;
 
-mod common;
+use crate::common;
 
 #[test]
 fn modified_newton_reaches_the_full_newton_solution() {

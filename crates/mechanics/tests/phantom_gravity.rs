@@ -2,7 +2,7 @@
 //! of the mixed formulation (V/V0 = 1), quadratic Newton convergence, determinism across threads.
 use mamma_mechanics::*;
 
-mod common;
+use crate::common;
 
 fn gravity_problem(level: usize, g: f64, inc: Incompressibility, threads: usize) -> Problem {
     common::gravity_phantom(

@@ -4,7 +4,7 @@
 use mamma_hermite::{ElementKind, PhantomPart, PhantomSpec};
 use mamma_mechanics::*;
 
-mod common;
+use crate::common;
 
 fn field_distance(a: &State, b: &State) -> f64 {
     common::field_distance(1, a, b)

@@ -3,9 +3,7 @@
 //! mirror-copy policy, the inclusion channel as a diagnostic only, the ROI by contrast, and the
 //! bounded sampling against sampling every segment whole.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mamma_hermite::region::Shape as RegionShape;
 use mamma_hermite::{RegionRule, Regions, Rule, Selector};
 use mamma_tracking::attenuation::DEFAULT_REGION_SPACING;

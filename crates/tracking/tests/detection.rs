@@ -2,9 +2,7 @@
 //! compression, level 1, mirrored to the whole body, a 5 mm tumour), with and without noise, and
 //! the PNG + sidecar round trip a user's marked image goes through.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mamma_tracking::synthetic::affine_compression;
 use mamma_tracking::{
     CandidateSet, Configuration, DetectionError, ImagingModel, Inclusion, InverseMap,

@@ -1,9 +1,7 @@
 //! Determinism: rendering, candidate sets and batch location give identical results with 1 and 2
 //! rayon threads.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mamma_tracking::synthetic::SmoothCompression;
 use mamma_tracking::{
     CandidateSet, Configuration, Inclusion, InverseMap, Mirror, RenderOptions, Shape, View,

@@ -1,9 +1,7 @@
 //! Bad input is a typed error, never a panic: field lengths, non-finite fields, mirrors,
 //! detectors, ROIs, open boundaries, mismatched grids.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mamma_hermite::{BoxSpec, ElementKind, Mesh};
 use mamma_tracking::{
     CandidateSet, Configuration, DetectorSpec, InverseMap, Mirror, OccupancyGrid, RenderOptions,

@@ -2,9 +2,7 @@
 //! level-2 quarter phantom (points inside elements and on faces, edges and nodes, in every mirror
 //! copy), outside points, forward tracking, and the throughput of `locate_many`.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mamma_tracking::synthetic::{SmoothCompression, affine_compression};
 use mamma_tracking::{
     Configuration, InverseMap, Mirror, SURFACE_SNAP_DISTANCE, map_point, map_points, track_points,

@@ -4,9 +4,7 @@
 //! both mammograms, detect the ROIs, back-project them to candidate sets in the reference
 //! configuration and intersect: the centroid must be within 1 mm of the true material point.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mamma_tracking::synthetic::{SmoothCompression, affine_compression};
 use mamma_tracking::{
     CandidateSet, Configuration, DetectorSpec, Inclusion, InverseMap, Mirror, RenderOptions, Shape,

@@ -3,9 +3,7 @@
 //! lengths under the identity and an affine compression, the PNG + JSON output, and the render
 //! time of a 0.5 mm-pixel phantom image.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mamma_hermite::{BoxSpec, ElementKind};
 use mamma_tracking::synthetic::{SmoothCompression, affine_compression};
 use mamma_tracking::{

@@ -2,9 +2,7 @@
 //! shifted by 1 mm along the outward normal at 1 mm; in the reference and a deformed state, in
 //! every mirror copy.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mamma_tracking::synthetic::SmoothCompression;
 use mamma_tracking::{Configuration, Mirror, SkinSurface};
 use nalgebra::Vector3;

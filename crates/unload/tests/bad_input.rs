@@ -7,7 +7,7 @@ use mamma_mechanics::{
 use mamma_unload::{FixedPoint, LoadedBody, UnloadError};
 use std::sync::Arc;
 
-mod common;
+use crate::common;
 
 fn phantom_with(bcs: Vec<BoundaryCondition>) -> Problem {
     Problem::new(

@@ -2,7 +2,7 @@
 //! unload that shape with the same loads, compare with the original phantom.
 use mamma_unload::{Acceleration, FixedPoint};
 
-mod common;
+use crate::common;
 
 /// Unload the prone level-1 phantom with each acceleration and check the round trip.
 fn round_trip(accelerations: &[Acceleration]) {
@@ -44,7 +44,7 @@ fn prone_level_1_round_trip_recovers_the_phantom_to_the_solver_tolerance() {
 }
 
 /// The other accelerations (about 15-30 forward solves each):
-/// `cargo test --release -p mamma-unload --test fixed_point -- --ignored --nocapture`.
+/// `cargo test --release -p mamma-unload --test integration -- --ignored --nocapture fixed_point::`.
 #[test]
 #[ignore]
 fn aitken_and_plain_round_trips() {

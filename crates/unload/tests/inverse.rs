@@ -3,7 +3,7 @@
 //! original phantom.
 use mamma_unload::InverseSolver;
 
-mod common;
+use crate::common;
 
 #[test]
 fn prone_and_supine_level_1_round_trips_recover_the_phantom_to_the_solver_tolerance() {

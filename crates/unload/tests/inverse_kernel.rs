@@ -205,7 +205,7 @@ fn inverse_residual_and_tangent_match_finite_differences_and_the_forward_kernel(
 }
 
 /// The remaining Hermite cases:
-/// `cargo test --release -p mamma-unload --test inverse_kernel -- --ignored --nocapture`.
+/// `cargo test --release -p mamma-unload --test integration -- --ignored --nocapture inverse_kernel::`.
 #[test]
 #[ignore]
 fn all_hermite_cases() {

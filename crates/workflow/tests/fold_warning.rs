@@ -8,7 +8,7 @@
 //! points".
 use mamma_workflow::summary::{Summary, WarningKind, fold_warning};
 
-mod common;
+use crate::common;
 
 fn solved(name: &str, core: Option<&str>, mirror: bool) -> Summary {
     common::solve_edited_example("phantom-cc.toml", &format!("fold-{name}"), |mut text| {

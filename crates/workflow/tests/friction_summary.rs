@@ -2,7 +2,7 @@
 //! per plate: the tangential force, the stick and slip areas and the largest slip (issue 20,
 //! item 3). The frictional block of examples/scenes/block-friction.toml (Hermite 2 x 2 x 2),
 //! and the same scene without friction.
-mod common;
+use crate::common;
 
 fn solved(name: &str, friction: &str) -> mamma_workflow::summary::Summary {
     common::solve_edited_example("block-friction.toml", &format!("friction-{name}"), |text| {

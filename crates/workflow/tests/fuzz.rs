@@ -12,7 +12,7 @@
 //! 256 cases per property by default (a few seconds in release mode); a longer run:
 //!
 //! ```text
-//! PROPTEST_CASES=20000 cargo test --release -p mamma-cli --test fuzz
+//! PROPTEST_CASES=20000 cargo test --release -p mamma-workflow --test integration -- fuzz::
 //! ```
 //!
 //! Scenes whose mesh would be large (more than [`MAX_ELEMENTS`] elements, estimated from the
@@ -619,7 +619,7 @@ proptest! {
 }
 
 /// How far the mutated scenes get (not a check: shows that the mutations reach every stage).
-/// `cargo test --release -p mamma-cli --test fuzz -- --ignored --nocapture stage_statistics`
+/// `cargo test --release -p mamma-workflow --test integration -- --ignored --nocapture fuzz::stage_statistics`
 #[test]
 #[ignore = "statistics only"]
 fn stage_statistics() {
@@ -1006,6 +1006,12 @@ fn the_unmutated_state_loads() {
 /// malloc arenas, so that its own address space stays far below the limit on machines with many
 /// cores. If `ulimit -v` is refused (a lower hard limit), the child runs under that limit.
 fn in_child(name: &str) {
+    // the harness names a test by its path below the crate root (`fuzz::name`)
+    let name = match module_path!().split_once("::") {
+        Some((_, module)) => format!("{module}::{name}"),
+        None => name.to_string(),
+    };
+    let name = name.as_str();
     let exe = std::env::current_exe().unwrap();
     let out = std::process::Command::new("sh")
         .arg("-c")

@@ -3,7 +3,7 @@
 //! tracked without a warning.
 use mamma_workflow::summary::{WarningKind, outside_point_warning};
 
-mod common;
+use crate::common;
 
 #[test]
 fn a_point_outside_the_body_warns_and_one_inside_does_not() {

@@ -14,7 +14,7 @@ use nalgebra::Vector3;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-mod common;
+use crate::common;
 
 const CENTRE: [f64; 3] = [0.040, 0.060, 0.080];
 const RADIUS: f64 = 0.025;

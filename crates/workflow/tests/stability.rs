@@ -7,7 +7,7 @@
 //! `full_sweep`, which prints the Markdown table of `docs/stability.md`:
 //!
 //! ```text
-//! cargo test --release -p mamma-cli --test stability -- --ignored --nocapture full_sweep
+//! cargo test --release -p mamma-workflow --test integration -- --ignored --nocapture stability::full_sweep
 //! ```
 //!
 //! (`STABILITY_TABLE=path` also writes the table to a file.)
@@ -991,7 +991,7 @@ fn failures(rows: &[Outcome]) -> String {
 }
 
 #[test]
-#[ignore = "the full sweep (minutes): cargo test --release -p mamma-cli --test stability -- --ignored --nocapture full_sweep"]
+#[ignore = "the full sweep (minutes): cargo test --release -p mamma-workflow --test integration -- --ignored --nocapture stability::full_sweep"]
 fn full_sweep() {
     let mut rows: Vec<Outcome> = Vec::new();
     let table_path = std::env::var("STABILITY_TABLE").ok();
@@ -1117,7 +1117,7 @@ fn full_sweep() {
 /// Diagnosis of the frictional failures: how far the free sides (`y_max`, `z_max`, not contact
 /// surfaces) pass through the plates at the returned state, and whether more iterations or
 /// smaller steps help.
-/// `cargo test --release -p mamma-cli --test stability -- --ignored --nocapture friction_diagnosis`
+/// `cargo test --release -p mamma-workflow --test integration -- --ignored --nocapture stability::friction_diagnosis`
 #[test]
 #[ignore = "diagnosis (a minute)"]
 fn friction_diagnosis() {
@@ -1175,7 +1175,7 @@ fn friction_diagnosis() {
 }
 
 /// Diagnosis of the supine failure at rho g L / mu = 10: every cut-back reason.
-/// `cargo test --release -p mamma-cli --test stability -- --ignored --nocapture gravity_diagnosis`
+/// `cargo test --release -p mamma-workflow --test integration -- --ignored --nocapture stability::gravity_diagnosis`
 #[test]
 #[ignore = "diagnosis"]
 fn gravity_diagnosis() {

@@ -6,7 +6,7 @@
 //! that the large steps jump over: the guard is released there and the solve still converges.
 use mamma_workflow::summary::{Summary, WarningKind};
 
-mod common;
+use crate::common;
 
 /// ptotic-cc with its `stability_cutbacks` set to `budget`; the mesh file by absolute path.
 fn ptotic_cc(tag: &str, budget: usize) -> Summary {

@@ -1,0 +1,20 @@
+//! The integration tests of `mamma-tracking`, linked into one test binary: each file of `tests/` is a
+//! module here. One binary instead of one per file shortens the test build (one link, not
+//! 10) and lets the harness run the files' tests side by side on the cores it has.
+//!
+//! One file: `cargo test --release -p mamma-tracking --test integration -- attenuation::`.
+//! `Cargo.toml` sets `autotests = false`, so a new file of `tests/` is compiled only once it
+//! is listed below (`mamma-workflow`'s `every_test_file_of_the_workspace_is_compiled` checks).
+
+mod common;
+
+mod attenuation;
+mod detection;
+mod determinism;
+mod errors;
+mod inverse;
+mod localisation;
+mod mammogram;
+mod pointcloud;
+mod pointcloud_binary;
+mod surface;
