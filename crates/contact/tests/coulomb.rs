@@ -36,6 +36,7 @@ fn drag(mu: f64, height: f64, drag: f64, settings: ContactSettings, kind: Elemen
             ElementKind::Lagrange => [2, 4, 1],
         },
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(kind)
     .unwrap();

@@ -396,8 +396,96 @@ fn default_origin() -> [f64; 3] {
     [0.0; 3]
 }
 
-/// An axis-aligned box `[origin, origin + size]` \[m\] with `elements` per direction. Face sets
-/// `x_min`, `x_max`, `y_min`, `y_max`, `z_min`, `z_max`.
+/// Where a graded axis has its smallest elements.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GradingEnd {
+    /// Towards both ends (the default), largest in the middle.
+    #[default]
+    Both,
+    /// Towards the lower end (`x_min` for the x axis), largest at the upper one.
+    Min,
+    /// Towards the upper end, largest at the lower one.
+    Max,
+}
+
+/// The element spacing along one axis of a box: a smooth map `s(p)` of the unit parameter,
+/// `p` uniform over the elements, with local element size proportional to `s'(p)`:
+///
+/// ```text
+/// both: s = p - beta sin(2 pi p) / (2 pi)      s' = 1 - beta cos(2 pi p)
+/// min:  s = p - beta sin(pi p) / pi            s' = 1 - beta cos(pi p)
+/// max:  s = p + beta sin(pi p) / pi            s' = 1 + beta cos(pi p)
+/// beta = (1 - ratio) / (1 + ratio)
+/// ```
+///
+/// so the smallest over the largest local size is `ratio` (element sizes approach it as the
+/// elements get finer). The map is analytic: Hermite nodes take its exact derivatives, so a
+/// graded Hermite box is still the exact box, C1 everywhere (cf. Gmsh's `Bump` and
+/// `Progression` on transfinite lines).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisGrading {
+    /// Where the elements are smallest.
+    #[serde(default)]
+    pub towards: GradingEnd,
+    /// Smallest over largest local element size, in (0, 1]; 1 (the default) is uniform.
+    #[serde(default = "uniform_ratio")]
+    pub ratio: f64,
+}
+
+fn uniform_ratio() -> f64 {
+    1.0
+}
+
+impl Default for AxisGrading {
+    fn default() -> Self {
+        Self {
+            towards: GradingEnd::Both,
+            ratio: 1.0,
+        }
+    }
+}
+
+impl AxisGrading {
+    /// Whether the axis is uniform.
+    pub fn is_uniform(&self) -> bool {
+        self.ratio == 1.0
+    }
+
+    /// The map `s(p)` and its first three derivatives at `p`.
+    pub fn map(&self, p: f64) -> [f64; 4] {
+        use std::f64::consts::PI;
+        let beta = (1.0 - self.ratio) / (1.0 + self.ratio);
+        let (k, sign) = match self.towards {
+            GradingEnd::Both => (2.0 * PI, -1.0),
+            GradingEnd::Min => (PI, -1.0),
+            GradingEnd::Max => (PI, 1.0),
+        };
+        let (sn, cs) = (k * p).sin_cos();
+        let b = sign * beta;
+        [p + b * sn / k, 1.0 + b * cs, -b * k * sn, -b * k * k * cs]
+    }
+
+    fn validate(&self) -> Result<(), MeshError> {
+        if !(self.ratio > 0.0 && self.ratio <= 1.0) {
+            return Err(MeshError::InvalidParameter {
+                name: "grading",
+                value: self.ratio,
+                reason: "ratio must lie in (0, 1]",
+            });
+        }
+        Ok(())
+    }
+}
+
+fn is_uniform(g: &[AxisGrading; 3]) -> bool {
+    g.iter().all(AxisGrading::is_uniform)
+}
+
+/// An axis-aligned box `[origin, origin + size]` \[m\] with `elements` per direction, uniform or
+/// graded per axis ([`AxisGrading`]). Face sets `x_min`, `x_max`, `y_min`, `y_max`, `z_min`,
+/// `z_max`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
@@ -408,6 +496,9 @@ pub struct BoxSpec {
     /// Lower corner \[m\]. Default the origin.
     #[serde(default = "default_origin")]
     pub origin: [f64; 3],
+    /// Element spacing per axis. Default uniform.
+    #[serde(default, skip_serializing_if = "is_uniform")]
+    pub grading: [AxisGrading; 3],
 }
 
 impl BoxSpec {
@@ -417,6 +508,7 @@ impl BoxSpec {
             size: [0.080, 0.120, 0.160],
             elements: n,
             origin: [0.0; 3],
+            grading: Default::default(),
         }
     }
 
@@ -441,6 +533,9 @@ impl BoxSpec {
         for n in self.elements {
             count("elements", n)?;
         }
+        for g in &self.grading {
+            g.validate()?;
+        }
         if self.n_elements() > MAX_ELEMENTS {
             return Err(too_many_elements("elements", self.n_elements()));
         }
@@ -455,9 +550,17 @@ impl BoxSpec {
 
     /// Generate the mesh of a validated spec.
     fn generate(&self, kind: ElementKind) -> Result<Mesh, MeshError> {
-        let (o, sz) = (self.origin, self.size);
-        let map =
-            move |p: [Dual8; 3]| -> [Dual8; 3] { std::array::from_fn(|a| p[a] * sz[a] + o[a]) };
+        let (o, sz, grading) = (self.origin, self.size, self.grading);
+        let map = move |p: [Dual8; 3]| -> [Dual8; 3] {
+            std::array::from_fn(|a| {
+                let s = if grading[a].is_uniform() {
+                    p[a]
+                } else {
+                    p[a].chain(grading[a].map(p[a].re()))
+                };
+                s * sz[a] + o[a]
+            })
+        };
         mapped_block_mesh(kind, Block::uniform(Box::new(map), self.elements))
     }
 }
@@ -499,6 +602,9 @@ pub enum MeshSpec {
         /// Lower corner \[m\].
         #[serde(default = "default_origin")]
         origin: [f64; 3],
+        /// Element spacing per axis (default uniform).
+        #[serde(default, skip_serializing_if = "is_uniform")]
+        grading: [AxisGrading; 3],
         /// Element type.
         #[serde(default)]
         element: ElementKind,
@@ -575,11 +681,13 @@ impl MeshSpec {
                 size,
                 elements,
                 origin,
+                grading,
                 ..
             } => BoxSpec {
                 size: *size,
                 elements: *elements,
                 origin: *origin,
+                grading: *grading,
             }
             .n_elements(),
             MeshSpec::Phantom {
@@ -618,6 +726,7 @@ impl MeshSpec {
                 size,
                 elements,
                 origin,
+                grading,
                 element,
                 ..
             } => {
@@ -625,6 +734,7 @@ impl MeshSpec {
                     size: *size,
                     elements: *elements,
                     origin: *origin,
+                    grading: *grading,
                 };
                 b.validate()?;
                 let n = b.n_elements();

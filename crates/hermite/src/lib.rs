@@ -54,8 +54,8 @@ pub use fit::{
     Smoothing, SmoothingReference, SurfaceFit,
 };
 pub use generate::{
-    BoxSpec, DEFAULT_CORE, MAX_ELEMENTS, MeshSpec, PhantomGeometry, PhantomPart, PhantomSpec,
-    mapped_block_mesh,
+    AxisGrading, BoxSpec, DEFAULT_CORE, GradingEnd, MAX_ELEMENTS, MeshSpec, PhantomGeometry,
+    PhantomPart, PhantomSpec, mapped_block_mesh,
 };
 pub use gmsh::{gmsh_from_text, read_gmsh};
 pub use labels::LabelVolume;

@@ -168,6 +168,7 @@ fn tricubic_field_is_reproduced_exactly_by_hermite_and_trilinear_by_lagrange() {
             size: [0.8, 1.2, 1.6],
             elements: [3, 2, 4],
             origin: [-0.3, 0.1, -0.5],
+            grading: Default::default(),
         }
         .build(kind)
         .unwrap();

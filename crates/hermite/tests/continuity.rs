@@ -71,6 +71,30 @@ fn distorted_hermite_box_is_c1_across_every_interior_face() {
 }
 
 #[test]
+fn graded_hermite_box_is_c1_across_every_interior_face() {
+    use mamma_hermite::{AxisGrading, BoxSpec, GradingEnd};
+    let grading = |towards, ratio| AxisGrading { towards, ratio };
+    let mesh = BoxSpec {
+        grading: [
+            grading(GradingEnd::Both, 0.2),
+            grading(GradingEnd::Max, 0.3),
+            grading(GradingEnd::Min, 0.5),
+        ],
+        ..BoxSpec::seed_block([4, 3, 3])
+    }
+    .build(ElementKind::Hermite)
+    .unwrap();
+    let j = face_jumps(&mesh, 12);
+    assert_eq!(j.crease, 0);
+    assert!(
+        j.value < 1e-10 && j.gradient < 1e-10,
+        "{:e} {:e}",
+        j.value,
+        j.gradient
+    );
+}
+
+#[test]
 fn lagrange_is_c0() {
     let mesh = common::distorted_box(ElementKind::Lagrange, [3, 3, 4]);
     let j = face_jumps(&mesh, 11);

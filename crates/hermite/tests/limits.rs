@@ -14,6 +14,7 @@ fn boxed(elements: [usize; 3], refine: usize) -> MeshSpec {
         size: [0.08, 0.12, 0.16],
         elements,
         origin: [0.0; 3],
+        grading: Default::default(),
         element: ElementKind::Hermite,
         refine,
     }

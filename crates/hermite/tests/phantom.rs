@@ -284,6 +284,7 @@ fn invalid_phantom_and_box_parameters_are_errors_not_panics() {
             size: [0.0, 1.0, 1.0],
             elements: [1, 1, 1],
             origin: [0.0; 3],
+            grading: Default::default(),
         }
         .build(ElementKind::Hermite),
         "size",
@@ -293,6 +294,7 @@ fn invalid_phantom_and_box_parameters_are_errors_not_panics() {
             size: [1.0, 1.0, 1.0],
             elements: [1, 0, 1],
             origin: [0.0; 3],
+            grading: Default::default(),
         }
         .build(ElementKind::Lagrange),
         "elements",
@@ -302,6 +304,7 @@ fn invalid_phantom_and_box_parameters_are_errors_not_panics() {
             size: [1.0, f64::INFINITY, 1.0],
             elements: [1, 1, 1],
             origin: [0.0; 3],
+            grading: Default::default(),
         }
         .build(ElementKind::Lagrange),
         "size",

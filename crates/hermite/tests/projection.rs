@@ -38,6 +38,7 @@ fn points_above_a_plane_face_set_project_to_their_exact_feet() {
         size: [0.08, 0.06, 0.02],
         elements: [4, 3, 1],
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(ElementKind::Hermite)
     .unwrap();

@@ -1,6 +1,6 @@
 //! The integration tests of `mamma-material`, linked into one test binary: each file of `tests/` is a
-//! module here. One binary instead of one per file shortens the test build (one link, not
-//! 4) and lets the harness run the files' tests side by side on the cores it has.
+//! module here. One binary instead of one per file shortens the test build (one link per
+//! crate) and lets the harness run the files' tests side by side on the cores it has.
 //!
 //! One file: `cargo test --release -p mamma-material --test integration -- closed_form::`.
 //! `Cargo.toml` sets `autotests = false`, so a new file of `tests/` is compiled only once it

@@ -24,6 +24,15 @@ fn block_problem_with(
     bcs: Vec<BoundaryCondition>,
 ) -> Problem {
     let mesh = BoxSpec::seed_block(n).build(kind).unwrap();
+    problem_on(mesh, inc, settings, bcs)
+}
+
+fn problem_on(
+    mesh: mamma_hermite::Mesh,
+    inc: Incompressibility,
+    settings: SolverSettings,
+    bcs: Vec<BoundaryCondition>,
+) -> Problem {
     Problem::new(
         mesh,
         Box::new(NeoHookean::new(426.0).unwrap()),
@@ -122,6 +131,36 @@ fn block_trilinear_mixed_reproduces_the_homogeneous_solution() {
         ),
         "trilinear 2x2x2",
     );
+}
+
+/// Grading moves the nodes, not the solution: the homogeneous stretch lies in the element
+/// space of any graded box (the displacement is `(F - I) X`, and `X` is in the space), so the
+/// graded block is exact too.
+#[test]
+fn a_graded_block_reproduces_the_homogeneous_solution() {
+    use mamma_hermite::{AxisGrading, GradingEnd};
+    let grading = |towards, ratio| AxisGrading { towards, ratio };
+    for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
+        let mesh = BoxSpec {
+            grading: [
+                grading(GradingEnd::Both, 0.3),
+                grading(GradingEnd::Max, 0.5),
+                grading(GradingEnd::Min, 0.4),
+            ],
+            ..BoxSpec::seed_block([3, 2, 2])
+        }
+        .build(kind)
+        .unwrap();
+        check_homogeneous(
+            &problem_on(
+                mesh,
+                Incompressibility::Mixed,
+                SolverSettings::default(),
+                common::block_conditions(),
+            ),
+            &format!("graded {kind:?} 3x2x2"),
+        );
+    }
 }
 
 /// The block's conditions with its three symmetry planes as mirror planes.

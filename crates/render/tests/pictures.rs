@@ -25,6 +25,7 @@ fn block(kind: ElementKind) -> Mesh {
         size: [L, H, D],
         elements: [2, 3, 1],
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(kind)
     .unwrap()

@@ -34,6 +34,7 @@ fn block_mesh() -> Mesh {
         size: [0.080, 0.120, 0.160],
         elements: [2, 1, 1],
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(ElementKind::Hermite)
     .unwrap()

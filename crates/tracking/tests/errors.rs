@@ -43,6 +43,7 @@ fn open_boundary_is_an_error() {
         size: [0.02, 0.02, 0.02],
         elements: [1, 1, 1],
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(ElementKind::Lagrange)
     .unwrap();

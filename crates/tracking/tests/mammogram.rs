@@ -19,6 +19,7 @@ fn box_path_length_is_the_thickness_for_every_ray() {
         size: [0.08, 0.12, 0.16],
         elements: [2, 3, 4],
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(ElementKind::Hermite)
     .unwrap();

@@ -24,6 +24,7 @@ fn loaded_block(kind: ElementKind, stretch: f64) -> LoadedBody {
         size: [SIZE[0] * l, SIZE[1] / l.sqrt(), SIZE[2] / l.sqrt()],
         elements: [2, 2, 2],
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(kind)
     .unwrap();

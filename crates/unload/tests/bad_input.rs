@@ -117,6 +117,7 @@ fn a_reference_that_would_be_inverted_is_a_typed_error_with_the_last_converged_r
         size: [length; 3],
         elements: [1, 1, 1],
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(ElementKind::Lagrange)
     .unwrap();

@@ -138,6 +138,7 @@ fn compare_needs_a_skin_and_fit_needs_points() {
         size: [0.1, 0.1, 0.1],
         elements: [1, 1, 1],
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(mamma_hermite::ElementKind::Hermite)
     .unwrap();

@@ -285,6 +285,7 @@ fn box_problem(
         size,
         elements: n,
         origin: [0.0; 3],
+        grading: Default::default(),
     }
     .build(kind)?;
     Problem::new(
