@@ -18,7 +18,7 @@
 //! use mamma_render::{Body, BodyOptions, Camera, Colour, Marker, Picture, Visibility};
 //! use nalgebra::Vector3;
 //!
-//! let mesh = BoxSpec { size: [0.08, 0.12, 0.16], elements: [2, 2, 2], origin: [0.0; 3] }
+//! let mesh = BoxSpec::seed_block([2, 2, 2]) // 80 x 120 x 160 mm
 //!     .build(ElementKind::Hermite)?;
 //! let body = Body::new(&mesh, mesh.geometry(), &BodyOptions::default())?;
 //! let centre = Vector3::new(0.04, 0.06, 0.08);

@@ -32,6 +32,7 @@
 //!     size: [0.08 * stretch, 0.12 / stretch.sqrt(), 0.16 / stretch.sqrt()],
 //!     elements: [1, 1, 1],
 //!     origin: [0.0; 3],
+//!     grading: Default::default(),
 //! }
 //! .build(ElementKind::Lagrange)?;
 //! let symmetry = |faces: &str| BoundaryCondition::Symmetry { faces: faces.into(), component: None };
