@@ -448,6 +448,12 @@ impl Default for AxisGrading {
 }
 
 impl AxisGrading {
+    /// Elements smallest at `towards`, smallest over largest local size `ratio` (in (0, 1];
+    /// checked when the box is built: [`MeshError::InvalidParameter`] `grading`).
+    pub const fn new(towards: GradingEnd, ratio: f64) -> Self {
+        Self { towards, ratio }
+    }
+
     /// Whether the axis is uniform.
     pub fn is_uniform(&self) -> bool {
         self.ratio == 1.0
@@ -502,14 +508,44 @@ pub struct BoxSpec {
 }
 
 impl BoxSpec {
-    /// The seed's block, 80 x 120 x 160 mm, with `n` elements per direction.
-    pub fn seed_block(n: [usize; 3]) -> Self {
+    /// A uniform box of edge lengths `size` \[m\] with `elements` per direction, its lower
+    /// corner at the origin. With [`BoxSpec::with_origin`] and [`BoxSpec::with_grading`], the
+    /// way to build a spec that stays valid when fields are added:
+    ///
+    /// ```
+    /// use mamma_hermite::{AxisGrading, BoxSpec, ElementKind, GradingEnd};
+    /// let uniform = AxisGrading::default();
+    /// let mesh = BoxSpec::new([0.08, 0.02, 0.02], [4, 1, 1])
+    ///     .with_origin([0.0, -0.01, -0.01])
+    ///     .with_grading([AxisGrading::new(GradingEnd::Both, 0.3), uniform, uniform])
+    ///     .build(ElementKind::Hermite)?;
+    /// assert_eq!(mesh.n_elements(), 4);
+    /// # Ok::<(), mamma_hermite::MeshError>(())
+    /// ```
+    pub fn new(size: [f64; 3], elements: [usize; 3]) -> Self {
         Self {
-            size: [0.080, 0.120, 0.160],
-            elements: n,
+            size,
+            elements,
             origin: [0.0; 3],
             grading: Default::default(),
         }
+    }
+
+    /// The same box with its lower corner at `origin` \[m\].
+    pub fn with_origin(mut self, origin: [f64; 3]) -> Self {
+        self.origin = origin;
+        self
+    }
+
+    /// The same box with the element spacing `grading` per axis.
+    pub fn with_grading(mut self, grading: [AxisGrading; 3]) -> Self {
+        self.grading = grading;
+        self
+    }
+
+    /// The seed's block, 80 x 120 x 160 mm, with `n` elements per direction.
+    pub fn seed_block(n: [usize; 3]) -> Self {
+        Self::new([0.080, 0.120, 0.160], n)
     }
 
     /// The number of elements [`BoxSpec::build`] generates (saturating at `usize::MAX`).
@@ -677,19 +713,7 @@ impl MeshSpec {
     /// [`MAX_ELEMENTS`].
     pub fn n_elements(&self) -> usize {
         let base = match self {
-            MeshSpec::Box {
-                size,
-                elements,
-                origin,
-                grading,
-                ..
-            } => BoxSpec {
-                size: *size,
-                elements: *elements,
-                origin: *origin,
-                grading: *grading,
-            }
-            .n_elements(),
+            MeshSpec::Box { .. } => self.box_spec().map_or(0, |b| b.n_elements()),
             MeshSpec::Phantom {
                 semi_axes,
                 part,
@@ -712,6 +736,33 @@ impl MeshSpec {
         base.saturating_mul(8usize.saturating_pow(refine))
     }
 
+    /// The box generator's parameters of a [`MeshSpec::Box`] (`None` for the phantom).
+    pub fn box_spec(&self) -> Option<BoxSpec> {
+        self.box_generator().map(|(b, _)| b)
+    }
+
+    fn box_generator(&self) -> Option<(BoxSpec, ElementKind)> {
+        match self {
+            MeshSpec::Box {
+                size,
+                elements,
+                origin,
+                grading,
+                element,
+                ..
+            } => Some((
+                BoxSpec {
+                    size: *size,
+                    elements: *elements,
+                    origin: *origin,
+                    grading: *grading,
+                },
+                *element,
+            )),
+            MeshSpec::Phantom { .. } => None,
+        }
+    }
+
     /// Build the described mesh. Every parameter is checked before anything is generated,
     /// including the size: more than [`MAX_ELEMENTS`] elements (after the refinements) is an
     /// [`MeshError::InvalidParameter`] naming `elements` (box), `level`, `core` or `radial`
@@ -722,23 +773,13 @@ impl MeshSpec {
             Phantom(PhantomSpec, ElementKind),
         }
         let (generator, base) = match self {
-            MeshSpec::Box {
-                size,
-                elements,
-                origin,
-                grading,
-                element,
-                ..
-            } => {
-                let b = BoxSpec {
-                    size: *size,
-                    elements: *elements,
-                    origin: *origin,
-                    grading: *grading,
-                };
+            MeshSpec::Box { .. } => {
+                let (b, element) = self
+                    .box_generator()
+                    .expect("box_generator gives the parameters of every MeshSpec::Box");
                 b.validate()?;
                 let n = b.n_elements();
-                (Generator::Box(b, *element), n)
+                (Generator::Box(b, element), n)
             }
             MeshSpec::Phantom {
                 semi_axes,

@@ -73,17 +73,14 @@ fn distorted_hermite_box_is_c1_across_every_interior_face() {
 #[test]
 fn graded_hermite_box_is_c1_across_every_interior_face() {
     use mamma_hermite::{AxisGrading, BoxSpec, GradingEnd};
-    let grading = |towards, ratio| AxisGrading { towards, ratio };
-    let mesh = BoxSpec {
-        grading: [
-            grading(GradingEnd::Both, 0.2),
-            grading(GradingEnd::Max, 0.3),
-            grading(GradingEnd::Min, 0.5),
-        ],
-        ..BoxSpec::seed_block([4, 3, 3])
-    }
-    .build(ElementKind::Hermite)
-    .unwrap();
+    let mesh = BoxSpec::seed_block([4, 3, 3])
+        .with_grading([
+            AxisGrading::new(GradingEnd::Both, 0.2),
+            AxisGrading::new(GradingEnd::Max, 0.3),
+            AxisGrading::new(GradingEnd::Min, 0.5),
+        ])
+        .build(ElementKind::Hermite)
+        .unwrap();
     let j = face_jumps(&mesh, 12);
     assert_eq!(j.crease, 0);
     assert!(

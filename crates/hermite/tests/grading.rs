@@ -6,22 +6,15 @@ use mamma_hermite::{
 const SIZE: [f64; 3] = [0.08, 0.12, 0.16];
 const ORIGIN: [f64; 3] = [0.01, -0.02, 0.03];
 
-fn graded(towards: GradingEnd, ratio: f64) -> AxisGrading {
-    AxisGrading { towards, ratio }
-}
-
 /// Both ends in x, the upper end in y, the lower one in z.
 fn spec(elements: [usize; 3]) -> BoxSpec {
-    BoxSpec {
-        size: SIZE,
-        elements,
-        origin: ORIGIN,
-        grading: [
-            graded(GradingEnd::Both, 0.25),
-            graded(GradingEnd::Max, 0.5),
-            graded(GradingEnd::Min, 0.4),
-        ],
-    }
+    BoxSpec::new(SIZE, elements)
+        .with_origin(ORIGIN)
+        .with_grading([
+            AxisGrading::new(GradingEnd::Both, 0.25),
+            AxisGrading::new(GradingEnd::Max, 0.5),
+            AxisGrading::new(GradingEnd::Min, 0.4),
+        ])
 }
 
 /// The map's own derivatives against central differences, and its ends fixed.
@@ -130,9 +123,9 @@ fn grading_reads_from_toml_per_axis_and_defaults_to_uniform() {
     let MeshSpec::Box { grading, .. } = &spec else {
         panic!("{spec:?}")
     };
-    assert_eq!(grading[0], graded(GradingEnd::Both, 0.25));
+    assert_eq!(grading[0], AxisGrading::new(GradingEnd::Both, 0.25));
     assert!(grading[1].is_uniform());
-    assert_eq!(grading[2], graded(GradingEnd::Min, 0.4));
+    assert_eq!(grading[2], AxisGrading::new(GradingEnd::Min, 0.4));
     let uniform: MeshSpec =
         toml::from_str("generator = \"box\"\nsize = [1.0, 1.0, 1.0]\nelements = [1, 1, 1]\n")
             .unwrap();

@@ -139,18 +139,15 @@ fn block_trilinear_mixed_reproduces_the_homogeneous_solution() {
 #[test]
 fn a_graded_block_reproduces_the_homogeneous_solution() {
     use mamma_hermite::{AxisGrading, GradingEnd};
-    let grading = |towards, ratio| AxisGrading { towards, ratio };
     for kind in [ElementKind::Hermite, ElementKind::Lagrange] {
-        let mesh = BoxSpec {
-            grading: [
-                grading(GradingEnd::Both, 0.3),
-                grading(GradingEnd::Max, 0.5),
-                grading(GradingEnd::Min, 0.4),
-            ],
-            ..BoxSpec::seed_block([3, 2, 2])
-        }
-        .build(kind)
-        .unwrap();
+        let mesh = BoxSpec::seed_block([3, 2, 2])
+            .with_grading([
+                AxisGrading::new(GradingEnd::Both, 0.3),
+                AxisGrading::new(GradingEnd::Max, 0.5),
+                AxisGrading::new(GradingEnd::Min, 0.4),
+            ])
+            .build(kind)
+            .unwrap();
         check_homogeneous(
             &problem_on(
                 mesh,

@@ -26,15 +26,10 @@
 //! use mamma_mechanics::{BoundaryCondition, Incompressibility, Problem, SolverSettings, Traction};
 //! use mamma_unload::{InverseSolver, LoadedBody};
 //!
-//! let (stretch, c1) = (1.25, 426.0);
+//! let (stretch, c1): (f64, f64) = (1.25, 426.0);
 //! let t0 = 2.0 * c1 * (stretch - 1.0 / (stretch * stretch));
-//! let imaged = BoxSpec {
-//!     size: [0.08 * stretch, 0.12 / stretch.sqrt(), 0.16 / stretch.sqrt()],
-//!     elements: [1, 1, 1],
-//!     origin: [0.0; 3],
-//!     grading: Default::default(),
-//! }
-//! .build(ElementKind::Lagrange)?;
+//! let size = [0.08 * stretch, 0.12 / stretch.sqrt(), 0.16 / stretch.sqrt()];
+//! let imaged = BoxSpec::new(size, [1, 1, 1]).build(ElementKind::Lagrange)?;
 //! let symmetry = |faces: &str| BoundaryCondition::Symmetry { faces: faces.into(), component: None };
 //! let loaded = Problem::new(
 //!     imaged,
