@@ -346,7 +346,10 @@ pub enum Predictor {
     /// contact): there the extrapolated state starts Newton farther from the step's
     /// equilibrium than the last converged one (the phantom CC at level 1 with friction 0.1,
     /// 0.2, 0.3: 104, 73, 44 Newton iterations instead of 139, 95, 124; docs/contact.md,
-    /// "No extrapolating predictor under friction").
+    /// "No extrapolating predictor under friction"). There, a step that fails from the last
+    /// converged state is retried once at the same size from the extrapolation before it is
+    /// halved (slip-dominated steps, such as the phantom ML compression at level 2, converge
+    /// from there: docs/contact.md, "A failed frictional step retries from the extrapolation").
     Extrapolate,
 }
 

@@ -94,7 +94,9 @@ pub struct SolveReport {
     pub steps: Vec<StepReport>,
     /// Every iteration, including those of rejected steps.
     pub iterations: Vec<IterationReport>,
-    /// Number of cut-backs.
+    /// Number of rejected step attempts: the cut-backs, and the retries of a step that failed
+    /// from the last converged state under a path-dependent contribution, at the same size from
+    /// the extrapolation ([`crate::Predictor::Extrapolate`]).
     pub cutbacks: usize,
     /// Newton iterations in total (including rejected steps).
     pub newton_iterations: usize,
@@ -254,6 +256,24 @@ struct StepRun {
     /// retries with, unguarded, where the guard's smaller steps fail (once released,
     /// `report.stability_guard_released` says where, and no further step is checked).
     guard_retry: Option<f64>,
+    /// Under a path-dependent contribution with [`Predictor::Extrapolate`]: the once-per-step
+    /// retry of a step that failed from the last converged state, at the same size, from the
+    /// extrapolation.
+    extrapolated_retry: ExtrapolatedRetry,
+}
+
+/// The state of a step's retry from the extrapolation under a path-dependent contribution
+/// (frictional contact starts each step from the last converged state; a step that fails from
+/// there is tried once more from the extrapolation of the last two converged states before it
+/// is halved: docs/contact.md, "A failed frictional step retries from the extrapolation").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ExtrapolatedRetry {
+    /// Not used since the last accepted step.
+    Available,
+    /// The next attempt starts from the extrapolation.
+    Next,
+    /// Used by this step: a further failure halves it.
+    Spent,
 }
 
 /// How a step's Newton iteration starts.
@@ -1101,6 +1121,7 @@ impl<'p> Solver<'p> {
             directions: (start.load_factor == 0.0).then_some(0),
             stability_cutbacks: 0,
             guard_retry: None,
+            extrapolated_retry: ExtrapolatedRetry::Available,
         };
         while run.lam < 1.0 - LOAD_FACTOR_TIE {
             let lam_new = next_load_factor(run.lam, run.dlam, &settings.must_points);
@@ -1230,6 +1251,7 @@ impl<'p> Solver<'p> {
     ) {
         let settings = &self.problem.settings;
         run.step += 1;
+        run.extrapolated_retry = ExtrapolatedRetry::Available;
         run.report.largest_step = run.report.largest_step.max(lam_new - run.lam);
         run.previous = Some((run.lam, z_old));
         run.lam = lam_new;
@@ -1284,6 +1306,9 @@ impl<'p> Solver<'p> {
             load_factor: lam_new,
             cause: &e,
         });
+        if self.retries_from_extrapolation(run, &e) {
+            return Ok(());
+        }
         let min_step = self.problem.settings.min_step;
         if let Some(half) = halved_step(run.dlam, min_step) {
             run.dlam = half;
@@ -1304,11 +1329,29 @@ impl<'p> Solver<'p> {
         })
     }
 
+    /// Whether the step that failed with `e` is retried at the same size from the extrapolation:
+    /// under [`Predictor::Extrapolate`] and a path-dependent contribution, once per step, when
+    /// there are two converged states and the failure is not the stability guard's (which asks
+    /// for a smaller step).
+    fn retries_from_extrapolation(&self, run: &mut StepRun, e: &MechanicsError) -> bool {
+        let retry = self.problem.settings.predictor == Predictor::Extrapolate
+            && self.path_dependent()
+            && run.previous.is_some()
+            && run.extrapolated_retry == ExtrapolatedRetry::Available
+            && !matches!(e, MechanicsError::StabilityLost { .. });
+        if retry {
+            run.extrapolated_retry = ExtrapolatedRetry::Next;
+        }
+        retry
+    }
+
     /// The start of a step's Newton iteration: the prescribed dofs move to their values at
-    /// `lam_new`; with [`Predictor::Extrapolate`], two converged states and no path-dependent
-    /// contribution the free unknowns are extrapolated linearly in the load factor (falling
-    /// back to the linearised predictor when the extrapolated state inverts an element),
-    /// otherwise the linearised (consistent) predictor `K_fc du_c` is used.
+    /// `lam_new`; with [`Predictor::Extrapolate`] and two converged states the free unknowns are
+    /// extrapolated linearly in the load factor (falling back to the linearised predictor when
+    /// the extrapolated state inverts an element), otherwise the linearised (consistent)
+    /// predictor `K_fc du_c` is used. Under a path-dependent contribution the extrapolation is
+    /// used only for the retry of a step that failed from the last converged state
+    /// ([`ExtrapolatedRetry`]); if it inverts an element there, the attempt fails at once.
     fn step_start(&mut self, run: &mut StepRun, lam_new: f64) -> Result<Begin, MechanicsError> {
         let z_old = run.z.clone();
         let mut lift = vec![0.0; z_old.len()];
@@ -1318,8 +1361,12 @@ impl<'p> Solver<'p> {
             lift[k] = target - z_old[k];
             any_lift |= lift[k] != 0.0;
         }
+        let retry = run.extrapolated_retry == ExtrapolatedRetry::Next;
+        if retry {
+            run.extrapolated_retry = ExtrapolatedRetry::Spent;
+        }
         if self.problem.settings.predictor == Predictor::Extrapolate
-            && !self.path_dependent()
+            && (retry || !self.path_dependent())
             && let Some((lam_prev, z_prev)) = &run.previous
             && run.lam - lam_prev > 0.0
         {
@@ -1338,7 +1385,7 @@ impl<'p> Solver<'p> {
                     run.z = z_pred;
                     return Ok(Begin::Residual(a.residual));
                 }
-                Err(e) if e.is_recoverable() => {}
+                Err(e) if e.is_recoverable() && !retry => {}
                 Err(e) => return Err(e),
             }
         }

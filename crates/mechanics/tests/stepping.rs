@@ -107,8 +107,14 @@ fn a_loose_step_tolerance_reaches_the_same_final_state_in_fewer_iterations() {
 }
 
 /// A contribution that adds nothing but declares history between steps (as frictional
-/// contact does).
-struct History;
+/// contact does); with `fail_at`, its augmentation fails the first attempt at the step of that
+/// number (counted by `begin_step`), as a frictional step that does not converge from the last
+/// converged state.
+#[derive(Default)]
+struct History {
+    fail_at: Option<usize>,
+    begun: usize,
+}
 impl Contribution for History {
     fn name(&self) -> String {
         "history".into()
@@ -119,6 +125,20 @@ impl Contribution for History {
         _sink: &mut ElementSink,
     ) -> Result<f64, MechanicsError> {
         Ok(0.0)
+    }
+    fn begin_step(&mut self, _ctx: &ContributionContext<'_>) -> Result<(), MechanicsError> {
+        self.begun += 1;
+        Ok(())
+    }
+    fn augment(&mut self, ctx: &ContributionContext<'_>) -> Result<bool, MechanicsError> {
+        if self.fail_at == Some(self.begun) {
+            return Err(MechanicsError::Diverged {
+                load_factor: ctx.load_factor,
+                iterations: 0,
+                reason: "the test's failing attempt".into(),
+            });
+        }
+        Ok(false)
     }
     fn path_dependent(&self) -> bool {
         true
@@ -140,7 +160,7 @@ fn a_path_dependent_contribution_keeps_the_full_tolerance_at_every_step() {
     assert_eq!(plain.step_tolerance(0.25), 1e-4);
     assert_eq!(plain.step_tolerance(0.5), tol);
     assert_eq!(plain.step_tolerance(1.0), tol);
-    let with_history = Solver::new(&p, vec![Box::new(History)]).unwrap();
+    let with_history = Solver::new(&p, vec![Box::<History>::default()]).unwrap();
     assert_eq!(with_history.step_tolerance(0.25), tol);
 }
 
@@ -157,7 +177,7 @@ fn a_path_dependent_contribution_starts_every_step_from_the_last_converged_state
         };
         let p = common::gravity_phantom(1, 9.81, Incompressibility::Mixed, settings);
         let contributions: Vec<Box<dyn Contribution>> = if history {
-            vec![Box::new(History)]
+            vec![Box::<History>::default()]
         } else {
             vec![]
         };
@@ -172,6 +192,65 @@ fn a_path_dependent_contribution_starts_every_step_from_the_last_converged_state
     assert_ne!(residuals(Predictor::Extrapolate, false), linearised);
     assert_eq!(residuals(Predictor::Linearised, true), linearised);
     assert_eq!(residuals(Predictor::Extrapolate, true), linearised);
+}
+
+/// Under a path-dependent contribution, a step that fails from the last converged state is
+/// retried once at the same size from the extrapolation (its iterates are those of the
+/// extrapolated step without history), and halved only when the predictor is the linearised
+/// one (docs/contact.md, "A failed frictional step retries from the extrapolation").
+#[test]
+fn a_failed_path_dependent_step_retries_from_the_extrapolation_before_halving() {
+    let run = |predictor, contribution: Option<History>| {
+        let settings = SolverSettings {
+            predictor,
+            ..Default::default()
+        };
+        let p = common::gravity_phantom(1, 9.81, Incompressibility::Mixed, settings);
+        let contributions: Vec<Box<dyn Contribution>> = match contribution {
+            Some(c) => vec![Box::new(c)],
+            None => vec![],
+        };
+        let mut started = Vec::new();
+        let sol = Solver::new(&p, contributions)
+            .unwrap()
+            .solve(&mut |event| {
+                if let SolverEvent::StepStarted { load_factor, .. } = event {
+                    started.push(*load_factor);
+                }
+            })
+            .unwrap();
+        (sol, started)
+    };
+    let fails = || {
+        Some(History {
+            fail_at: Some(2),
+            begun: 0,
+        })
+    };
+    let (plain, plain_started) = run(Predictor::Extrapolate, None);
+    let (retried, started) = run(Predictor::Extrapolate, fails());
+    assert!(plain_started.len() >= 2, "{plain_started:?}");
+    assert_eq!(
+        started[1], started[2],
+        "retried at the same size: {started:?}"
+    );
+    assert_eq!(started[2], plain_started[1]);
+    assert_eq!(retried.report.cutbacks, 1);
+    // the retried attempt is the extrapolated solve's second step, iteration for iteration (the
+    // later steps start from the last converged state again)
+    let step_2 = |s: &Solution| {
+        let r = s.report.iterations.iter().filter(|i| i.step == 2);
+        r.map(|i| i.residual_displacement).collect::<Vec<f64>>()
+    };
+    let retried_tail = step_2(&retried);
+    let plain_tail = step_2(&plain);
+    assert!(retried_tail.len() > plain_tail.len());
+    assert_eq!(
+        retried_tail[retried_tail.len() - plain_tail.len()..],
+        plain_tail[..]
+    );
+    let (_, halved) = run(Predictor::Linearised, fails());
+    assert!(halved[2] < halved[1], "halved: {halved:?}");
 }
 
 /// Which accepted steps the fold check applies to: none with `Off`, the loosely converged ones
