@@ -398,6 +398,8 @@ pub struct SolveFailure {
     pub last_converged: State,
     /// History up to the failure.
     pub report: SolveReport,
+    /// The converged states at the settings' `must_points` reached before the failure.
+    pub checkpoints: Vec<State>,
 }
 
 pub use crate::ordering::{node_block_ordering, node_block_ordering_with};
@@ -1090,6 +1092,7 @@ impl<'p> Solver<'p> {
                     },
                     last_converged: start,
                     report: SolveReport::default(),
+                    checkpoints: Vec::new(),
                 })),
             }
         } else {
@@ -1162,6 +1165,7 @@ impl<'p> Solver<'p> {
             error,
             last_converged: self.state_of(&run.z, run.lam),
             report: run.report.clone(),
+            checkpoints: run.checkpoints.clone(),
         })
     }
 

@@ -102,30 +102,60 @@ pub fn state_grid(
     contributions: &[Box<dyn Contribution>],
     n: usize,
 ) -> Result<SampledMesh, WorkflowError> {
+    sampled_grid(prepared, state, Some(contributions), n)
+}
+
+/// [`state_grid`], with the `contact_pressure` array only when the contributions that hold the
+/// state's contact tractions are given.
+fn sampled_grid(
+    prepared: &Prepared,
+    state: &State,
+    contributions: Option<&[Box<dyn Contribution>]>,
+    n: usize,
+) -> Result<SampledMesh, WorkflowError> {
     let x = state.geometry(&prepared.problem);
     let (mut grid, sources) = sample_mesh(&prepared.problem.mesh, &x, n)?;
     let f = point_fields(prepared, state, &sources);
-    let contact = contact_pressure(prepared, state, contributions, &sources)?;
     grid.add_point_data("displacement", 3, f.displacement)?;
     grid.add_point_data("J", 1, f.j)?;
     grid.add_point_data("cauchy_stress", 9, f.cauchy)?;
     grid.add_point_data("pressure", 1, f.pressure)?;
-    grid.add_point_data("contact_pressure", 1, contact)?;
+    if let Some(contributions) = contributions {
+        let contact = contact_pressure(prepared, state, contributions, &sources)?;
+        grid.add_point_data("contact_pressure", 1, contact)?;
+    }
     mamma_io::regions::add_tissue_data(&mut grid, &prepared.problem, n)?;
     Ok(grid)
 }
 
+/// A solved state with what its output needs besides the scene.
+pub struct SolvedState<'a> {
+    /// The solution (or the last converged state of a failed solve).
+    pub state: &'a State,
+    /// The solver's contributions, holding the contact state of `state`.
+    pub contributions: &'a [Box<dyn Contribution>],
+    /// The converged states at the scene's `must_points`, in load order.
+    pub checkpoints: &'a [State],
+}
+
+/// File name of the VTU file of the `k`-th must point (from 1) of a solve.
+pub fn checkpoint_vtu_name(k: usize) -> String {
+    format!("step_{k:03}.vtu")
+}
+
 /// Write `summary.json`, `state.json` (with `scene`) and, when the scene asks for them, the VTU
-/// files of a solved state into `dir`: `result.vtu`, `reference.vtu` (the undeformed body) and
-/// `result.pvd` (the two as a series).
+/// files of a solved state into `dir`: `result.vtu`, `reference.vtu` (the undeformed body), one
+/// `step_NNN.vtu` per must point of `[solver] must_points` ([`checkpoint_vtu_name`]; without
+/// `contact_pressure`: the plates' multipliers of earlier load steps are not kept) and
+/// `result.pvd`, the series of them all with the load factor as time.
 pub fn write_result(
     dir: &Path,
     prepared: &Prepared,
     scene: &Scene,
-    state: &State,
-    contributions: &[Box<dyn Contribution>],
+    solved: &SolvedState<'_>,
     summary: &Summary,
 ) -> Result<(), WorkflowError> {
+    let state = solved.state;
     write_json_atomic(&dir.join("summary.json"), summary)?;
     SavedState {
         scene: scene.clone(),
@@ -134,18 +164,25 @@ pub fn write_result(
     .save(&dir.join("state.json"))?;
     let output = &prepared.scene.output;
     if output.vtu {
-        let grid = state_grid(prepared, state, contributions, output.vtu_subdivisions)?;
-        write_vtu(dir.join("result.vtu"), &grid)?;
+        let n = output.vtu_subdivisions;
         let undeformed = State::zero(&prepared.problem, state.pressure.len());
-        let grid0 = state_grid(prepared, &undeformed, &[], output.vtu_subdivisions)?;
+        let grid0 = sampled_grid(prepared, &undeformed, Some(&[]), n)?;
         write_vtu(dir.join("reference.vtu"), &grid0)?;
-        write_pvd(
-            dir.join("result.pvd"),
-            &[
-                (0.0, "reference.vtu".to_string()),
-                (state.load_factor, "result.vtu".to_string()),
-            ],
-        )?;
+        let mut series = vec![(0.0, "reference.vtu".to_string())];
+        let earlier = solved.checkpoints.iter();
+        for (k, checkpoint) in earlier
+            .filter(|c| c.load_factor < state.load_factor)
+            .enumerate()
+        {
+            let name = checkpoint_vtu_name(k + 1);
+            let grid = sampled_grid(prepared, checkpoint, None, n)?;
+            write_vtu(dir.join(&name), &grid)?;
+            series.push((checkpoint.load_factor, name));
+        }
+        let grid = state_grid(prepared, state, solved.contributions, n)?;
+        write_vtu(dir.join("result.vtu"), &grid)?;
+        series.push((state.load_factor, "result.vtu".to_string()));
+        write_pvd(dir.join("result.pvd"), &series)?;
     }
     Ok(())
 }

@@ -7,8 +7,9 @@
 //!   reactions, tracked points (SI units);
 //! * `state.json`: the scene and the solved state, readable by `mamma mammogram|track|compare`;
 //! * `result.vtu`: the deformed Hermite elements sampled into linear cells, with displacement, J,
-//!   Cauchy stress, pressure and contact pressure; `reference.vtu` the undeformed body and
-//!   `result.pvd` the two as a series;
+//!   Cauchy stress, pressure and contact pressure; `reference.vtu` the undeformed body, one
+//!   `step_NNN.vtu` per `[solver] must_points` load factor and `result.pvd` them all as a
+//!   series;
 //! * `reference.mesh.json` (a mesh from a file or unloaded, or `[output] mesh = true`): the
 //!   reference solved from, as a mamma mesh file (`state.json`'s scene reads it); and
 //!   `deformed.mesh.json` (`[output] mesh = true`) the solved shape.
@@ -17,7 +18,7 @@
 //! converged state, and returns [`WorkflowError::SolveFailed`].
 
 use crate::error::WorkflowError;
-use crate::output::write_result;
+use crate::output::{SolvedState, write_result};
 use crate::progress::Progress;
 use crate::summary::{RunStatus, Summary, add_solve_report, peak_memory_bytes, summarise};
 use crate::unload::{REFERENCE_MESH_FILE, scene_on_written_reference, unload_prepared};
@@ -78,6 +79,9 @@ pub struct Outcome<'p> {
     pub summary: Summary,
     /// Why the solve failed, if it did.
     pub failure: Option<MechanicsError>,
+    /// The converged states at the scene's `[solver] must_points` (those reached, for a failed
+    /// solve), in load order.
+    pub checkpoints: Vec<State>,
 }
 
 /// Solve a prepared scene with `contributions` (from [`Prepared::contributions`]) and summarise
@@ -99,9 +103,9 @@ pub fn solve_prepared<'p>(
     let t0 = Instant::now();
     let result = solver.solve(&mut *observer);
     let wall = t0.elapsed().as_secs_f64();
-    let (state, report, failure) = match result {
-        Ok(sol) => (sol.state, sol.report, None),
-        Err(f) => (f.last_converged, f.report, Some(f.error)),
+    let (state, report, failure, checkpoints) = match result {
+        Ok(sol) => (sol.state, sol.report, None, sol.checkpoints),
+        Err(f) => (f.last_converged, f.report, Some(f.error), f.checkpoints),
     };
     let mut summary = summarise(prepared, &mut solver, &state, scene_path)?;
     add_solve_report(&mut summary, &report, wall);
@@ -114,6 +118,7 @@ pub fn solve_prepared<'p>(
         state,
         summary,
         failure,
+        checkpoints,
     })
 }
 
@@ -213,17 +218,16 @@ pub(crate) fn finish(
         state,
         mut summary,
         failure,
+        checkpoints,
     } = outcome;
     summary.peak_memory_bytes = peak_memory_bytes();
     let scene = &write_mesh_files(&staging.dir, prepared, scene, &state)?;
-    write_result(
-        &staging.dir,
-        prepared,
-        scene,
-        &state,
-        solver.contributions(),
-        &summary,
-    )?;
+    let solved = SolvedState {
+        state: &state,
+        contributions: solver.contributions(),
+        checkpoints: &checkpoints,
+    };
+    write_result(&staging.dir, prepared, scene, &solved, &summary)?;
     let out = staging.commit()?;
     match failure {
         Some(error) => Err(WorkflowError::SolveFailed {

@@ -19,6 +19,7 @@ mod point_warning;
 mod region_demo;
 mod regions;
 mod render;
+mod series;
 mod stability;
 mod stability_guard;
 mod unload_scene;
